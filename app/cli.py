@@ -1,0 +1,142 @@
+"""The ``scandet`` command line: one console script, one sub-command per verb.
+
+Exit status: 0 on success, 2 on bad input with a one-line reason on stderr.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+EXIT_BAD_INPUT = 2
+
+
+class BadInput(Exception):
+    """A user error: reported as one line on stderr with exit status 2."""
+
+
+def _convert(args: argparse.Namespace) -> int:
+    from app.convert import convert_scan
+
+    summary = convert_scan(
+        Path(args.scan),
+        Path(args.out),
+        direction=args.direction,
+        fill=not args.no_fill,
+        reader_options=_reader_options(args),
+    )
+    if args.json:
+        print(json.dumps(summary))
+    else:
+        print(
+            f"{args.scan}: {summary['n_beam']}x{summary['n_rot']} image, "
+            f"{summary['valid_fraction']:.1%} valid, {summary['points']} points, "
+            f"holes filled in {summary['hole_fill_passes']} passes, "
+            f"BA {summary['direction']} -> {args.out}"
+        )
+    return 0
+
+
+def _reader_options(args: argparse.Namespace) -> dict:
+    suffix = Path(args.scan).suffix.lower()
+    options: dict = {}
+    if suffix == ".3d":
+        if args.n_beam is not None:
+            options["n_beam"] = args.n_beam
+        if args.max_range is not None:
+            options["max_range"] = args.max_range
+    elif suffix in (".ply", ".pcd"):
+        options.update(
+            resolution_deg=args.resolution_deg,
+            up_axis=args.up_axis,
+            forward_axis=args.forward_axis,
+            max_range=args.max_range,
+        )
+    return options
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from app.server import serve
+    from app.settings import Settings
+
+    overrides = {"host": args.host, "port": args.port}
+    if args.data_dir is not None:
+        overrides["data_dir"] = Path(args.data_dir)
+    serve(Settings(**{k: v for k, v in overrides.items() if v is not None}))
+    return 0
+
+
+def _openapi(args: argparse.Namespace) -> int:
+    from app.openapi_export import render_openapi_yaml
+
+    text = render_openapi_yaml()
+    if args.out == "-":
+        sys.stdout.write(text)
+    else:
+        Path(args.out).write_text(text)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from models.scan.bearing_angle import Direction
+
+    parser = argparse.ArgumentParser(
+        prog="scandet", description="Detection for indoor 3-D laser scans and RGB-D frames."
+    )
+    verbs = parser.add_subparsers(dest="verb", required=True, metavar="VERB")
+
+    serve = verbs.add_parser("serve", help="run the HTTP service")
+    serve.add_argument("--host", default=None, help="bind address (default 127.0.0.1)")
+    serve.add_argument("--port", type=int, default=None, help="port (default 8000)")
+    serve.add_argument("--data-dir", default=None, help="SQLite file and blobs (default ./data)")
+    serve.set_defaults(handler=_serve)
+
+    convert = verbs.add_parser(
+        "convert",
+        help="polar scan -> BA, depth, mask, reflectance images and points",
+        description="Write ba.png, ba.npy, depth.png (uint16 mm), depth.npy (float32 m), "
+        "mask.png, reflectance.png (if the scan has it) and points.ply into --out.",
+    )
+    convert.add_argument("scan", help="a .npz scan, a 3DTK .3d scan, or a .ply/.pcd cloud")
+    convert.add_argument("--out", required=True, help="output folder (created)")
+    convert.add_argument(
+        "--direction",
+        choices=[d.value for d in Direction],
+        default=Direction.vertical.value,
+        help="BA neighbour: vertical = along the scan line (the paper's BA image)",
+    )
+    convert.add_argument(
+        "--no-fill", action="store_true", help="keep holes (NaN) instead of 5x5 median filling"
+    )
+    convert.add_argument("--json", action="store_true", help="print the summary as JSON")
+    cloud = convert.add_argument_group("point clouds (.ply/.pcd) and .3d scans")
+    cloud.add_argument("--resolution-deg", type=float, default=0.5, help="polar grid cell size")
+    cloud.add_argument("--up-axis", default="+z", help="the cloud's up axis, e.g. -y for a camera")
+    cloud.add_argument("--forward-axis", default="+y", help="the cloud's forward axis")
+    cloud.add_argument("--max-range", type=float, default=None, help="metres; farther = no return")
+    cloud.add_argument("--n-beam", type=int, default=None, help=".3d: beams per scan line")
+    convert.set_defaults(handler=_convert)
+
+    openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
+    openapi.add_argument("--out", default="-", help="file to write (default stdout)")
+    openapi.set_defaults(handler=_openapi)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from models.scan.polar import ScanValidationError
+
+    args = build_parser().parse_args(argv)
+    handler: Callable[[argparse.Namespace], int] = args.handler
+    try:
+        return handler(args)
+    except (BadInput, ScanValidationError, ValueError, FileNotFoundError) as exc:
+        print(f"scandet {args.verb}: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())

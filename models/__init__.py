@@ -1,0 +1,1 @@
+"""The science of scandet: pure functions and estimators on numpy arrays."""
