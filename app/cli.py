@@ -58,6 +58,16 @@ def _reader_options(args: argparse.Namespace) -> dict:
     return options
 
 
+def _resolution(text: str) -> tuple[float, float]:
+    try:
+        values = [float(part) for part in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number or a pair of numbers: {text!r}") from None
+    if len(values) not in (1, 2) or min(values) <= 0:
+        raise argparse.ArgumentTypeError(f"expected one or two positive degrees, got {text!r}")
+    return (values[0], values[-1])
+
+
 def _serve(args: argparse.Namespace) -> int:
     from app.server import serve
     from app.settings import Settings
@@ -113,7 +123,13 @@ def build_parser() -> argparse.ArgumentParser:
     )
     convert.add_argument("--json", action="store_true", help="print the summary as JSON")
     cloud = convert.add_argument_group("point clouds (.ply/.pcd) and .3d scans")
-    cloud.add_argument("--resolution-deg", type=float, default=0.5, help="polar grid cell size")
+    cloud.add_argument(
+        "--resolution-deg",
+        type=_resolution,
+        default=(0.5, 0.5),
+        metavar="DEG[,DEG]",
+        help="polar grid cell size: one value, or theta,phi (default 0.5)",
+    )
     cloud.add_argument("--up-axis", default="+z", help="the cloud's up axis, e.g. -y for a camera")
     cloud.add_argument("--forward-axis", default="+y", help="the cloud's forward axis")
     cloud.add_argument("--max-range", type=float, default=None, help="metres; farther = no return")

@@ -92,7 +92,7 @@ def scanner_frame_rotation(up_axis: str = "+z", forward_axis: str = "+y") -> np.
 
 def project_to_polar(
     points: np.ndarray,
-    resolution_deg: float = 0.5,
+    resolution_deg: float | tuple[float, float] = 0.5,
     intensity: np.ndarray | None = None,
     up_axis: str = "+z",
     forward_axis: str = "+y",
@@ -106,12 +106,13 @@ def project_to_polar(
     rotation angle ``phi = atan2(x, y)`` (Eq. 1 with c = epsilon = 0) in the scanner
     frame; a cell hit by several points keeps the nearest (what a laser would see);
     cells hit by none have no return. Points are snapped to their cell's centre
-    direction, which moves them by at most ``rho * resolution / sqrt(2)``.
+    direction, which moves them by at most ``rho * hypot(theta_step, phi_step) / 2``.
 
     Parameters
     ----------
     points : ndarray of shape (N, 3), metres, in the sensor-centred cloud frame
-    resolution_deg : angular size of a cell in both theta and phi
+    resolution_deg : angular size of a cell, degrees: one value for both axes or a
+        ``(theta, phi)`` pair (a rotating scanner's beam spacing and platform step)
     intensity : ndarray of shape (N,), optional, becomes the reflectance
     up_axis, forward_axis : see :func:`scanner_frame_rotation`
     theta_range_deg, phi_range_deg : grid extent; by default the cloud's extent
@@ -120,7 +121,8 @@ def project_to_polar(
     points = np.asarray(points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] != 3:
         raise ValueError(f"points must have shape (N, 3), got {points.shape}")
-    if not resolution_deg > 0:
+    theta_step, phi_step = np.deg2rad(np.broadcast_to(np.asarray(resolution_deg, float), (2,)))
+    if not (theta_step > 0 and phi_step > 0):
         raise ValueError(f"resolution_deg must be positive, got {resolution_deg}")
     scanner = points @ scanner_frame_rotation(up_axis, forward_axis).T
     rho = np.linalg.norm(scanner, axis=1)
@@ -132,16 +134,15 @@ def project_to_polar(
     scanner, rho = scanner[keep], rho[keep]
     theta = np.arcsin(np.clip(scanner[:, 2] / rho, -1.0, 1.0))
     phi = np.arctan2(scanner[:, 0], scanner[:, 1])
-    step = np.deg2rad(resolution_deg)
 
-    def grid(values: np.ndarray, span_deg) -> np.ndarray:
+    def grid(values: np.ndarray, span_deg, step: float) -> np.ndarray:
         low, high = (values.min(), values.max()) if span_deg is None else np.deg2rad(span_deg)
-        count = max(1, int(np.floor((high - low) / step + 1e-9)) + 1)
-        return low + step * np.arange(count)
+        return low + step * np.arange(int(np.rint((high - low) / step)) + 1)
 
-    theta_grid, phi_grid = grid(theta, theta_range_deg), grid(phi, phi_range_deg)
-    row = np.rint((phi - phi_grid[0]) / step).astype(np.int64)
-    col = np.rint((theta - theta_grid[0]) / step).astype(np.int64)
+    theta_grid = grid(theta, theta_range_deg, theta_step)
+    phi_grid = grid(phi, phi_range_deg, phi_step)
+    row = np.rint((phi - phi_grid[0]) / phi_step).astype(np.int64)
+    col = np.rint((theta - theta_grid[0]) / theta_step).astype(np.int64)
     inside = (row >= 0) & (row < phi_grid.size) & (col >= 0) & (col < theta_grid.size)
     if not inside.any():
         raise ValueError("no point falls inside the requested angular ranges")
