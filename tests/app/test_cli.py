@@ -1,0 +1,110 @@
+"""``scandet convert`` end to end: files written, their content, bad input -> exit 2."""
+
+import json
+import shutil
+import subprocess
+import sys
+
+import cv2
+import numpy as np
+import open3d as o3d
+import pytest
+
+from app.cli import main
+from models.scan.formats.npz import write_npz
+from models.scan.polar import PolarScan
+
+
+@pytest.fixture
+def wall_npz(tmp_path):
+    """A wall y = 3 m seen along scan lines at phi = -10..10 deg, centred scanner,
+    with reflectance and one missing return."""
+    theta = np.deg2rad(np.arange(-20, 20.01, 1.0))
+    phi = np.deg2rad(np.arange(-10, 10.01, 1.0))
+    rho = 3.0 / (np.cos(theta)[None, :] * np.cos(phi)[:, None])
+    rho[4, 6] = 0.0
+    scan = PolarScan(
+        range=rho, theta=theta, phi=phi, reflectance=np.tile(np.arange(41.0), (21, 1)),
+        c=0.0, epsilon=0.0,
+    )
+    return write_npz(scan, tmp_path / "wall.npz"), scan
+
+
+def test_convert_writes_every_image_and_the_points(tmp_path, wall_npz, capsys):
+    path, scan = wall_npz
+    out = tmp_path / "out"
+    assert main(["convert", str(path), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["points"] == scan.valid.sum() == 21 * 41 - 1
+    assert summary["hole_fill_passes"] == 1
+    expected_files = {"ba.png", "ba.npy", "depth.png", "depth.npy", "mask.png",
+                      "reflectance.png", "points.ply"}
+    assert {p.name for p in out.iterdir()} == expected_files
+    ba = np.load(out / "ba.npy", allow_pickle=False)
+    assert ba.shape == (41, 21)
+    # Wall along the scan line: BA = pi/2 + theta, rows from the highest theta down.
+    theta_rows = np.deg2rad(np.arange(20, -20.01, -1.0))
+    np.testing.assert_allclose(ba[1:, 0], np.pi / 2 + theta_rows[1:], atol=2e-5)
+    png = cv2.imread(str(out / "ba.png"), cv2.IMREAD_UNCHANGED)
+    assert png.dtype == np.uint8
+    np.testing.assert_array_equal(png, np.rint(np.nan_to_num(ba) / np.pi * 255))
+    depth = cv2.imread(str(out / "depth.png"), cv2.IMREAD_UNCHANGED)
+    assert depth.dtype == np.uint16 and depth[20, 10] == 3000  # theta = phi = 0: 3 m
+    mask = cv2.imread(str(out / "mask.png"), cv2.IMREAD_UNCHANGED)
+    assert (mask == 0).sum() == 1
+    reflectance = cv2.imread(str(out / "reflectance.png"), cv2.IMREAD_UNCHANGED)
+    assert reflectance[0, 0] > reflectance[-1, 0]  # reflectance grows with beam index
+    cloud = np.asarray(o3d.io.read_point_cloud(str(out / "points.ply")).points)
+    assert cloud.shape == (21 * 41 - 1, 3)
+    np.testing.assert_allclose(cloud[:, 1], 3.0, atol=1e-5)  # every point on the wall
+
+
+def test_convert_prints_a_one_line_summary(tmp_path, wall_npz, capsys):
+    path, _ = wall_npz
+    assert main(["convert", str(path), "--out", str(tmp_path / "o"), "--no-fill"]) == 0
+    line = capsys.readouterr().out.strip()
+    assert "\n" not in line and "41x21 image" in line and "0 passes" in line
+
+
+@pytest.mark.parametrize(
+    ("content", "suffix", "message"),
+    [
+        (b"not a zip", ".npz", "file: is not an .npz archive"),
+        (b"1 2\n", ".3d", "expected at least two lines of 'x y z'"),
+        (b"x", ".xyz", "unknown scan format"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, content, suffix, message):
+    bad = tmp_path / f"bad{suffix}"
+    bad.write_bytes(content)
+    assert main(["convert", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+    assert not (tmp_path / "o").exists()
+
+
+def test_missing_file_exits_2(tmp_path, capsys):
+    assert main(["convert", str(tmp_path / "nope.npz"), "--out", str(tmp_path / "o")]) == 2
+    assert "no such file" in capsys.readouterr().err
+
+
+@pytest.mark.realdata
+def test_convert_a_real_3dtk_scan(tmp_path, real_data, capsys):
+    out = tmp_path / "real"
+    assert main(["convert", str(real_data / "3dtk" / "scan000.3d"), "--out", str(out), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert (summary["n_rot"], summary["n_beam"]) == (226, 360)
+    ba = cv2.imread(str(out / "ba.png"), cv2.IMREAD_UNCHANGED)
+    assert ba.shape == (360, 226)
+    assert len(np.unique(ba)) > 100  # a real scene, not a flat image
+
+
+def test_console_script_is_installed(tmp_path, wall_npz):
+    script = shutil.which("scandet", path=str(__import__("pathlib").Path(sys.executable).parent))
+    assert script, "the scandet console script is not installed next to this Python"
+    done = subprocess.run(
+        [script, "convert", str(wall_npz[0]), "--out", str(tmp_path / "s")],
+        capture_output=True, text=True, check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "41x21 image" in done.stdout
