@@ -23,7 +23,6 @@ from enum import Enum
 
 import numpy as np
 
-from models.scan.geometry import beam_directions, beam_origins
 from models.scan.polar import PolarScan
 
 
@@ -70,20 +69,57 @@ def _scan_line_bearing_angle(rho: np.ndarray, theta_rows: np.ndarray) -> np.ndar
     return np.arctan2(rho_q * np.sin(separation), rho - rho_q * np.cos(separation))
 
 
+def _shifted_vector(values: np.ndarray, step: int) -> np.ndarray:
+    """``out[k] = values[k + step]``, NaN off the end (1-D, float64)."""
+    return _shifted(values[:, None], (step, 0))[:, 0]
+
+
 def _point_bearing_angle(
     rho: np.ndarray, scan: PolarScan, offset: tuple[int, int]
 ) -> np.ndarray:
-    """3-D form for neighbours on other scan lines; rho (n_beam, n_rot) image layout."""
-    directions = scan.to_image(beam_directions(scan.theta, scan.phi, scan.epsilon))
-    origins = beam_origins(scan.phi, scan.c)[None, :, :]
-    # Points relative to the optical centre of their column.
-    points = (origins + rho[..., None] * directions).astype(np.float32)
-    to_q = _shifted(points, offset) - points
-    back = -directions.astype(np.float32)
-    ax, ay, az = back[..., 0], back[..., 1], back[..., 2]
-    bx, by, bz = to_q[..., 0], to_q[..., 1], to_q[..., 2]
-    cross = np.sqrt((ay * bz - az * by) ** 2 + (az * bx - ax * bz) ** 2 + (ax * by - ay * bx) ** 2)
-    dot = ax * bx + ay * by + az * bz
+    """3-D form for neighbours on other scan lines; rho (n_beam, n_rot) image layout.
+
+    Q - P is a small difference of large coordinates. Rather than forming both points
+    (float64 needed, and slow), it is expanded as
+
+        Q - P = (rho_Q - rho_P) d_Q + rho_P (d_Q - d_P) + (o_Q - o_P)
+
+    where every term is already small: the range difference is exact in float32, and
+    the direction and origin differences are separable in (row, column) and taken in
+    float64 on the 1-D angle vectors. All full-image arithmetic is then float32.
+    """
+    f32 = np.float32
+    d_row, d_col = offset
+    theta, phi = scan.image_theta, scan.phi
+    cos_t, sin_t = np.cos(theta), np.sin(theta)
+    sin_p, cos_p = np.sin(phi - scan.epsilon), np.cos(phi - scan.epsilon)
+    cos_tq, sin_tq = _shifted_vector(cos_t, d_row), _shifted_vector(sin_t, d_row)
+    sin_pq, cos_pq = _shifted_vector(sin_p, d_col), _shifted_vector(cos_p, d_col)
+
+    def outer(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        return rows.astype(f32)[:, None] * cols.astype(f32)[None, :]
+
+    # Beam directions d = (cos t sin(p - e), cos t cos(p - e), sin t) at P and at Q.
+    d_x, d_y, d_z = outer(cos_t, sin_p), outer(cos_t, cos_p), sin_t.astype(f32)[:, None]
+    dq_x, dq_y, dq_z = outer(cos_tq, sin_pq), outer(cos_tq, cos_pq), sin_tq.astype(f32)[:, None]
+    # d_Q - d_P = cos t_Q (s_Q - s_P) + (cos t_Q - cos t_P) s_P, per component.
+    delta_x = outer(cos_tq, sin_pq - sin_p) + outer(cos_tq - cos_t, sin_p)
+    delta_y = outer(cos_tq, cos_pq - cos_p) + outer(cos_tq - cos_t, cos_p)
+    delta_z = (sin_tq - sin_t).astype(f32)[:, None]
+    # Origins o = c (sin p, cos p, 0) depend on the column only.
+    origin_x = (scan.c * (_shifted_vector(np.sin(phi), d_col) - np.sin(phi))).astype(f32)
+    origin_y = (scan.c * (_shifted_vector(np.cos(phi), d_col) - np.cos(phi))).astype(f32)
+
+    rho = rho.astype(f32, copy=False)
+    rho_step = _shifted(rho, offset) - rho
+    b_x = rho_step * dq_x + rho * delta_x + origin_x
+    b_y = rho_step * dq_y + rho * delta_y + origin_y
+    b_z = rho_step * dq_z + rho * delta_z
+    # a = -d, so |a x b| = |d x b| and a . b = -(d . b).
+    cross = np.sqrt(
+        (d_y * b_z - d_z * b_y) ** 2 + (d_z * b_x - d_x * b_z) ** 2 + (d_x * b_y - d_y * b_x) ** 2
+    )
+    dot = -(d_x * b_x + d_y * b_y + d_z * b_z)
     return np.arctan2(cross, dot)
 
 

@@ -8,26 +8,26 @@ depend on scan order). Valid pixels are never changed.
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from scipy import ndimage
 
 WINDOW = 5
 
 
-def _frontier_medians(values: np.ndarray, known: np.ndarray, rows, cols) -> np.ndarray:
-    """Median of the known values in the 5x5 window around each (row, col)."""
-    half = WINDOW // 2
-    padded = np.pad(np.where(known, values, np.nan), half, constant_values=np.nan)
-    offsets = np.arange(-half, half + 1)
-    window_rows = rows[:, None, None] + half + offsets[None, :, None]
-    window_cols = cols[:, None, None] + half + offsets[None, None, :]
-    windows = padded[window_rows, window_cols].reshape(len(rows), WINDOW * WINDOW)
+def _window_medians(padded: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Median of the non-NaN values in the 5x5 window centred on each (row, col).
+
+    ``padded`` is the image with a NaN border of WINDOW // 2 pixels; rows and cols are
+    in unpadded coordinates, each window holds at least one value.
+    """
+    offsets = np.arange(WINDOW)
+    windows = padded[
+        rows[:, None, None] + offsets[None, :, None], cols[:, None, None] + offsets[None, None, :]
+    ].reshape(len(rows), WINDOW * WINDOW)
     windows.sort(axis=1)  # NaN sorts last
     counts = np.count_nonzero(~np.isnan(windows), axis=1)
     index = np.arange(len(rows))
-    low = windows[index, (counts - 1) // 2]
-    high = windows[index, counts // 2]
-    return 0.5 * (low + high)
+    return 0.5 * (windows[index, (counts - 1) // 2] + windows[index, counts // 2])
 
 
 def fill_holes(
@@ -58,15 +58,18 @@ def fill_holes(
     if not valid.any():
         raise ValueError("cannot fill holes: no valid pixel")
     out_dtype = image.dtype if np.issubdtype(image.dtype, np.floating) else np.float32
-    filled = np.where(valid, image, np.nan).astype(out_dtype)
-    known = valid.copy()
+    half = WINDOW // 2
+    padded = np.full((image.shape[0] + 2 * half, image.shape[1] + 2 * half), np.nan, out_dtype)
+    core = padded[half:-half, half:-half]
+    core[valid] = image[valid]
+    known = valid.astype(np.uint8)
+    kernel = np.ones((WINDOW, WINDOW), dtype=np.uint8)
     limit = (max(image.shape) + 1) // 2 if max_passes is None else max_passes
-    footprint = np.ones((WINDOW, WINDOW), dtype=bool)
     passes = 0
     while passes < limit and not known.all():
-        frontier = ~known & ndimage.binary_dilation(known, structure=footprint)
-        rows, cols = np.nonzero(frontier)
-        filled[rows, cols] = _frontier_medians(filled, known, rows, cols)
-        known[rows, cols] = True
+        # Holes with a known pixel in their window; all medians read the previous pass.
+        rows, cols = np.nonzero(cv2.dilate(known, kernel) > known)
+        core[rows, cols] = _window_medians(padded, rows, cols)
+        known[rows, cols] = 1
         passes += 1
-    return filled, passes
+    return core.copy(), passes
