@@ -19,14 +19,14 @@ offset ``c``), so the angle is taken from the 3-D points in the same atan2 form.
 
 from __future__ import annotations
 
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
 from models.scan.polar import PolarScan
 
 
-class Direction(str, Enum):
+class Direction(StrEnum):
     """Which neighbour Q of each pixel defines the segment, in image layout."""
 
     vertical = "vertical"  # the next beam up the same scan line (row - 1): the paper's BA
@@ -74,9 +74,7 @@ def _shifted_vector(values: np.ndarray, step: int) -> np.ndarray:
     return _shifted(values[:, None], (step, 0))[:, 0]
 
 
-def _point_bearing_angle(
-    rho: np.ndarray, scan: PolarScan, offset: tuple[int, int]
-) -> np.ndarray:
+def _point_bearing_angle(rho: np.ndarray, scan: PolarScan, offset: tuple[int, int]) -> np.ndarray:
     """3-D form for neighbours on other scan lines; rho (n_beam, n_rot) image layout.
 
     Q - P is a small difference of large coordinates. Rather than forming both points

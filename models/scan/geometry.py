@@ -29,9 +29,7 @@ def beam_directions(theta: np.ndarray, phi: np.ndarray, epsilon: float) -> np.nd
     phi = np.asarray(phi, dtype=np.float64) - epsilon
     cos_t, sin_t = np.cos(theta)[None, :], np.sin(theta)[None, :]
     sin_p, cos_p = np.sin(phi)[:, None], np.cos(phi)[:, None]
-    return np.stack(
-        np.broadcast_arrays(cos_t * sin_p, cos_t * cos_p, sin_t), axis=-1
-    )
+    return np.stack(np.broadcast_arrays(cos_t * sin_p, cos_t * cos_p, sin_t), axis=-1)
 
 
 def polar_to_cartesian(

@@ -142,9 +142,7 @@ class PolarScan:
         ):
             raise ScanValidationError(key, f"must be a numeric array, got dtype {arr.dtype}")
         if arr.ndim != ndim:
-            raise ScanValidationError(
-                key, f"must have {ndim} dimension(s), got shape {arr.shape}"
-            )
+            raise ScanValidationError(key, f"must have {ndim} dimension(s), got shape {arr.shape}")
         return arr
 
     @property

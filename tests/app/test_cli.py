@@ -24,8 +24,12 @@ def wall_npz(tmp_path):
     rho = 3.0 / (np.cos(theta)[None, :] * np.cos(phi)[:, None])
     rho[4, 6] = 0.0
     scan = PolarScan(
-        range=rho, theta=theta, phi=phi, reflectance=np.tile(np.arange(41.0), (21, 1)),
-        c=0.0, epsilon=0.0,
+        range=rho,
+        theta=theta,
+        phi=phi,
+        reflectance=np.tile(np.arange(41.0), (21, 1)),
+        c=0.0,
+        epsilon=0.0,
     )
     return write_npz(scan, tmp_path / "wall.npz"), scan
 
@@ -37,8 +41,15 @@ def test_convert_writes_every_image_and_the_points(tmp_path, wall_npz, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert summary["points"] == scan.valid.sum() == 21 * 41 - 1
     assert summary["hole_fill_passes"] == 1
-    expected_files = {"ba.png", "ba.npy", "depth.png", "depth.npy", "mask.png",
-                      "reflectance.png", "points.ply"}
+    expected_files = {
+        "ba.png",
+        "ba.npy",
+        "depth.png",
+        "depth.npy",
+        "mask.png",
+        "reflectance.png",
+        "points.ply",
+    }
     assert {p.name for p in out.iterdir()} == expected_files
     ba = np.load(out / "ba.npy", allow_pickle=False)
     assert ba.shape == (41, 21)
@@ -91,7 +102,9 @@ def test_missing_file_exits_2(tmp_path, capsys):
 @pytest.mark.realdata
 def test_convert_a_real_3dtk_scan(tmp_path, real_data, capsys):
     out = tmp_path / "real"
-    assert main(["convert", str(real_data / "3dtk" / "scan000.3d"), "--out", str(out), "--json"]) == 0
+    assert (
+        main(["convert", str(real_data / "3dtk" / "scan000.3d"), "--out", str(out), "--json"]) == 0
+    )
     summary = json.loads(capsys.readouterr().out)
     assert (summary["n_rot"], summary["n_beam"]) == (226, 360)
     ba = cv2.imread(str(out / "ba.png"), cv2.IMREAD_UNCHANGED)
@@ -104,7 +117,9 @@ def test_console_script_is_installed(tmp_path, wall_npz):
     assert script, "the scandet console script is not installed next to this Python"
     done = subprocess.run(
         [script, "convert", str(wall_npz[0]), "--out", str(tmp_path / "s")],
-        capture_output=True, text=True, check=False,
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert done.returncode == 0, done.stderr
     assert "41x21 image" in done.stdout

@@ -12,7 +12,9 @@ def wall_scan(distance=3.0, theta_deg=(-40, 40), phi_deg=(-30, 30), step_deg=0.5
     theta = np.deg2rad(np.arange(theta_deg[0], theta_deg[1] + 1e-9, step_deg))
     phi = np.deg2rad(np.arange(phi_deg[0], phi_deg[1] + 1e-9, step_deg))
     # Solve Eq. (1) for rho with y = distance: rho cos(t) cos(p - e) + c cos(p) = distance.
-    rho = (distance - c * np.cos(phi)[:, None]) / (np.cos(theta)[None, :] * np.cos(phi - eps)[:, None])
+    rho = (distance - c * np.cos(phi)[:, None]) / (
+        np.cos(theta)[None, :] * np.cos(phi - eps)[:, None]
+    )
     return PolarScan(range=rho, theta=theta, phi=phi, c=c, epsilon=eps)
 
 
@@ -68,8 +70,8 @@ def test_corner_between_floor_and_wall_is_a_step():
     scan = PolarScan(range=rho[None, :], theta=theta, phi=np.zeros(1), c=0.0, epsilon=0.0)
     ba = bearing_angle_image(scan)[:, 0]
     rows_theta = scan.image_theta
-    on_floor = (rows_theta < np.arctan2(-h, d) - 0.01)
-    on_wall = (rows_theta > np.arctan2(-h, d) + 0.02)
+    on_floor = rows_theta < np.arctan2(-h, d) - 0.01
+    on_wall = rows_theta > np.arctan2(-h, d) + 0.02
     on_wall[0] = False
     # On the floor the segment runs along +y: BA = pi + theta; on the wall pi/2 + theta.
     np.testing.assert_allclose(ba[on_floor], np.pi + rows_theta[on_floor], atol=1.5e-5)

@@ -55,9 +55,7 @@ def test_reflectance_is_normalised_with_percentile_clipping(rng):
     # With clipping, 1% of the returns on each side saturate.
     clipped = reflectance_image(scan)
     assert 0.005 < np.mean(clipped[valid] == 1.0) < 0.02
-    assert reflectance_image(
-        PolarScan(range=np.ones((2, 2)), theta=[0, 1], phi=[0, 1])
-    ) is None
+    assert reflectance_image(PolarScan(range=np.ones((2, 2)), theta=[0, 1], phi=[0, 1])) is None
 
 
 def test_linear_8_bit_and_mask():

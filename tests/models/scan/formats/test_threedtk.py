@@ -35,7 +35,9 @@ def test_synthetic_pitching_scan_round_trips(tmp_path, rng):
 
 
 def test_explicit_beam_count_must_divide(tmp_path):
-    write_threedtk(tmp_path / "s.3d", np.arange(90, -90, -10.0), np.array([0.0, 1.0]), np.ones((2, 18)))
+    write_threedtk(
+        tmp_path / "s.3d", np.arange(90, -90, -10.0), np.array([0.0, 1.0]), np.ones((2, 18))
+    )
     with pytest.raises(ValueError, match="do not split"):
         read_threedtk(tmp_path / "s.3d", n_beam=7)
 
