@@ -72,10 +72,19 @@ def _serve(args: argparse.Namespace) -> int:
     from app.server import serve
     from app.settings import Settings
 
-    overrides = {"host": args.host, "port": args.port}
-    if args.data_dir is not None:
-        overrides["data_dir"] = Path(args.data_dir)
-    serve(Settings(**{k: v for k, v in overrides.items() if v is not None}))
+    from pydantic import ValidationError
+
+    overrides = {"host": args.host, "port": args.port, "data_dir": args.data_dir}
+    try:
+        settings = Settings(**{k: v for k, v in overrides.items() if v is not None})
+    except ValidationError as exc:
+        problems = "; ".join(
+            f"{'.'.join(map(str, e['loc'])) or 'settings'}: {e['msg']}"
+            for e in exc.errors()
+            if e["type"] != "default_factory_not_called"  # follows from another error
+        )
+        raise BadInput(f"invalid settings (SCANDET_* or options): {problems}") from None
+    serve(settings)
     return 0
 
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 from io import BytesIO
 from pathlib import Path
 
-import cv2
 import numpy as np
 
+from app.services.renderings import encode_png
 from models.atomic_write import write_bytes_atomic
 from models.scan.formats import read_scan
 from models.scan.formats.point_cloud import write_points
@@ -18,14 +18,6 @@ from models.scan.images import (
     render_scan_images,
     to_uint8_linear,
 )
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of a uint8 or uint16 image (rows, columns)."""
-    ok, buffer = cv2.imencode(".png", image)
-    if not ok:
-        raise ValueError(f"OpenCV could not encode a {image.dtype} {image.shape} image as PNG")
-    return buffer.tobytes()
 
 
 def _write_npy(path: Path, array: np.ndarray) -> None:

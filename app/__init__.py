@@ -1,0 +1,1 @@
+"""The scandet HTTP service: settings, database, blob store and the FastAPI app."""

@@ -1,0 +1,1 @@
+"""The HTTP surface: dependencies, error mapping and one router per resource."""

@@ -1,0 +1,48 @@
+"""Map the service's exceptions to JSON error responses.
+
+Shapes (also in the OpenAPI description):
+
+* a rejected scan upload, 422: ``{"detail": {"field": "<key>", "message": "<key>: ..."}}``
+* a request parameter that fails validation, 422: FastAPI's
+  ``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}``
+* everything else (400, 404, 413, 415, 500, 503): ``{"detail": "<sentence>"}``
+"""
+
+from __future__ import annotations
+
+import logging
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse
+
+from app.errors import NotFoundError, StorageIntegrityError
+from models.scan.polar import ScanValidationError
+
+logger = logging.getLogger(__name__)
+
+
+async def _scan_rejected(_request: Request, exc: ScanValidationError) -> JSONResponse:
+    return JSONResponse(
+        status_code=422, content={"detail": {"field": exc.key, "message": str(exc)}}
+    )
+
+
+async def _not_found(_request: Request, exc: NotFoundError) -> JSONResponse:
+    return JSONResponse(status_code=404, content={"detail": str(exc)})
+
+
+async def _storage_fault(request: Request, exc: StorageIntegrityError) -> JSONResponse:
+    logger.error("%s %s: %s", request.method, request.url.path, exc, exc_info=exc)
+    return JSONResponse(status_code=500, content={"detail": str(exc)})
+
+
+async def _unexpected(_request: Request, _exc: Exception) -> JSONResponse:
+    # Starlette logs the exception itself after this response is sent.
+    return JSONResponse(status_code=500, content={"detail": "internal server error"})
+
+
+def install_error_handlers(app: FastAPI) -> None:
+    app.add_exception_handler(ScanValidationError, _scan_rejected)
+    app.add_exception_handler(NotFoundError, _not_found)
+    app.add_exception_handler(StorageIntegrityError, _storage_fault)
+    app.add_exception_handler(Exception, _unexpected)

@@ -1,0 +1,1 @@
+"""Alembic migrations of the scandet database (run by :mod:`app.migrate`)."""

@@ -1,0 +1,120 @@
+"""Fixtures for the service tests: fresh settings in tmp_path, a database built by the
+real migrations, a live TestClient, and small scans written with ``np.savez``."""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Callable, Iterator
+from contextlib import ExitStack
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fastapi.testclient import TestClient
+from sqlalchemy import func, select
+
+from app.db import create_db_engine
+from app.main import create_app
+from app.migrate import upgrade_database
+from app.settings import Settings, get_settings
+from app.tables import ScanRow
+
+
+@pytest.fixture(autouse=True)
+def _isolated_environment(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
+    """No SCANDET_* variable of the developer's shell reaches a test's settings."""
+    for name in list(os.environ):
+        if name.startswith("SCANDET_"):
+            monkeypatch.delenv(name)
+    get_settings.cache_clear()
+    yield
+    get_settings.cache_clear()
+
+
+@pytest.fixture
+def make_settings(tmp_path: Path) -> Callable[..., Settings]:
+    """Settings rooted in this test's tmp_path; keyword arguments override fields."""
+
+    def make(**overrides) -> Settings:
+        return Settings(data_dir=tmp_path / "data", **overrides)
+
+    return make
+
+
+@pytest.fixture
+def settings(make_settings) -> Settings:
+    return make_settings()
+
+
+@pytest.fixture
+def make_client(make_settings) -> Iterator[Callable[..., TestClient]]:
+    """A started TestClient on a database built by the real migrations."""
+    with ExitStack() as started:
+
+        def make(**overrides) -> TestClient:
+            settings = make_settings(**overrides)
+            upgrade_database(settings.database_url)
+            # Entering the client runs the app's lifespan (startup, then shutdown).
+            return started.enter_context(TestClient(create_app(settings)))
+
+        yield make
+
+
+@pytest.fixture
+def client(make_client) -> TestClient:
+    return make_client()
+
+
+@pytest.fixture
+def stored(settings: Settings) -> Callable[[], tuple[int, list[Path]]]:
+    """Reads what the service has stored: (number of scan rows, blob files)."""
+
+    def read() -> tuple[int, list[Path]]:
+        engine = create_db_engine(settings.database_url)
+        try:
+            with engine.connect() as connection:
+                rows = connection.scalar(select(func.count()).select_from(ScanRow))
+        finally:
+            engine.dispose()
+        blobs = [path for path in settings.blob_dir.rglob("*") if path.is_file()]
+        return rows, blobs
+
+    return read
+
+
+def npz_bytes(**arrays) -> bytes:
+    """An .npz archive in memory, written by ``np.savez`` as a client would."""
+    buffer = io.BytesIO()
+    np.savez(buffer, **arrays)
+    return buffer.getvalue()
+
+
+@pytest.fixture
+def make_npz() -> Callable[..., bytes]:
+    return npz_bytes
+
+
+@pytest.fixture
+def scan_arrays() -> dict[str, np.ndarray]:
+    """A small valid scan: 7 rotations x 5 beams, three missing returns, reflectance.
+
+    ``theta`` increases in the file, so images flip it (row 0 = highest theta).
+    """
+    rng = np.random.default_rng(7)
+    n_rot, n_beam = 7, 5
+    ranges = rng.uniform(1.0, 4.0, size=(n_rot, n_beam)).astype(np.float32)
+    ranges[0, 0] = 0.0
+    ranges[3, 2] = np.nan
+    ranges[6, 4] = np.inf
+    return {
+        "range": ranges,
+        "theta": np.linspace(-0.3, 0.3, n_beam),
+        "phi": np.linspace(0.0, 0.6, n_rot),
+        "reflectance": rng.integers(0, 1000, size=(n_rot, n_beam)).astype(np.uint16),
+    }
+
+
+@pytest.fixture
+def scan_bytes(scan_arrays) -> bytes:
+    return npz_bytes(**scan_arrays)

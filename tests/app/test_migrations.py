@@ -1,0 +1,58 @@
+import pytest
+from alembic import command
+from alembic.autogenerate import compare_metadata
+from alembic.migration import MigrationContext
+from sqlalchemy import Column, Integer, MetaData, Table
+
+from app.db import create_db_engine
+from app.migrate import alembic_config, current_revisions, head_revisions, upgrade_database
+from app.tables import Base
+
+
+@pytest.fixture
+def engine(settings):
+    upgrade_database(settings.database_url)
+    engine = create_db_engine(settings.database_url)
+    yield engine
+    engine.dispose()
+
+
+def test_migrated_schema_matches_the_table_metadata(engine):
+    with engine.connect() as connection:
+        diffs = compare_metadata(MigrationContext.configure(connection), Base.metadata)
+    assert diffs == []
+
+
+def test_the_comparison_does_see_a_difference(engine):
+    # Guards the test above against comparing nothing with nothing.
+    other = MetaData()
+    for table in Base.metadata.tables.values():
+        table.to_metadata(other)
+    Table("extra", other, Column("id", Integer, primary_key=True))
+    with engine.connect() as connection:
+        diffs = compare_metadata(MigrationContext.configure(connection), other)
+    assert [diff[0] for diff in diffs] == ["add_table"]
+
+
+def test_database_is_at_head_and_upgrading_again_is_a_no_op(settings, engine):
+    upgrade_database(settings.database_url)
+    with engine.connect() as connection:
+        assert current_revisions(connection) == head_revisions() == {"0001"}
+
+
+def test_downgrade_to_base_and_back(settings, engine):
+    command.downgrade(alembic_config(settings.database_url), "base")
+    with engine.connect() as connection:
+        assert current_revisions(connection) == set()
+        assert not engine.dialect.has_table(connection, "scans")
+    upgrade_database(settings.database_url)
+    with engine.connect() as connection:
+        assert engine.dialect.has_table(connection, "scans")
+
+
+def test_naming_convention_names_the_constraints(engine):
+    with engine.connect() as connection:
+        pk = engine.dialect.get_pk_constraint(connection, "scans")
+        indexes = engine.dialect.get_indexes(connection, "scans")
+    assert pk["name"] == "pk_scans"
+    assert [index["name"] for index in indexes] == ["ix_scans_created_at"]

@@ -1,0 +1,29 @@
+import yaml
+
+from app.openapi_export import OPENAPI_PATH, render_openapi_yaml
+
+
+def test_committed_openapi_matches_the_app():
+    committed = OPENAPI_PATH.read_text(encoding="utf-8") if OPENAPI_PATH.exists() else ""
+    assert committed == render_openapi_yaml(), (
+        f"{OPENAPI_PATH.name} is out of date with the app; regenerate it with "
+        "`.venv/bin/python -m app.openapi_export` and commit the result"
+    )
+
+
+def test_operation_ids_are_tag_and_function_name():
+    document = yaml.safe_load(render_openapi_yaml())
+    ids = {
+        operation["operationId"]
+        for path in document["paths"].values()
+        for operation in path.values()
+    }
+    assert ids == {
+        "health-live",
+        "health-ready",
+        "scans-upload_scan",
+        "scans-list_scans",
+        "scans-get_scan",
+        "scans-get_scan_image",
+        "scans-get_scan_points",
+    }

@@ -1,0 +1,69 @@
+from pathlib import Path
+
+import pytest
+from pydantic import ValidationError
+
+from app.settings import GIB, MIB, Settings, get_settings
+
+
+def test_defaults_are_absolute_and_derived_from_data_dir(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    settings = Settings()
+    assert settings.data_dir == tmp_path.resolve() / "data"
+    assert settings.blob_dir == settings.data_dir / "blobs"
+    assert settings.database_url == f"sqlite:///{settings.data_dir / 'scandet.db'}"
+    assert (settings.host, settings.port) == ("127.0.0.1", 8000)
+    assert settings.max_upload_bytes == 256 * MIB
+    assert settings.max_uncompressed_bytes == GIB
+    assert settings.sqlite_busy_timeout_ms == 5000
+
+
+def test_environment_variables_use_the_scandet_prefix(monkeypatch, tmp_path):
+    monkeypatch.setenv("SCANDET_DATA_DIR", str(tmp_path / "elsewhere"))
+    monkeypatch.setenv("SCANDET_PORT", "9001")
+    monkeypatch.setenv("SCANDET_MAX_UPLOAD_BYTES", "1024")
+    settings = get_settings()
+    assert settings.data_dir == tmp_path / "elsewhere"
+    assert settings.blob_dir == tmp_path / "elsewhere" / "blobs"
+    assert settings.port == 9001
+    assert settings.max_upload_bytes == 1024
+    assert get_settings() is settings
+
+
+def test_explicit_relative_blob_dir_is_resolved(monkeypatch, tmp_path):
+    monkeypatch.chdir(tmp_path)
+    assert Settings(blob_dir="b").blob_dir == tmp_path.resolve() / "b"
+
+
+@pytest.mark.parametrize(
+    ("variable", "value", "expected"),
+    [
+        ("SCANDET_MAX_UPLOAD_BYTES", "0", "greater than 0"),
+        ("SCANDET_MAX_UPLOAD_BYTES", "lots", "valid integer"),
+        ("SCANDET_MAX_UNCOMPRESSED_BYTES", "-1", "greater than 0"),
+        ("SCANDET_PORT", "70000", "less than or equal to 65535"),
+        ("SCANDET_SQLITE_BUSY_TIMEOUT_MS", "-5", "greater than or equal to 0"),
+        ("SCANDET_DATA_DIR", "", "must not be empty"),
+        ("SCANDET_DATABASE_URL", "not a url", "not a valid SQLAlchemy URL"),
+        ("SCANDET_DATABASE_URL", "sqlite://", "not an in-memory database"),
+    ],
+)
+def test_bad_environment_value_is_a_clear_error(monkeypatch, variable, value, expected):
+    monkeypatch.setenv(variable, value)
+    with pytest.raises(ValidationError) as caught:
+        Settings()
+    field = variable.removeprefix("SCANDET_").lower()
+    assert field in str(caught.value)
+    assert expected in str(caught.value)
+
+
+def test_data_dir_that_is_a_file_is_refused(tmp_path):
+    not_a_dir = tmp_path / "file"
+    not_a_dir.write_text("x")
+    with pytest.raises(ValidationError, match="is not a directory"):
+        Settings(data_dir=not_a_dir)
+
+
+def test_building_settings_touches_nothing_on_disk(tmp_path):
+    Settings(data_dir=tmp_path / "new")
+    assert not Path(tmp_path / "new").exists()
