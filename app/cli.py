@@ -40,21 +40,33 @@ def _convert(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Which reader options each scan format takes (CLI option name -> reader keyword).
+_READER_OPTIONS = {
+    ".npz": {},
+    ".3d": {"n_beam": "n_beam", "max_range": "max_range"},
+    ".ply": {
+        "resolution_deg": "resolution_deg",
+        "up_axis": "up_axis",
+        "forward_axis": "forward_axis",
+        "max_range": "max_range",
+    },
+}
+_READER_OPTIONS[".pcd"] = _READER_OPTIONS[".ply"]
+
+
 def _reader_options(args: argparse.Namespace) -> dict:
-    suffix = Path(args.scan).suffix.lower()
-    options: dict = {}
-    if suffix == ".3d":
-        if args.n_beam is not None:
-            options["n_beam"] = args.n_beam
-        if args.max_range is not None:
-            options["max_range"] = args.max_range
-    elif suffix in (".ply", ".pcd"):
-        options.update(
-            resolution_deg=args.resolution_deg,
-            up_axis=args.up_axis,
-            forward_axis=args.forward_axis,
-            max_range=args.max_range,
-        )
+    """The reader keywords given on the command line; an option that the scan's format
+    does not take is an error rather than silently ignored."""
+    accepted = _READER_OPTIONS.get(Path(args.scan).suffix.lower(), {})
+    options = {}
+    for name in ("n_beam", "max_range", "resolution_deg", "up_axis", "forward_axis"):
+        value = getattr(args, name)
+        if value is None:
+            continue
+        if name not in accepted:
+            flag = "--" + name.replace("_", "-")
+            raise BadInput(f"{flag} does not apply to {Path(args.scan).suffix or 'this'} scans")
+        options[accepted[name]] = value
     return options
 
 
@@ -69,10 +81,10 @@ def _resolution(text: str) -> tuple[float, float]:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    from pydantic import ValidationError
+
     from app.server import serve
     from app.settings import Settings
-
-    from pydantic import ValidationError
 
     overrides = {"host": args.host, "port": args.port, "data_dir": args.data_dir}
     try:
@@ -135,12 +147,20 @@ def build_parser() -> argparse.ArgumentParser:
     cloud.add_argument(
         "--resolution-deg",
         type=_resolution,
-        default=(0.5, 0.5),
+        default=None,
         metavar="DEG[,DEG]",
         help="polar grid cell size: one value, or theta,phi (default 0.5)",
     )
-    cloud.add_argument("--up-axis", default="+z", help="the cloud's up axis, e.g. -y for a camera")
-    cloud.add_argument("--forward-axis", default="+y", help="the cloud's forward axis")
+    cloud.add_argument(
+        "--up-axis",
+        default=None,
+        help="the cloud's up axis (default +z; --up-axis=-y for a camera)",
+    )
+    cloud.add_argument(
+        "--forward-axis",
+        default=None,
+        help="the cloud's forward axis (default +y; +z for a camera)",
+    )
     cloud.add_argument("--max-range", type=float, default=None, help="metres; farther = no return")
     cloud.add_argument("--n-beam", type=int, default=None, help=".3d: beams per scan line")
     convert.set_defaults(handler=_convert)

@@ -12,6 +12,8 @@ import pytest
 
 from app.cli import main
 from models.scan.formats.npz import write_npz
+from models.scan.formats.point_cloud import write_points
+from models.scan.geometry import polar_to_cartesian
 from models.scan.polar import PolarScan
 
 
@@ -123,3 +125,22 @@ def test_console_script_is_installed(tmp_path, wall_npz):
     )
     assert done.returncode == 0, done.stderr
     assert "41x21 image" in done.stdout
+
+
+def test_reader_options_that_do_not_apply_are_refused(tmp_path, wall_npz, capsys):
+    path, _ = wall_npz
+    assert main(["convert", str(path), "--out", str(tmp_path / "o"), "--up-axis=-y"]) == 2
+    assert "--up-axis does not apply to .npz scans" in capsys.readouterr().err
+
+
+def test_point_cloud_options_reach_the_projection(tmp_path, capsys):
+    theta = np.deg2rad(np.arange(-10, 10.01, 2.0))
+    phi = np.deg2rad(np.arange(-20, 20.01, 2.0))
+    cloud = polar_to_cartesian(np.full((phi.size, theta.size), 4.0), theta, phi, 0, 0, np.float64)
+    camera = cloud.reshape(-1, 3)[:, [0, 2, 1]] * [1, -1, 1]  # x right, y down, z forward
+    path = write_points(camera, tmp_path / "cam.ply")
+    args = ["convert", str(path), "--out", str(tmp_path / "o"), "--json", "--resolution-deg", "2"]
+    assert main(args + ["--up-axis=-y", "--forward-axis", "+z"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert (summary["n_beam"], summary["n_rot"]) == (theta.size, phi.size)
+    assert summary["valid_fraction"] == 1.0
