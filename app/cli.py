@@ -43,7 +43,7 @@ def _convert(args: argparse.Namespace) -> int:
 #: Which reader options each scan format takes (CLI option name -> reader keyword).
 _READER_OPTIONS = {
     ".npz": {},
-    ".3d": {"n_beam": "n_beam", "max_range": "max_range"},
+    ".3d": {"n_beam": "n_beam", "min_range": "min_range", "max_range": "max_range"},
     ".ply": {
         "resolution_deg": "resolution_deg",
         "up_axis": "up_axis",
@@ -59,7 +59,7 @@ def _reader_options(args: argparse.Namespace) -> dict:
     does not take is an error rather than silently ignored."""
     accepted = _READER_OPTIONS.get(Path(args.scan).suffix.lower(), {})
     options = {}
-    for name in ("n_beam", "max_range", "resolution_deg", "up_axis", "forward_axis"):
+    for name in ("n_beam", "min_range", "max_range", "resolution_deg", "up_axis", "forward_axis"):
         value = getattr(args, name)
         if value is None:
             continue
@@ -68,6 +68,19 @@ def _reader_options(args: argparse.Namespace) -> dict:
             raise BadInput(f"{flag} does not apply to {Path(args.scan).suffix or 'this'} scans")
         options[accepted[name]] = value
     return options
+
+
+def _positive(kind: type) -> Callable[[str], float]:
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not a {kind.__name__}: {text!r}") from None
+        if value <= 0:
+            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        return value
+
+    return parse
 
 
 def _resolution(text: str) -> tuple[float, float]:
@@ -161,8 +174,15 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="the cloud's forward axis (default +y; +z for a camera)",
     )
-    cloud.add_argument("--max-range", type=float, default=None, help="metres; farther = no return")
-    cloud.add_argument("--n-beam", type=int, default=None, help=".3d: beams per scan line")
+    cloud.add_argument(
+        "--max-range", type=_positive(float), default=None, help="metres; farther = no return"
+    )
+    cloud.add_argument(
+        "--min-range", type=_positive(float), default=None, help=".3d: metres; nearer = no return"
+    )
+    cloud.add_argument(
+        "--n-beam", type=_positive(int), default=None, help=".3d: beams per scan line"
+    )
     convert.set_defaults(handler=_convert)
 
     openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
@@ -178,7 +198,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     handler: Callable[[argparse.Namespace], int] = args.handler
     try:
         return handler(args)
-    except (BadInput, ScanValidationError, ValueError, FileNotFoundError) as exc:
+    except (BadInput, ScanValidationError, ValueError, OSError) as exc:
+        # OSError covers unreadable inputs and unwritable outputs (missing file, no
+        # permission, --out naming a file).
         print(f"scandet {args.verb}: error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
 

@@ -50,6 +50,11 @@ class Settings(BaseSettings):
     max_uncompressed_bytes: PositiveInt = Field(
         default=GIB, description="Largest decompressed size of an uploaded .npz, bytes."
     )
+    max_scan_cells: PositiveInt = Field(
+        default=1 << 22,
+        description="Largest accepted scan, n_rot x n_beam cells (else 422). Bounds the "
+        "work of one image request: hole filling is linear in the cells, ~5 s at the default.",
+    )
     sqlite_busy_timeout_ms: NonNegativeInt = Field(
         default=5000, description="How long SQLite waits for a lock before failing, ms."
     )

@@ -28,14 +28,25 @@ class StoredScan:
 
 
 def store_scan(
-    session: Session, blobs: BlobStore, data: bytes, max_uncompressed_bytes: int
+    session: Session,
+    blobs: BlobStore,
+    data: bytes,
+    max_uncompressed_bytes: int,
+    max_cells: int,
 ) -> StoredScan:
     """Validate an uploaded .npz, then store its bytes and its row.
 
     Raises :class:`ScanValidationError` (nothing stored) when the bytes are not a valid
-    scan; ``max_uncompressed_bytes`` bounds the archive's decompressed size, bytes.
+    scan; ``max_uncompressed_bytes`` bounds the archive's decompressed size, bytes, and
+    ``max_cells`` the scan's n_rot x n_beam.
     """
     scan = read_npz_bytes(data, max_uncompressed_bytes=max_uncompressed_bytes)
+    if scan.range.size > max_cells:
+        raise ScanValidationError(
+            "range",
+            f"has {scan.n_rot} x {scan.n_beam} = {scan.range.size} cells, over the limit of "
+            f"{max_cells} (SCANDET_MAX_SCAN_CELLS)",
+        )
     # The blob goes first: a row is never visible without its bytes. A blob whose row
     # fails to commit is harmless, and the next upload of the same bytes reuses it.
     key = blobs.put(data)

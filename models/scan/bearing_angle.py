@@ -9,10 +9,11 @@ line P and Q share the optical centre, and with beam separation ``d`` the triang
 which in float32 loses ~1e-3 rad when ``d`` is small (cancellation under the square
 root and arccos's infinite slope near 0 and pi). We evaluate the same angle as
 
-    BA = atan2(rho_Q sin d, rho_P - rho_Q cos d)
+    BA = atan2(rho_Q sin d, (rho_P - rho_Q) + rho_Q (1 - cos d))
 
-i.e. atan2(|a x b|, a . b) for a = beam reversed, b = Q - P: no square root, no
-arccos, and accurate to float32 rounding everywhere. Off the scan line (horizontal and
+i.e. atan2(|a x b|, a . b) for a = beam reversed, b = Q - P, with 1 - cos d taken as
+2 sin^2(d / 2) so that nothing cancels: no square root, no arccos, and within a few
+float32 ulp everywhere. Off the scan line (horizontal and
 diagonal neighbours) the two returns come from different optical centres (Eq. 1's
 offset ``c``), so the angle is taken from the 3-D points in the same atan2 form.
 """
@@ -62,11 +63,18 @@ def _shifted(image: np.ndarray, offset: tuple[int, int]) -> np.ndarray:
 
 
 def _scan_line_bearing_angle(rho: np.ndarray, theta_rows: np.ndarray) -> np.ndarray:
-    """Closed form along the scan line; rho (n_beam, n_rot) in image layout."""
+    """Closed form along the scan line; rho (n_beam, n_rot) in image layout.
+
+    The denominator rho_P - rho_Q cos d cancels on smooth surfaces (rho_P ~ rho_Q), so
+    it is evaluated as (rho_P - rho_Q) + rho_Q * 2 sin^2(d / 2): the range difference is
+    exact in float32 and the small factor comes from float64 per row.
+    """
     rho = rho.astype(np.float32, copy=False)
     rho_q = _shifted(rho, Direction.vertical.offset)
-    separation = np.abs(np.diff(theta_rows, prepend=np.nan)).astype(np.float32)[:, None]
-    return np.arctan2(rho_q * np.sin(separation), rho - rho_q * np.cos(separation))
+    separation = np.abs(np.diff(theta_rows, prepend=np.nan))
+    sin_d = np.sin(separation).astype(np.float32)[:, None]
+    versine = (2 * np.sin(separation / 2) ** 2).astype(np.float32)[:, None]  # 1 - cos d
+    return np.arctan2(rho_q * sin_d, (rho - rho_q) + rho_q * versine)
 
 
 def _shifted_vector(values: np.ndarray, step: int) -> np.ndarray:

@@ -17,21 +17,6 @@ import numpy as np
 from models.scan.polar import PolarScan
 
 
-def beam_origins(phi: np.ndarray, c: float) -> np.ndarray:
-    """Optical centre for each platform angle, shape (n_rot, 3), metres."""
-    phi = np.asarray(phi, dtype=np.float64)
-    return np.stack([c * np.sin(phi), c * np.cos(phi), np.zeros_like(phi)], axis=-1)
-
-
-def beam_directions(theta: np.ndarray, phi: np.ndarray, epsilon: float) -> np.ndarray:
-    """Unit beam direction for every (phi, theta), shape (n_rot, n_beam, 3)."""
-    theta = np.asarray(theta, dtype=np.float64)
-    phi = np.asarray(phi, dtype=np.float64) - epsilon
-    cos_t, sin_t = np.cos(theta)[None, :], np.sin(theta)[None, :]
-    sin_p, cos_p = np.sin(phi)[:, None], np.cos(phi)[:, None]
-    return np.stack(np.broadcast_arrays(cos_t * sin_p, cos_t * cos_p, sin_t), axis=-1)
-
-
 def polar_to_cartesian(
     rho: np.ndarray,
     theta: np.ndarray,

@@ -27,7 +27,37 @@ def _window_medians(padded: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> n
     windows.sort(axis=1)  # NaN sorts last
     counts = np.count_nonzero(~np.isnan(windows), axis=1)
     index = np.arange(len(rows))
-    return 0.5 * (windows[index, (counts - 1) // 2] + windows[index, counts // 2])
+    low, high = windows[index, (counts - 1) // 2], windows[index, counts // 2]
+    return low + 0.5 * (high - low)  # the midpoint without overflowing near the dtype's max
+
+
+def _frontier(known: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unknown pixels with a known pixel in their 5x5 window (a whole-image pass)."""
+    kernel = np.ones((WINDOW, WINDOW), np.uint8)
+    return np.nonzero(cv2.dilate(known, kernel) > known)
+
+
+def _next_frontier(
+    known: np.ndarray, rows: np.ndarray, cols: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unknown pixels within the 5x5 window of the pixels just filled (rows, cols).
+
+    Only the neighbourhood of the last frontier can change. When that frontier is
+    small against the image (one large hole: a thin ring growing inwards) it is cheaper
+    to look there than to dilate the whole image again, which makes filling a large
+    hole linear in its area instead of area x passes.
+    """
+    if rows.size * WINDOW * WINDOW > known.size // 8:
+        return _frontier(known)
+    n_rows, n_cols = known.shape
+    offsets = np.arange(-(WINDOW // 2), WINDOW // 2 + 1)
+    cand_rows, cand_cols = np.broadcast_arrays(
+        (rows[:, None, None] + offsets[None, :, None]).clip(0, n_rows - 1),
+        (cols[:, None, None] + offsets[None, None, :]).clip(0, n_cols - 1),
+    )
+    flat = np.unique(np.ravel_multi_index((cand_rows.ravel(), cand_cols.ravel()), known.shape))
+    flat = flat[known.ravel()[flat] == 0]
+    return np.unravel_index(flat, known.shape)
 
 
 def fill_holes(
@@ -48,7 +78,8 @@ def fill_holes(
 
     Returns
     -------
-    filled : ndarray, same shape and dtype as ``image``; NaN where still unfilled
+    filled : ndarray, same shape as ``image``, its dtype if floating else float32; NaN
+        where still unfilled
     passes : int, number of passes run (0 when there was no hole)
     """
     image = np.asarray(image)
@@ -63,13 +94,12 @@ def fill_holes(
     core = padded[half:-half, half:-half]
     core[valid] = image[valid]
     known = valid.astype(np.uint8)
-    kernel = np.ones((WINDOW, WINDOW), dtype=np.uint8)
     limit = (max(image.shape) + 1) // 2 if max_passes is None else max_passes
+    rows, cols = _frontier(known)
     passes = 0
-    while passes < limit and not known.all():
-        # Holes with a known pixel in their window; all medians read the previous pass.
-        rows, cols = np.nonzero(cv2.dilate(known, kernel) > known)
-        core[rows, cols] = _window_medians(padded, rows, cols)
+    while passes < limit and rows.size:
+        core[rows, cols] = _window_medians(padded, rows, cols)  # reads the previous pass only
         known[rows, cols] = 1
         passes += 1
+        rows, cols = _next_frontier(known, rows, cols)
     return core.copy(), passes

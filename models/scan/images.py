@@ -41,15 +41,19 @@ def depth_image(scan: PolarScan, fill: bool = True, max_passes: int | None = Non
 def reflectance_image(
     scan: PolarScan, clip_percentiles: tuple[float, float] = (1.0, 99.0)
 ) -> np.ndarray | None:
-    """Reflectance normalised to [0, 1], float32 (n_beam, n_rot); NaN without a return.
+    """Reflectance normalised to [0, 1], float32 (n_beam, n_rot); NaN without a return
+    or with a non-finite intensity.
 
     Values are clipped to the given percentiles of the valid returns before scaling, so
     a few specular outliers do not flatten the image. ``None`` if the scan has none.
     """
     if scan.reflectance is None:
         return None
-    values = scan.to_image(np.where(scan.valid, scan.reflectance, np.nan))
-    low, high = np.nanpercentile(values, clip_percentiles)
+    present = scan.valid & np.isfinite(scan.reflectance)  # inf intensity counts as missing
+    values = scan.to_image(np.where(present, scan.reflectance, np.nan))
+    if not present.any():
+        return values.astype(np.float32)
+    low, high = np.percentile(scan.reflectance[present], clip_percentiles)
     span = high - low
     if span <= 0:
         return np.where(np.isnan(values), np.nan, 0.5).astype(np.float32)

@@ -15,6 +15,13 @@ import numpy as np
 
 DEFAULT_C_M = 0.010
 DEFAULT_EPSILON_RAD = float(np.deg2rad(4.0))
+#: Returns beyond this are invalid whatever the scan says: no laser measures them, and
+#: the bound keeps float32 arithmetic on ranges far from overflow.
+PHYSICAL_MAX_RANGE_M = 1.0e4
+#: Angles are radians; a larger magnitude almost surely means degrees were stored.
+MAX_ANGLE_RAD = 2 * np.pi + 1e-6
+#: Bound on the offsets of Eq. (1): a centre offset of metres is not a line scanner.
+MAX_C_M = 10.0
 
 
 class ScanValidationError(ValueError):
@@ -25,15 +32,36 @@ class ScanValidationError(ValueError):
         self.key = key
 
 
-def _finite_scalar(key: str, value, default: float | None) -> float | None:
+def _is_real(dtype: np.dtype) -> bool:
+    """Integers and floats; not bool, complex, datetime/timedelta, strings or objects."""
+    return dtype.kind in "iuf"  # numpy counts timedelta64 as an integer: go by kind
+
+
+def _real_array(key: str, value, ndim: int) -> np.ndarray:
+    arr = np.asarray(value)
+    if not _is_real(arr.dtype):
+        raise ScanValidationError(key, f"must hold real numbers, got dtype {arr.dtype}")
+    if arr.ndim != ndim:
+        raise ScanValidationError(key, f"must have {ndim} dimension(s), got shape {arr.shape}")
+    return arr
+
+
+def _finite_scalar(
+    key: str, value, default: float | None, bound: float | None = None
+) -> float | None:
+    """A real, finite scalar with ``|value| <= bound``; ``default`` when absent."""
     if value is None:
         return default
     arr = np.asarray(value)
-    if arr.size != 1 or not np.issubdtype(arr.dtype, np.number):
-        raise ScanValidationError(key, f"must be a numeric scalar, got shape {arr.shape}")
+    if arr.size != 1:
+        raise ScanValidationError(key, f"must be a scalar, got shape {arr.shape}")
+    if not _is_real(arr.dtype):
+        raise ScanValidationError(key, f"must be a real number, got dtype {arr.dtype}")
     out = float(arr.reshape(()))
     if not np.isfinite(out):
         raise ScanValidationError(key, "must be finite")
+    if bound is not None and abs(out) > bound:
+        raise ScanValidationError(key, f"must be within +-{bound:g}, got {out:g}")
     return out
 
 
@@ -50,13 +78,15 @@ class PolarScan:
     ----------
     range : ndarray of shape (n_rot, n_beam)
         Measured distance from the optical centre, metres (stored as float32).
-        0, NaN, inf, values below ``min_range`` or above ``max_range`` mean "no return".
+        0, NaN, inf, values below ``min_range`` or above ``max_range`` (and above
+        ``PHYSICAL_MAX_RANGE_M``) mean "no return". Integer or float dtypes only.
     theta : ndarray of shape (n_beam,)
-        Beam angles in the scanning plane, radians, strictly monotonic.
+        Beam angles in the scanning plane, radians (|theta| <= 2 pi), strictly monotonic.
     phi : ndarray of shape (n_rot,)
-        Platform rotation angles, radians, strictly monotonic.
+        Platform rotation angles, radians (|phi| <= 2 pi), strictly monotonic.
     reflectance : ndarray of shape (n_rot, n_beam), optional
-        Return intensity in sensor units (any numeric dtype, stored as float32).
+        Return intensity in sensor units (integer or float, stored as float32);
+        non-finite values count as missing.
     c : float
         Offset of the optical centre from the rotation axis, metres (Eq. 1).
     epsilon : float
@@ -76,12 +106,12 @@ class PolarScan:
     valid: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        rng = self._numeric_array("range", self.range, ndim=2)
+        rng = _real_array("range", self.range, ndim=2)
         if rng.size == 0:
             raise ScanValidationError("range", "is empty")
         n_rot, n_beam = rng.shape
-        theta = self._numeric_array("theta", self.theta, ndim=1).astype(np.float64)
-        phi = self._numeric_array("phi", self.phi, ndim=1).astype(np.float64)
+        theta = _real_array("theta", self.theta, ndim=1).astype(np.float64)
+        phi = _real_array("phi", self.phi, ndim=1).astype(np.float64)
         if theta.shape != (n_beam,):
             raise ScanValidationError(
                 "theta", f"shape {theta.shape} does not match range's n_beam={n_beam}"
@@ -93,26 +123,30 @@ class PolarScan:
         for key, angles in (("theta", theta), ("phi", phi)):
             if not np.all(np.isfinite(angles)):
                 raise ScanValidationError(key, "contains NaN or inf")
+            if np.abs(angles).max(initial=0.0) > MAX_ANGLE_RAD:
+                raise ScanValidationError(
+                    key, f"must be radians within +-2 pi, got up to {np.abs(angles).max():g}"
+                )
             if angles.size > 1 and not _strictly_monotonic(angles):
                 raise ScanValidationError(key, "must be strictly increasing or decreasing")
         refl = None
         if self.reflectance is not None:
-            refl = self._numeric_array("reflectance", self.reflectance, ndim=2)
+            refl = _real_array("reflectance", self.reflectance, ndim=2)
             if refl.shape != rng.shape:
                 raise ScanValidationError(
                     "reflectance", f"shape {refl.shape} does not match range {rng.shape}"
                 )
             refl = refl.astype(np.float32)
-        c = _finite_scalar("c", self.c, DEFAULT_C_M)
-        epsilon = _finite_scalar("epsilon", self.epsilon, DEFAULT_EPSILON_RAD)
-        min_range = _finite_scalar("min_range", self.min_range, None)
-        max_range = _finite_scalar("max_range", self.max_range, None)
+        c = _finite_scalar("c", self.c, DEFAULT_C_M, bound=MAX_C_M)
+        epsilon = _finite_scalar("epsilon", self.epsilon, DEFAULT_EPSILON_RAD, MAX_ANGLE_RAD)
+        min_range = _finite_scalar("min_range", self.min_range, None, PHYSICAL_MAX_RANGE_M)
+        max_range = _finite_scalar("max_range", self.max_range, None, PHYSICAL_MAX_RANGE_M)
         if min_range is not None and max_range is not None and min_range >= max_range:
             raise ScanValidationError("max_range", "must be greater than min_range")
 
         rng = rng.astype(np.float32)
         with np.errstate(invalid="ignore"):
-            valid = np.isfinite(rng) & (rng > 0)
+            valid = np.isfinite(rng) & (rng > 0) & (rng <= PHYSICAL_MAX_RANGE_M)
             if min_range is not None:
                 valid &= rng >= min_range
             if max_range is not None:
@@ -133,17 +167,6 @@ class PolarScan:
             if isinstance(value, np.ndarray):
                 value.setflags(write=False)
             object.__setattr__(self, name, value)
-
-    @staticmethod
-    def _numeric_array(key: str, value, ndim: int) -> np.ndarray:
-        arr = np.asarray(value)
-        if arr.dtype == object or not (
-            np.issubdtype(arr.dtype, np.number) or arr.dtype == np.bool_
-        ):
-            raise ScanValidationError(key, f"must be a numeric array, got dtype {arr.dtype}")
-        if arr.ndim != ndim:
-            raise ScanValidationError(key, f"must have {ndim} dimension(s), got shape {arr.shape}")
-        return arr
 
     @property
     def n_rot(self) -> int:

@@ -52,7 +52,14 @@ class PixelTransform:
         )
 
 
+#: The dtypes OpenCV resizes with both area and bilinear interpolation.
+RESIZABLE_DTYPES = (np.uint8, np.uint16, np.int16, np.float32, np.float64)
+
+
 def _resize(image: np.ndarray, height: int, width: int) -> np.ndarray:
+    if image.dtype.type not in RESIZABLE_DTYPES:
+        names = ", ".join(np.dtype(t).name for t in RESIZABLE_DTYPES)
+        raise ValueError(f"cannot resize a {image.dtype} image; convert it to one of {names}")
     if height < 1 or width < 1:
         raise ValueError(f"output size must be positive, got {height}x{width}")
     shrinking = height <= image.shape[0] and width <= image.shape[1]
@@ -70,7 +77,12 @@ def crop_and_scale(
     Returns the output image and the transform from source to output pixels.
     """
     n_rows, n_cols = image.shape[:2]
-    x0, y0, x1, y1 = (0, 0, n_cols, n_rows) if box is None else (int(v) for v in box)
+    if box is None:
+        box = (0, 0, n_cols, n_rows)
+    if len(box) != 4 or any(float(v) != int(v) for v in box):
+        # Truncating a fractional box would break the exact mapping back.
+        raise ValueError(f"crop box must be 4 whole pixel edges [x0, y0, x1, y1], got {box}")
+    x0, y0, x1, y1 = (int(v) for v in box)
     if not (0 <= x0 < x1 <= n_cols and 0 <= y0 < y1 <= n_rows):
         raise ValueError(f"crop box {[x0, y0, x1, y1]} is not inside the {n_cols}x{n_rows} image")
     out = _resize(np.ascontiguousarray(image[y0:y1, x0:x1]), height, width)

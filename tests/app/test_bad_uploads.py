@@ -1,6 +1,9 @@
 """Every bad upload gets a 4xx JSON detail naming the problem, stores nothing, and
 leaves the server answering."""
 
+import io
+import zipfile
+
 import numpy as np
 import pytest
 
@@ -50,7 +53,39 @@ REJECTED_SCANS = {
         "no valid return",
     ),
     "empty body": (lambda npz: b"", "file", "empty"),
+    "complex offset": (
+        lambda npz: npz(**dict(good_arrays(), c=np.complex128(1 + 1j))),
+        "c",
+        "must be a real number",
+    ),
+    "timedelta ranges": (
+        lambda npz: npz(**dict(good_arrays(), range=np.ones((4, 3), "timedelta64[s]"))),
+        "range",
+        "must hold real numbers",
+    ),
+    "angles in degrees": (
+        lambda npz: npz(**dict(good_arrays(), phi=np.array([0.0, 30.0, 60.0, 90.0]))),
+        "phi",
+        "must be radians",
+    ),
+    "lying array header": (lambda npz: _lying_header_npz(), "range", "header declares shape"),
 }
+
+
+def _lying_header_npz() -> bytes:
+    """A 1 kB archive whose range.npy claims 200000 x 200000 float32 (149 GiB)."""
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f4", "fortran_order": False, "shape": (200000, 200000)}
+    )
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w") as archive:
+        archive.writestr("range.npy", header.getvalue() + b"\0" * 64)
+        for key in ("theta", "phi"):
+            member = io.BytesIO()
+            np.save(member, good_arrays()[key])
+            archive.writestr(f"{key}.npy", member.getvalue())
+    return buffer.getvalue()
 
 
 @pytest.fixture
@@ -145,6 +180,15 @@ def test_chunked_body_without_length_over_the_limit(small_limit_client, stored):
 def test_form_over_the_limit(small_limit_client, stored):
     response = small_limit_client.post("/v1/scans", files={"file": ("scan.npz", b"x" * 1000)})
     assert response.status_code == 413
+    assert stored() == (0, [])
+
+
+def test_scan_over_the_cell_limit(make_client, make_npz, stored):
+    client = make_client(max_scan_cells=100)
+    response = client.post("/v1/scans", content=make_npz(**good_arrays(20, 6)), headers=OCTET)
+    assert response.status_code == 422
+    assert response.json()["detail"]["field"] == "range"
+    assert "120 cells, over the limit of 100" in response.json()["detail"]["message"]
     assert stored() == (0, [])
 
 

@@ -60,7 +60,8 @@ def test_convert_writes_every_image_and_the_points(tmp_path, wall_npz, capsys):
     np.testing.assert_allclose(ba[1:, 0], np.pi / 2 + theta_rows[1:], atol=2e-5)
     png = cv2.imread(str(out / "ba.png"), cv2.IMREAD_UNCHANGED)
     assert png.dtype == np.uint8
-    np.testing.assert_array_equal(png, np.rint(np.nan_to_num(ba) / np.pi * 255))
+    # [0, pi] -> [0, 255] rounded to nearest (float32 ties may round either way).
+    assert np.abs(png - np.nan_to_num(ba).astype(np.float64) / np.pi * 255).max() <= 0.5 + 1e-4
     depth = cv2.imread(str(out / "depth.png"), cv2.IMREAD_UNCHANGED)
     assert depth.dtype == np.uint16 and depth[20, 10] == 3000  # theta = phi = 0: 3 m
     mask = cv2.imread(str(out / "mask.png"), cv2.IMREAD_UNCHANGED)
@@ -94,6 +95,19 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, content, suffix, mess
     err = capsys.readouterr().err.strip()
     assert message in err and "\n" not in err
     assert not (tmp_path / "o").exists()
+
+
+def test_unwritable_output_exits_2(tmp_path, wall_npz, capsys):
+    (tmp_path / "taken").write_text("a file, not a folder")
+    assert main(["convert", str(wall_npz[0]), "--out", str(tmp_path / "taken")]) == 2
+    assert "taken" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option", ["--n-beam=0", "--n-beam=-2", "--max-range=-1"])
+def test_non_positive_reader_numbers_are_refused(tmp_path, option):
+    with pytest.raises(SystemExit) as info:
+        main(["convert", "scan.3d", "--out", str(tmp_path), option])
+    assert info.value.code == 2
 
 
 def test_missing_file_exits_2(tmp_path, capsys):

@@ -8,8 +8,6 @@ import numpy as np
 import open3d as o3d
 import pytest
 
-from models.scan.images import bearing_angle_to_uint8
-
 OCTET = {"Content-Type": "application/octet-stream"}
 
 
@@ -197,9 +195,7 @@ def test_bearing_angle_of_a_wall_is_half_pi_plus_theta(client, make_npz):
     # Image row r holds theta[::-1][r]; the top row has no beam above it (NaN -> 0).
     ba = np.tile(expected_ba[::-1, None], (1, phi.size))
     ba[0] = np.nan
-    np.testing.assert_array_equal(image, bearing_angle_to_uint8(ba))
-    row = 3
-    assert image[row, 0] == round((np.pi / 2 + theta[::-1][row]) / np.pi * 255)
+    np.testing.assert_array_equal(image, np.rint(np.nan_to_num(ba) / np.pi * 255))
 
 
 def test_points_ply_holds_every_valid_return(client, scan_id, scan_arrays, tmp_path):

@@ -86,7 +86,9 @@ def upload_scan(
     blobs: BlobStoreDep,
     settings: SettingsDep,
 ) -> ScanPublic:
-    stored = store_scan(session, blobs, data, settings.max_uncompressed_bytes)
+    stored = store_scan(
+        session, blobs, data, settings.max_uncompressed_bytes, settings.max_scan_cells
+    )
     response.status_code = 201 if stored.created else 200
     response.headers["Location"] = str(request.url_for("get_scan", scan_id=stored.row.id))
     return ScanPublic.from_row(stored.row)

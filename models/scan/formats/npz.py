@@ -8,10 +8,12 @@ scandet extensions ``min_range`` / ``max_range`` (metres). Other keys are ignore
 from __future__ import annotations
 
 import io
+import math
 import zipfile
 from pathlib import Path
 
 import numpy as np
+from numpy.lib import format as npy_format
 
 from models.atomic_write import write_bytes_atomic
 from models.scan.polar import PolarScan, ScanValidationError
@@ -23,48 +25,73 @@ OPTIONAL_KEYS = ("reflectance", "c", "epsilon", "min_range", "max_range")
 DEFAULT_MAX_UNCOMPRESSED_BYTES = 1 << 30
 
 
+def _member_name(names: list[str], key: str) -> str | None:
+    for name in (f"{key}.npy", key):
+        if name in names:
+            return name
+    return None
+
+
+def _read_member(archive: zipfile.ZipFile, name: str, key: str) -> np.ndarray:
+    """One array of the archive, checked against its own header before it is read."""
+    info = archive.getinfo(name)
+    with archive.open(info) as handle:
+        version = npy_format.read_magic(handle)
+        if version == (1, 0):
+            shape, _, dtype = npy_format.read_array_header_1_0(handle)
+        elif version == (2, 0):
+            shape, _, dtype = npy_format.read_array_header_2_0(handle)
+        else:
+            raise ScanValidationError(key, f"uses .npy format version {version}, not 1.0 or 2.0")
+        if dtype.hasobject:
+            raise ScanValidationError(key, "holds a pickled object array, which is never loaded")
+        # A header can claim any shape; the member must actually hold that many bytes.
+        claimed = math.prod(shape) * dtype.itemsize
+        if claimed > info.file_size:
+            raise ScanValidationError(
+                key,
+                f"header declares shape {shape} ({claimed} bytes) but the member holds "
+                f"{info.file_size} bytes",
+            )
+    with archive.open(info) as handle:
+        return npy_format.read_array(handle, allow_pickle=False)
+
+
 def read_npz_bytes(
     data: bytes, max_uncompressed_bytes: int = DEFAULT_MAX_UNCOMPRESSED_BYTES
 ) -> PolarScan:
     """Parse and validate a scan archive held in memory.
 
-    Raises :class:`ScanValidationError` naming the problem: not an npz archive, an
-    archive that expands beyond ``max_uncompressed_bytes``, a pickled object array,
-    a missing key, or arrays that break the contract.
+    Raises :class:`ScanValidationError` naming the problem: not an npz archive, a
+    damaged or unsupported one, an archive that expands beyond
+    ``max_uncompressed_bytes``, a pickled object array, an array whose header does not
+    match its data, a missing key, or arrays that break the contract.
     """
     if not zipfile.is_zipfile(io.BytesIO(data)):
         raise ScanValidationError("file", "is not an .npz archive (no zip structure)")
+    arrays = {}
+    key = "file"
     try:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             members = archive.infolist()
-    except zipfile.BadZipFile as exc:
-        raise ScanValidationError("file", f"is a damaged .npz archive: {exc}") from exc
-    expanded = sum(member.file_size for member in members)
-    if expanded > max_uncompressed_bytes:
-        raise ScanValidationError(
-            "file", f"expands to {expanded} bytes, over the limit of {max_uncompressed_bytes}"
-        )
-    try:
-        archive = np.load(io.BytesIO(data), allow_pickle=False)
-    except (ValueError, OSError, zipfile.BadZipFile) as exc:
-        raise ScanValidationError("file", f"is not a readable .npz archive: {exc}") from exc
-    with archive:
-        missing = [key for key in REQUIRED_KEYS if key not in archive.files]
-        if missing:
-            raise ScanValidationError(missing[0], "required key is missing from the archive")
-        arrays = {}
-        for key in REQUIRED_KEYS + OPTIONAL_KEYS:
-            if key not in archive.files:
-                continue
-            try:
-                arrays[key] = archive[key]
-            except ValueError as exc:
-                # numpy refuses object arrays when allow_pickle=False.
+            expanded = sum(member.file_size for member in members)
+            if expanded > max_uncompressed_bytes:
                 raise ScanValidationError(
-                    key, "holds a pickled object array, which is never loaded"
-                ) from exc
-            except (OSError, zipfile.BadZipFile, EOFError) as exc:
-                raise ScanValidationError(key, f"cannot be read: {exc}") from exc
+                    "file",
+                    f"expands to {expanded} bytes, over the limit of {max_uncompressed_bytes}",
+                )
+            names = [member.filename for member in members]
+            for key in REQUIRED_KEYS + OPTIONAL_KEYS:
+                name = _member_name(names, key)
+                if name is None:
+                    if key in REQUIRED_KEYS:
+                        raise ScanValidationError(key, "required key is missing from the archive")
+                    continue
+                arrays[key] = _read_member(archive, name, key)
+    except ScanValidationError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - untrusted bytes: any failure is a bad upload
+        raise ScanValidationError(key, f"cannot be read: {type(exc).__name__}: {exc}") from exc
     return PolarScan(**arrays)
 
 

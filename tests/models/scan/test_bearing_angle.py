@@ -106,5 +106,5 @@ def test_half_angle_form_is_float32_accurate_where_textbook_arccos_is_not():
     textbook = np.arccos(
         (p32 - q32 * np.cos(d32)) / np.sqrt(p32 * p32 + q32 * q32 - 2 * p32 * q32 * np.cos(d32))
     )
-    assert np.abs(ours - truth).max() < 1e-5
+    assert np.abs(ours - truth).max() < 1e-6
     assert np.nanmax(np.abs(textbook - truth)) > 1e-4

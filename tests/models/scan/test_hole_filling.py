@@ -37,6 +37,33 @@ def test_one_pass_is_the_median_of_valid_5x5_neighbours(rng):
     assert np.isnan(filled[~valid & ~reachable]).all()
 
 
+def test_recursive_filling_matches_a_recursive_nanmedian_reference(rng):
+    """All passes against scipy's generic_filter(nanmedian), re-run until no hole."""
+    image = rng.uniform(0, 1, size=(24, 31))
+    valid = rng.random((24, 31)) > 0.6
+    valid[3:20, 5:25] = False  # needs several passes
+    reference = np.where(valid, image, np.nan)
+    reference_passes = 0
+    with np.errstate(all="ignore"), pytest.warns(RuntimeWarning):  # all-NaN windows
+        while np.isnan(reference).any():
+            medians = ndimage.generic_filter(
+                reference, np.nanmedian, size=5, mode="constant", cval=np.nan
+            )
+            reference = np.where(np.isnan(reference), medians, reference)
+            reference_passes += 1
+    filled, passes = fill_holes(image, valid)
+    assert passes == reference_passes >= 4
+    np.testing.assert_allclose(filled, reference, rtol=1e-12)
+
+
+def test_large_hole_is_filled_without_overflow():
+    image = np.full((60, 60), 3e38, dtype=np.float32)
+    valid = np.zeros((60, 60), bool)
+    valid[0, :2] = True
+    filled, passes = fill_holes(image, valid)
+    assert passes == 30 and np.isfinite(filled).all() and (filled == np.float32(3e38)).all()
+
+
 def test_hand_worked_hole_with_even_count():
     # Window around the centre holds 1..24 (one hole at the centre): median = 12.5.
     image = np.zeros((5, 5))

@@ -58,6 +58,21 @@ def test_reflectance_is_normalised_with_percentile_clipping(rng):
     assert reflectance_image(PolarScan(range=np.ones((2, 2)), theta=[0, 1], phi=[0, 1])) is None
 
 
+def test_non_finite_reflectance_is_missing_not_contagious():
+    reflectance = np.arange(12.0).reshape(4, 3)
+    reflectance[1, 1] = np.inf
+    scan = PolarScan(
+        range=np.ones((4, 3)), theta=[0, 0.1, 0.2], phi=[0, 0.1, 0.2, 0.3], reflectance=reflectance
+    )
+    image = reflectance_image(scan, clip_percentiles=(0, 100))
+    assert np.isnan(image).sum() == 1
+    assert np.nanmax(image) == 1.0 and np.nanmin(image) == 0.0
+    all_nan = PolarScan(
+        range=np.ones((2, 2)), theta=[0, 1], phi=[0, 1], reflectance=np.full((2, 2), np.nan)
+    )
+    assert np.isnan(reflectance_image(all_nan)).all()
+
+
 def test_linear_8_bit_and_mask():
     assert to_uint8_linear(np.array([1.0, 2.0, 3.0, np.nan])).tolist() == [0, 128, 255, 0]
     scan = PolarScan(range=np.array([[1.0, 0.0]]), theta=[0.0, 0.1], phi=[0.0])

@@ -31,13 +31,18 @@ def test_invalid_returns_become_the_mask(bad):
     assert scan.valid_fraction == pytest.approx(11 / 12)
 
 
+def test_absurd_ranges_are_no_return():
+    rng = np.array([[1.0, 3e38, 2e4]] * 4, dtype=np.float32)
+    assert make_scan(range=rng).valid.tolist() == [[True, False, False]] * 4
+
+
 def test_min_and_max_range_invalidate():
     rng = np.array([[0.2, 1.0, 50.0]] * 4, dtype=np.float32)
     scan = make_scan(range=rng, min_range=0.5, max_range=40.0)
     assert scan.valid.tolist() == [[False, True, False]] * 4
 
 
-@pytest.mark.parametrize("dtype", [np.float32, np.float64, np.uint16, np.int32])
+@pytest.mark.parametrize("dtype", [np.float16, np.float32, np.float64, np.uint16, np.int32])
 def test_range_dtypes_are_accepted_as_float32(dtype):
     scan = make_scan(range=np.full((4, 3), 3, dtype=dtype))
     assert scan.range.dtype == np.float32
@@ -58,6 +63,16 @@ def test_range_dtypes_are_accepted_as_float32(dtype):
         ({"c": np.ones(2)}, "c"),
         ({"epsilon": np.nan}, "epsilon"),
         ({"range": np.array([["a"] * 3] * 4)}, "range"),
+        ({"range": np.ones((4, 3), dtype=np.complex64)}, "range"),
+        ({"range": np.ones((4, 3), dtype="timedelta64[s]")}, "range"),
+        ({"range": np.ones((4, 3), dtype=bool)}, "range"),
+        ({"theta": np.array([-45.0, 0.0, 45.0])}, "theta"),  # degrees, not radians
+        ({"phi": np.arange(4) * 1j}, "phi"),
+        ({"c": np.complex128(1 + 1j)}, "c"),
+        ({"c": 1e308}, "c"),
+        ({"epsilon": np.timedelta64(1, "s")}, "epsilon"),
+        ({"min_range": True}, "min_range"),
+        ({"reflectance": np.ones((4, 3), dtype=np.complex64)}, "reflectance"),
         ({"min_range": 5.0, "max_range": 1.0}, "max_range"),
     ],
 )

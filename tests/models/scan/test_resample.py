@@ -56,3 +56,13 @@ def test_scale_matches_opencv_pixel_centres():
 def test_bad_crop_is_refused():
     with pytest.raises(ValueError, match="not inside"):
         crop_and_scale(np.zeros((10, 10)), (5, 5, 20, 8), 4, 4)
+    with pytest.raises(ValueError, match="whole pixel edges"):
+        crop_and_scale(np.zeros((10, 10)), (2.9, 0, 8, 8), 4, 4)
+    with pytest.raises(ValueError, match="cannot resize a bool image"):
+        crop_and_scale(np.zeros((10, 10), bool), None, 4, 4)
+
+
+@pytest.mark.parametrize("dtype", [np.uint8, np.uint16, np.int16, np.float32, np.float64])
+def test_every_resizable_dtype_keeps_its_type(dtype):
+    out, _ = crop_and_scale(np.full((10, 20), 7, dtype=dtype), (0, 0, 20, 10), 5, 10)
+    assert out.dtype == dtype and (out == 7).all()

@@ -46,9 +46,12 @@ def test_defaults_and_extra_keys_are_ignored():
     assert scan.c == pytest.approx(0.01) and scan.epsilon == pytest.approx(np.deg2rad(4))
 
 
-def test_same_scan_same_bytes():
-    scan = read_npz_bytes(npz_bytes(**good_arrays()))
-    assert scan_to_npz_bytes(scan) == scan_to_npz_bytes(scan)
+def test_serialisation_is_deterministic():
+    """Two scans built separately from equal arrays give identical bytes (no
+    timestamps in the archive), so re-uploading a re-written scan keeps its id."""
+    first = PolarScan(**good_arrays())
+    second = PolarScan(**{key: value.copy() for key, value in good_arrays().items()})
+    assert scan_to_npz_bytes(first) == scan_to_npz_bytes(second)
 
 
 @pytest.mark.parametrize(
@@ -86,4 +89,58 @@ def test_truncated_archive_is_refused():
     data = npz_bytes(**good_arrays())
     with pytest.raises(ScanValidationError):
         read_npz_bytes(data[: len(data) // 2])
-    assert zipfile.is_zipfile(io.BytesIO(data))
+
+
+def _with_member(name: str, payload: bytes, compression=zipfile.ZIP_STORED) -> bytes:
+    """An archive of the good arrays with member ``name`` replaced by ``payload``."""
+    good = zipfile.ZipFile(io.BytesIO(npz_bytes(**good_arrays())))
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression) as archive:
+        for member in good.namelist():
+            archive.writestr(member, payload if member == name else good.read(member))
+    return buffer.getvalue()
+
+
+def test_header_that_claims_a_huge_shape_is_refused_before_allocation():
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f4", "fortran_order": False, "shape": (200000, 200000)}
+    )
+    data = _with_member("range.npy", header.getvalue() + b"\0" * 64)
+    with pytest.raises(ScanValidationError, match="header declares shape") as info:
+        read_npz_bytes(data)
+    assert info.value.key == "range"
+
+
+def test_truncated_member_is_not_called_a_pickle():
+    payload = io.BytesIO()
+    np.save(payload, np.ones((6, 4), dtype=np.float32))
+    data = _with_member("range.npy", payload.getvalue()[:-10])
+    with pytest.raises(ScanValidationError) as info:
+        read_npz_bytes(data)
+    assert info.value.key == "range" and "pickle" not in str(info.value)
+
+
+def test_unsupported_compression_method_is_a_validation_error():
+    data = bytearray(npz_bytes(**good_arrays()))
+    central = data.rfind(b"PK\x01\x02")  # last central-directory entry
+    data[central + 10 : central + 12] = (99).to_bytes(2, "little")  # AES, unsupported
+    with pytest.raises(ScanValidationError):
+        read_npz_bytes(bytes(data))
+
+
+def test_random_corruption_never_escapes_as_another_error():
+    """Seeded byte mutations of a valid archive: each either loads or is refused with a
+    ScanValidationError, never another exception."""
+    rng = np.random.default_rng(3)
+    data = npz_bytes(**good_arrays())
+    refused = 0
+    for _ in range(400):
+        mutated = bytearray(data)
+        for position in rng.integers(0, len(data), size=rng.integers(1, 4)):
+            mutated[position] = rng.integers(0, 256)
+        try:
+            read_npz_bytes(bytes(mutated))
+        except ScanValidationError:
+            refused += 1
+    assert refused > 50
