@@ -26,6 +26,7 @@ from scenes import room_scan  # noqa: E402
 
 from models.scan.bearing_angle import Direction, bearing_angle_image  # noqa: E402
 from models.scan.geometry import organized_points  # noqa: E402
+from models.scan.hole_filling import fill_holes  # noqa: E402
 from models.scan.images import depth_image  # noqa: E402
 
 # Paper 000, section III-D: C++ on a 2-core 2.33 GHz CPU.
@@ -186,6 +187,13 @@ def run(repeats: int) -> tuple[str, dict]:
         "",
     )
 
+    # Worst case the service accepts: the largest scan (SCANDET_MAX_SCAN_CELLS) with a
+    # single valid return, so hole filling runs max(n) / 2 passes over the whole image.
+    side = 2048
+    lonely = np.zeros((side, side), bool)
+    lonely[0, 0] = True
+    worst_ms = median_ms(lambda: fill_holes(np.ones((side, side), np.float32), lonely), 1, 0)
+
     ba_ms, depth_ms = timings["BA, scan line (default)"], timings["depth + hole filling"]
     verdict = lambda ms, target: "met" if ms <= target else "MISSED"  # noqa: E731
     markdown = "\n".join(
@@ -206,6 +214,15 @@ def run(repeats: int) -> tuple[str, dict]:
             f"{verdict(depth_ms, TARGET_MS['depth'])}. The paper reports "
             f"~{PAPER_MS['ba']:.0f} ms (BA) and ~{PAPER_MS['depth']:.0f} ms (depth) in C++ on a "
             "2-core 2.33 GHz CPU.",
+            "",
+            "`cv2.medianBlur` is the faster primitive for one plain 5x5 median over the whole "
+            "image, but it takes holes as values and cannot skip them; a hole-aware filling "
+            "built from numpy's `nanmedian` is the reference in the second row.",
+            "",
+            f"Worst case the service accepts: hole filling a {side} x {side} scan (the default "
+            f"`SCANDET_MAX_SCAN_CELLS`) that has a single valid return takes "
+            f"{worst_ms / 1000:.1f} s ({side // 2} passes; the cost is linear in the hole's "
+            "area because passes after the first only look around the last frontier).",
         ]
     )
     return markdown, timings

@@ -12,6 +12,14 @@ from pathlib import Path
 import numpy as np
 
 PERFORMANCE_MD = Path(__file__).resolve().parents[1] / "docs" / "PERFORMANCE.md"
+PERFORMANCE_INTRO = """# Performance
+
+Figures measured by the scripts in `bench/`, each against the peer a user would
+otherwise pick, side by side in one run on the machine named in its section. Each
+script rewrites only its own section; re-run it after changing the code it measures.
+Tests never assert times; the benchmarks check the targets and exit non-zero when one
+is missed.
+"""
 
 
 def median_ms(function: Callable[[], object], repeats: int = 30, warmup: int = 2) -> float:
@@ -47,7 +55,7 @@ def update_section(name: str, markdown: str, path: Path = PERFORMANCE_MD) -> Non
     performance page (appending it when absent), leaving other benchmarks' blocks alone."""
     begin, end = f"<!-- bench:{name} -->", f"<!-- /bench:{name} -->"
     block = f"{begin}\n{markdown.strip()}\n{end}"
-    text = path.read_text() if path.exists() else "# Performance\n"
+    text = path.read_text() if path.exists() else PERFORMANCE_INTRO
     if begin in text and end in text:
         text = text[: text.index(begin)] + block + text[text.index(end) + len(end) :]
     else:
