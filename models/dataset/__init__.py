@@ -1,0 +1,1 @@
+"""Annotated datasets: LabelMe documents paired with scans (DESIGN.md, "Dataset directory")."""
