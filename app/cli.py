@@ -113,6 +113,37 @@ def _serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from models.sim.presets import PRESETS, generate
+
+    preset = PRESETS.get(args.preset)
+    if preset is None:
+        raise BadInput(f"unknown preset {args.preset!r}; expected one of {sorted(PRESETS)}")
+    if preset.sensor != args.sensor:
+        raise BadInput(f"preset {args.preset!r} is for the {preset.sensor}, not the {args.sensor}")
+    total = preset.default_scenes if args.scenes is None else args.scenes
+    with tqdm(total=total, unit="scan", disable=args.quiet or None, desc=args.preset) as bar:
+        manifest = generate(
+            args.preset, Path(args.out), args.seed, args.scenes, args.workers, bar.update
+        )
+    if not args.quiet:
+        print(json.dumps(manifest))
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    import cv2
+
+    from models.dataset.contact_sheet import contact_sheet
+
+    sheet = contact_sheet(Path(args.dir), columns=args.columns, limit=args.limit)
+    if not cv2.imwrite(str(args.out), sheet):
+        raise BadInput(f"cannot write {args.out} (the suffix must be an image type, e.g. .png)")
+    return 0
+
+
 def _openapi(args: argparse.Namespace) -> int:
     from app.openapi_export import render_openapi_yaml
 
@@ -184,6 +215,30 @@ def build_parser() -> argparse.ArgumentParser:
         "--n-beam", type=_positive(int), default=None, help=".3d: beams per scan line"
     )
     convert.set_defaults(handler=_convert)
+
+    simulate = verbs.add_parser(
+        "simulate", help="generate a synthetic dataset (scans or RGB-D frames with truth)"
+    )
+    simulate.add_argument("sensor", choices=["laser", "rgbd"])
+    simulate.add_argument("--preset", required=True, help="dut3d, dut3d-multiview, fusion")
+    simulate.add_argument("--out", required=True, help="output folder (created)")
+    simulate.add_argument("--seed", type=int, default=0, help="same seed, same bytes")
+    simulate.add_argument(
+        "--scenes",
+        type=_positive(int),
+        default=None,
+        help="number of samples (default: the preset's)",
+    )
+    simulate.add_argument("--workers", type=_positive(int), default=2, help="processes")
+    simulate.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    simulate.set_defaults(handler=_simulate)
+
+    render = verbs.add_parser("render", help="contact sheet of a dataset folder's images")
+    render.add_argument("dir", help="dataset folder: NAME.json beside NAME.npz or NAME.color.png")
+    render.add_argument("--out", required=True, help="PNG to write")
+    render.add_argument("--columns", type=_positive(int), default=4)
+    render.add_argument("--limit", type=_positive(int), default=24, help="items at most")
+    render.set_defaults(handler=_render)
 
     openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
     openapi.add_argument("--out", default="-", help="file to write (default stdout)")

@@ -183,8 +183,14 @@ def _add_pillars(layout: _Layout, rng: np.random.Generator) -> None:
     material = random_material(rng, "paint")
     for _ in range(rng.integers(1, 3)):
         pillar = SimObject(
-            "pillar", "pillar", [Part(_box_mesh((side, side, layout.scene.height),
-                                                (0, 0, layout.scene.height / 2)), material)],
+            "pillar",
+            "pillar",
+            [
+                Part(
+                    _box_mesh((side, side, layout.scene.height), (0, 0, layout.scene.height / 2)),
+                    material,
+                )
+            ],
             (side, side, layout.scene.height),
         )
         layout.free_standing(pillar, yaw=0.0)  # square to the walls
@@ -256,14 +262,32 @@ def compose_room(rng: np.random.Generator, kind: str | None = None) -> Scene:
     return scene
 
 
+_FLOOR_FREE_LABELS = ("floor", "ceiling", "wall", "window")
+
+
+def _floor_footprints(scene: Scene) -> list[tuple[int, np.ndarray]]:
+    """Footprints of everything standing on the floor (not lifted, not structure)."""
+    return [
+        (index, obj.footprint())
+        for index, obj in enumerate(scene.objects)
+        if obj.label not in _FLOOR_FREE_LABELS and obj.position[2] == 0
+    ]
+
+
+def place_if_free(scene: Scene, obj: SimObject, rng: np.random.Generator) -> bool:
+    """Add ``obj`` at its set position and yaw if it fits the room without touching
+    anything; returns whether it was added."""
+    layout = _Layout(scene, rng, _floor_footprints(scene))
+    if not layout.fits(obj):
+        return False
+    layout.add(obj)
+    return True
+
+
 def free_floor_point(scene: Scene, rng: np.random.Generator, tries: int = 200) -> np.ndarray:
     """A random (x, y) on the floor with ``ROBOT_RADIUS_M`` clear of every footprint."""
     x0, y0, x1, y1 = scene.bounds
-    footprints = [
-        obj.footprint()
-        for obj in scene.objects
-        if obj.label not in ("floor", "ceiling", "wall", "window") and obj.position[2] == 0
-    ]
+    footprints = [footprint for _, footprint in _floor_footprints(scene)]
     for _ in range(tries):
         point = np.array(
             [

@@ -1,0 +1,201 @@
+"""Laser dataset samples: one simulated scan with its LabelMe annotation and full truth.
+
+A sample is a room, a robot pose in it, the scan the rotating laser takes there, and:
+
+- ``NAME.npz``: the scan (DESIGN.md's contract);
+- ``NAME.json``: LabelMe 5 rectangles on the BA image (visible extent, class,
+  ``view=K`` of ``N_VIEWS``) for every target object with at least
+  ``MIN_VISIBLE_PIXELS`` pixels;
+- ``NAME.truth.json``: per target, its box, view, 3-D oriented box in the sensor frame,
+  visible fraction and truncation, and the sensor pose;
+- ``NAME.truth.npz``: per-pixel ``instance`` (int16, -1 = nothing) and ``class``
+  (uint8 index into ``CLASS_NAMES``, 0 = background) images in image layout.
+
+Samples are pure functions of (preset, seed, index), so they can be generated in any
+order on any number of processes and still give the same bytes.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from models.scan.formats.npz import scan_to_npz_bytes
+from models.sim.ground_truth import instance_boxes, labelme_document, view_index
+from models.sim.laser import LaserConfig, LaserPose, laser_rays, simulate_laser
+from models.sim.raycast import RayCaster
+from models.sim.scenes import SENSOR_HEIGHT_M, compose_room, free_floor_point
+from models.sim.world import STRUCTURE_LABELS, TARGET_LABELS, Scene
+
+#: Views over 360 deg in the labels; coarser view sets are merged from these.
+N_VIEWS = 12
+#: Targets with fewer visible pixels are not annotated (the paper ignores < 10 x 10).
+MIN_VISIBLE_PIXELS = 30
+#: Class image values: 0 background, then the targets, then everything else as clutter.
+CLASS_NAMES = ("background", *TARGET_LABELS, "clutter", "structure")
+#: Points sampled on an object's surface to estimate its truncation.
+TRUNCATION_SAMPLES = 400
+
+
+@dataclass(frozen=True)
+class Sample:
+    """The files of one sample (name -> bytes) and its per-class object counts."""
+
+    name: str
+    files: dict[str, bytes]
+    counts: dict[str, int]
+
+
+def sample_rng(seed: int, index: int, stream: int = 0) -> np.random.Generator:
+    """The generator of sample ``index``: independent of every other sample's."""
+    return np.random.default_rng(np.random.SeedSequence([seed, stream, index]))
+
+
+def _sensor_frame(pose: LaserPose) -> np.ndarray:
+    """4x4 world-to-sensor transform: sensor +y along the heading, z up."""
+    heading = pose.heading
+    forward = np.array([np.cos(heading), np.sin(heading), 0.0])
+    right = np.array([np.sin(heading), -np.cos(heading), 0.0])  # sensor +x
+    rotation = np.stack([right, forward, [0.0, 0.0, 1.0]])
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation
+    matrix[:3, 3] = -rotation @ np.asarray(pose.position, float)
+    return matrix
+
+
+def _truncation(scene: Scene, instance: int, world_to_sensor, theta, phi, rng) -> float:
+    """Fraction of the object's surface outside the scan's angular field of view."""
+    points = []
+    for mesh, _ in scene.objects[instance].world_meshes():
+        if mesh.has_triangles():
+            sampled = mesh.sample_points_uniformly(
+                TRUNCATION_SAMPLES, seed=int(rng.integers(2**31))
+            )
+            points.append(np.asarray(sampled.points))
+    local = np.concatenate(points) @ world_to_sensor[:3, :3].T + world_to_sensor[:3, 3]
+    rho = np.linalg.norm(local, axis=1)
+    point_theta = np.arcsin(np.clip(local[:, 2] / rho, -1, 1))
+    point_phi = np.arctan2(local[:, 0], local[:, 1])
+    inside = (
+        (point_theta >= theta.min())
+        & (point_theta <= theta.max())
+        & (point_phi >= phi.min())
+        & (point_phi <= phi.max())
+    )
+    return float(1.0 - inside.mean())
+
+
+def _box_in_sensor_frame(box: dict, world_to_sensor: np.ndarray, heading: float) -> dict:
+    centre = world_to_sensor @ np.array([*box["center"], 1.0])
+    # Yaw in the sensor frame, measured like the world's (from sensor +x, counter-clockwise).
+    yaw = np.mod(box["yaw"] - (heading - np.pi / 2) + np.pi, 2 * np.pi) - np.pi
+    return {
+        "center": centre[:3].round(4).tolist(),
+        "extent": np.round(box["extent"], 4).tolist(),
+        "yaw": round(float(yaw), 5),
+    }
+
+
+def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
+    """Turn a laser capture of ``scene`` into the sample's files."""
+    scan, pose = capture.scan, capture.pose
+    instance_image = scan.to_image(capture.instance).astype(np.int16)
+    labels = scene.instance_labels()
+    targets = [i for i, label in enumerate(labels) if label in TARGET_LABELS]
+    pixel_counts = np.bincount(instance_image[instance_image >= 0].ravel(), minlength=len(labels))
+    boxes = instance_boxes(instance_image, targets)
+    origins, directions = laser_rays(pose, capture.config)
+    world_to_sensor = _sensor_frame(pose)
+    shapes, truth, counts = [], [], {label: 0 for label in TARGET_LABELS}
+    for instance, box in boxes.items():
+        visible = int(pixel_counts[instance])
+        if visible < MIN_VISIBLE_PIXELS:
+            continue
+        obj = scene.objects[instance]
+        alone = int(RayCaster(scene, only={instance}).cast(origins, directions).hit.sum())
+        view = view_index(obj.yaw, obj.position[:2], pose.position[:2], N_VIEWS)
+        shapes.append({"label": obj.label, "box": box, "view": view})
+        counts[obj.label] += 1
+        truth.append(
+            {
+                "instance": instance,
+                "label": obj.label,
+                "kind": obj.kind,
+                "box": box,
+                "view": view,
+                "n_views": N_VIEWS,
+                "pixels": visible,
+                "visible_fraction": round(visible / max(alone, visible), 4),
+                "truncation": round(
+                    _truncation(scene, instance, world_to_sensor, scan.theta, scan.phi, rng), 4
+                ),
+                "box3d_sensor": _box_in_sensor_frame(
+                    obj.oriented_box(), world_to_sensor, pose.heading
+                ),
+            }
+        )
+    class_of = np.array(
+        [
+            CLASS_NAMES.index(label)
+            if label in TARGET_LABELS
+            else CLASS_NAMES.index("structure" if label in STRUCTURE_LABELS else "clutter")
+            for label in labels
+        ]
+        + [0],
+        dtype=np.uint8,
+    )
+    class_image = class_of[instance_image]  # -1 picks the trailing background entry
+    height, width = scan.image_shape
+    masks = io.BytesIO()
+    np.savez_compressed(masks, instance=instance_image, **{"class": class_image})
+    document = labelme_document(shapes, height, width, f"{name}.npz")
+    truth_document = {
+        "objects": truth,
+        "class_names": list(CLASS_NAMES),
+        "sensor": {
+            "position": np.round(pose.position, 4).tolist(),
+            "heading": round(float(pose.heading), 5),
+        },
+        "room": {
+            "kind": scene.kind,
+            "bounds": np.round(scene.bounds, 4).tolist(),
+            "height": round(scene.height, 4),
+        },
+    }
+    files = {
+        f"{name}.npz": scan_to_npz_bytes(scan),
+        f"{name}.json": json.dumps(document, indent=1).encode(),
+        f"{name}.truth.json": json.dumps(truth_document, indent=1).encode(),
+        f"{name}.truth.npz": masks.getvalue(),
+    }
+    return Sample(name, files, counts)
+
+
+def random_pose(scene: Scene, rng: np.random.Generator, look_at=None) -> LaserPose:
+    """A robot pose on free floor at a random sensor height, heading towards ``look_at``
+    (x, y) with 25 deg of jitter, or anywhere when None."""
+    position = free_floor_point(scene, rng)
+    if look_at is None:
+        heading = rng.uniform(-np.pi, np.pi)
+    else:
+        dx, dy = np.asarray(look_at[:2]) - position
+        heading = np.arctan2(dy, dx) + rng.normal(0, np.deg2rad(25))
+    height = rng.uniform(*SENSOR_HEIGHT_M)
+    return LaserPose(
+        position=(float(position[0]), float(position[1]), float(height)), heading=float(heading)
+    )
+
+
+def dut3d_sample(seed: int, index: int, config: LaserConfig | None = None) -> Sample:
+    """One scan of the ``dut3d`` preset: a random furnished room, the robot looking
+    roughly towards one of its targets (as a robot exploring a room does)."""
+    rng = sample_rng(seed, index)
+    scene = compose_room(rng)
+    targets = [obj for obj in scene.objects if obj.label in TARGET_LABELS]
+    look_at = targets[rng.integers(len(targets))].position if targets else None
+    pose = random_pose(scene, rng, look_at)
+    capture = simulate_laser(scene, pose, config or LaserConfig(), rng)
+    return annotate_capture(scene, capture, f"scan{index:04d}", rng)

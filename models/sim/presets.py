@@ -1,0 +1,176 @@
+"""Dataset presets and their parallel, deterministic generation.
+
+- ``dut3d``: about 400 laser scans of offices and household rooms with more than 600
+  chairs, monitors, desks and sofas, at least the per-class image counts of Tables III
+  and IV of paper 000, and train / test splits of Table III (20 training images per
+  class);
+- ``dut3d-multiview``: 120 chair scans, 10 at each of 12 views 30 deg apart (Fig. 9).
+
+Every sample is a pure function of (preset, seed, index), so the same seed gives the
+same bytes whatever the number of worker processes.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from models.atomic_write import write_bytes_atomic
+from models.sim.laser import LaserConfig, simulate_laser
+from models.sim.laser_dataset import (
+    N_VIEWS,
+    Sample,
+    annotate_capture,
+    dut3d_sample,
+    random_pose,
+    sample_rng,
+)
+from models.sim.objects import make_object
+from models.sim.scenes import compose_room, place_if_free
+from models.sim.world import TARGET_LABELS
+
+#: Images per class in paper 000: Table III (multiclass detection) and IV (BA vs depth).
+TABLE_III_IMAGES = {"chair": 140, "monitor": 83, "desk": 130, "sofa": 80}
+TABLE_IV_IMAGES = {"chair": 140, "monitor": 60, "desk": 92, "sofa": 60}
+TRAINING_IMAGES_PER_CLASS = 20
+
+
+def multiview_sample(seed: int, index: int, config: LaserConfig | None = None) -> Sample:
+    """Sample ``index`` of ``dut3d-multiview``: a chair at view ``index // 10`` (of 12),
+    free-standing 1.5-4 m in front of the robot in a furnished room."""
+    rng = sample_rng(seed, index, stream=1)
+    view = (index // 10) % N_VIEWS
+    for _ in range(50):
+        scene = compose_room(rng)
+        pose = random_pose(scene, rng)
+        distance = rng.uniform(1.5, 4.0)
+        bearing = pose.heading + rng.normal(0, np.deg2rad(15))
+        chair = make_object("chair", rng)
+        x = pose.position[0] + distance * np.cos(bearing)
+        y = pose.position[1] + distance * np.sin(bearing)
+        # Facing the sensor is yaw = bearing + pi; view v turns it by v * 30 deg.
+        jitter = rng.uniform(-0.4, 0.4) * np.deg2rad(360 / N_VIEWS)
+        chair.position = (float(x), float(y), 0.0)
+        chair.yaw = float(bearing + np.pi + np.deg2rad(view * 360 / N_VIEWS) + jitter)
+        if place_if_free(scene, chair, rng):
+            capture = simulate_laser(scene, pose, config or LaserConfig(), rng)
+            return annotate_capture(scene, capture, f"chair_v{view:02d}_{index % 10:02d}", rng)
+    raise RuntimeError(f"could not place the chair of multiview sample {index}")
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    sensor: str
+    default_scenes: int
+    make_sample: Callable[[int, int], Sample]
+    description: str
+
+
+PRESETS = {
+    "dut3d": Preset(
+        "dut3d",
+        "laser",
+        400,
+        dut3d_sample,
+        "~400 office and household scans, four classes (Tables III, IV)",
+    ),
+    "dut3d-multiview": Preset(
+        "dut3d-multiview",
+        "laser",
+        120,
+        multiview_sample,
+        "120 chair scans, 10 at each of 12 views (Fig. 9)",
+    ),
+}
+
+
+def _make(args) -> Sample:
+    preset, seed, index = args
+    return PRESETS[preset].make_sample(seed, index)
+
+
+def split_train_test(
+    image_classes: dict[str, set[str]], seed: int, per_class: int = TRAINING_IMAGES_PER_CLASS
+) -> tuple[list[str], list[str]]:
+    """Table III's split: ``per_class`` training images for each class (an image counts
+    for every class it shows), the rest for testing; rarest class picked first."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 99]))
+    train: set[str] = set()
+    totals = {label: sum(label in c for c in image_classes.values()) for label in TARGET_LABELS}
+    for label in sorted(TARGET_LABELS, key=lambda lab: totals[lab]):
+        have = sum(label in image_classes[name] for name in train)
+        candidates = sorted(n for n, c in image_classes.items() if label in c and n not in train)
+        need = max(0, per_class - have)
+        chosen = rng.choice(len(candidates), size=min(need, len(candidates)), replace=False)
+        train.update(candidates[i] for i in chosen)
+    test = sorted(set(image_classes) - train)
+    return sorted(train), test
+
+
+def generate(
+    preset: str,
+    out_dir: Path,
+    seed: int,
+    n_scenes: int | None = None,
+    workers: int = 2,
+    progress: Callable[[int], None] | None = None,
+) -> dict:
+    """Generate a preset into ``out_dir``; returns the manifest (also written as
+    ``dataset.json``). ``progress(n)`` is called as samples complete."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
+    spec = PRESETS[preset]
+    count = spec.default_scenes if n_scenes is None else n_scenes
+    if count < 1:
+        raise ValueError(f"--scenes must be at least 1, got {count}")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    jobs = [(preset, seed, index) for index in range(count)]
+    image_classes: dict[str, set[str]] = {}
+    objects = {label: 0 for label in TARGET_LABELS}
+    with ProcessPoolExecutor(max_workers=workers) if workers > 1 else _Inline() as pool:
+        for sample in pool.map(_make, jobs, chunksize=1):
+            for name, data in sample.files.items():
+                write_bytes_atomic(out_dir / name, data)
+            image_classes[sample.name] = {lab for lab, n in sample.counts.items() if n}
+            for label, n in sample.counts.items():
+                objects[label] += n
+            if progress is not None:
+                progress(1)
+    train, test = split_train_test(image_classes, seed)
+    write_bytes_atomic(out_dir / "train.txt", "".join(f"{n}\n" for n in train).encode())
+    write_bytes_atomic(out_dir / "test.txt", "".join(f"{n}\n" for n in test).encode())
+    images = {label: sum(label in c for c in image_classes.values()) for label in TARGET_LABELS}
+    manifest = {
+        "preset": preset,
+        "description": spec.description,
+        "seed": seed,
+        "samples": count,
+        "n_views": N_VIEWS,
+        "objects_per_class": objects,
+        "images_per_class": images,
+        "train": len(train),
+        "test": len(test),
+    }
+    write_bytes_atomic(out_dir / "dataset.json", json.dumps(manifest, indent=1).encode())
+    return manifest
+
+
+class _Inline:
+    """A stand-in for a process pool that runs jobs in this process (workers=1)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    @staticmethod
+    def map(function, jobs, chunksize=1):
+        return map(function, jobs)
