@@ -6,10 +6,13 @@ A sample is a room, a robot pose in it, the scan the rotating laser takes there,
 - ``NAME.json``: LabelMe 5 rectangles on the BA image (visible extent, class,
   ``view=K`` of ``N_VIEWS``) for every target object with at least
   ``MIN_VISIBLE_PIXELS`` pixels;
-- ``NAME.truth.json``: per target, its box, view, 3-D oriented box in the sensor frame,
+- ``truth/NAME.json``: per target, its box, view, 3-D oriented box in the sensor frame,
   visible fraction and truncation, and the sensor pose;
-- ``NAME.truth.npz``: per-pixel ``instance`` (int16, -1 = nothing) and ``class``
+- ``truth/NAME.npz``: per-pixel ``instance`` (int16, -1 = nothing) and ``class``
   (uint8 index into ``CLASS_NAMES``, 0 = background) images in image layout.
+
+The truth lives in its own folder so that the dataset folder itself holds exactly the
+scan + LabelMe pairs of DESIGN.md's dataset contract.
 
 Samples are pure functions of (preset, seed, index), so they can be generated in any
 order on any number of processes and still give the same bytes.
@@ -54,28 +57,33 @@ def sample_rng(seed: int, index: int, stream: int = 0) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, stream, index]))
 
 
-def _sensor_frame(pose: LaserPose) -> np.ndarray:
-    """4x4 world-to-sensor transform: sensor +y along the heading, z up."""
-    heading = pose.heading
-    forward = np.array([np.cos(heading), np.sin(heading), 0.0])
-    right = np.array([np.sin(heading), -np.cos(heading), 0.0])  # sensor +x
-    rotation = np.stack([right, forward, [0.0, 0.0, 1.0]])
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation
-    matrix[:3, 3] = -rotation @ np.asarray(pose.position, float)
-    return matrix
+def sample_surface(mesh, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` points uniformly on a triangle mesh's surface (area-weighted), (count, 3).
+
+    Open3D's own sampler takes no seed; this one is deterministic given ``rng``.
+    """
+    vertices, triangles = np.asarray(mesh.vertices), np.asarray(mesh.triangles)
+    corners = vertices[triangles]  # (n_triangles, 3, 3)
+    areas = 0.5 * np.linalg.norm(
+        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
+    )
+    chosen = rng.choice(len(triangles), size=count, p=areas / areas.sum())
+    u, v = rng.random(count), rng.random(count)
+    flip = u + v > 1
+    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
+    a, b, c = corners[chosen, 0], corners[chosen, 1], corners[chosen, 2]
+    return a + u[:, None] * (b - a) + v[:, None] * (c - a)
 
 
-def _truncation(scene: Scene, instance: int, world_to_sensor, theta, phi, rng) -> float:
-    """Fraction of the object's surface outside the scan's angular field of view."""
-    points = []
-    for mesh, _ in scene.objects[instance].world_meshes():
-        if mesh.has_triangles():
-            sampled = mesh.sample_points_uniformly(
-                TRUNCATION_SAMPLES, seed=int(rng.integers(2**31))
-            )
-            points.append(np.asarray(sampled.points))
-    local = np.concatenate(points) @ world_to_sensor[:3, :3].T + world_to_sensor[:3, 3]
+def _truncation(scene: Scene, instance: int, pose: LaserPose, theta, phi, rng) -> float:
+    """Fraction of the object's surface outside the scan's angular field of view
+    (sampled points, the optical-centre offset neglected)."""
+    points = [
+        sample_surface(mesh, TRUNCATION_SAMPLES, rng)
+        for mesh, _ in scene.objects[instance].world_meshes()
+        if mesh.has_triangles()
+    ]
+    local = pose.to_sensor(np.concatenate(points))
     rho = np.linalg.norm(local, axis=1)
     point_theta = np.arcsin(np.clip(local[:, 2] / rho, -1, 1))
     point_phi = np.arctan2(local[:, 0], local[:, 1])
@@ -88,12 +96,13 @@ def _truncation(scene: Scene, instance: int, world_to_sensor, theta, phi, rng) -
     return float(1.0 - inside.mean())
 
 
-def _box_in_sensor_frame(box: dict, world_to_sensor: np.ndarray, heading: float) -> dict:
-    centre = world_to_sensor @ np.array([*box["center"], 1.0])
-    # Yaw in the sensor frame, measured like the world's (from sensor +x, counter-clockwise).
-    yaw = np.mod(box["yaw"] - (heading - np.pi / 2) + np.pi, 2 * np.pi) - np.pi
+def _box_in_sensor_frame(box: dict, pose: LaserPose) -> dict:
+    """A world oriented box in the sensor frame; yaw from sensor +x, counter-clockwise."""
+    centre = pose.to_sensor(np.asarray(box["center"]))
+    front = np.array([np.cos(box["yaw"]), np.sin(box["yaw"]), 0.0]) @ pose.rotation()
+    yaw = np.arctan2(front[1], front[0])
     return {
-        "center": centre[:3].round(4).tolist(),
+        "center": centre.round(4).tolist(),
         "extent": np.round(box["extent"], 4).tolist(),
         "yaw": round(float(yaw), 5),
     }
@@ -108,7 +117,6 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
     pixel_counts = np.bincount(instance_image[instance_image >= 0].ravel(), minlength=len(labels))
     boxes = instance_boxes(instance_image, targets)
     origins, directions = laser_rays(pose, capture.config)
-    world_to_sensor = _sensor_frame(pose)
     shapes, truth, counts = [], [], {label: 0 for label in TARGET_LABELS}
     for instance, box in boxes.items():
         visible = int(pixel_counts[instance])
@@ -130,11 +138,9 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
                 "pixels": visible,
                 "visible_fraction": round(visible / max(alone, visible), 4),
                 "truncation": round(
-                    _truncation(scene, instance, world_to_sensor, scan.theta, scan.phi, rng), 4
+                    _truncation(scene, instance, pose, scan.theta, scan.phi, rng), 4
                 ),
-                "box3d_sensor": _box_in_sensor_frame(
-                    obj.oriented_box(), world_to_sensor, pose.heading
-                ),
+                "box3d_sensor": _box_in_sensor_frame(obj.oriented_box(), pose),
             }
         )
     class_of = np.array(
@@ -168,8 +174,8 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
     files = {
         f"{name}.npz": scan_to_npz_bytes(scan),
         f"{name}.json": json.dumps(document, indent=1).encode(),
-        f"{name}.truth.json": json.dumps(truth_document, indent=1).encode(),
-        f"{name}.truth.npz": masks.getvalue(),
+        f"truth/{name}.json": json.dumps(truth_document, indent=1).encode(),
+        f"truth/{name}.npz": masks.getvalue(),
     }
     return Sample(name, files, counts)
 
