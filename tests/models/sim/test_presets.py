@@ -1,0 +1,70 @@
+"""Presets: deterministic bytes, class counts of paper 000's tables, views, truth."""
+
+import json
+import os
+
+import numpy as np
+import pytest
+
+from models.dataset.labelme import read_annotation
+from models.sim.laser_dataset import N_VIEWS
+from models.sim.presets import TABLE_III_IMAGES, TABLE_IV_IMAGES, generate, multiview_sample
+
+REDUCED = os.environ.get("SCANDET_CI_REDUCED") == "1"
+
+
+def files_of(folder):
+    return {
+        str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()
+    }
+
+
+def test_same_seed_same_bytes_whatever_the_workers(tmp_path):
+    generate("dut3d", tmp_path / "a", seed=5, n_scenes=3, workers=1)
+    generate("dut3d", tmp_path / "b", seed=5, n_scenes=3, workers=2)
+    a, b = files_of(tmp_path / "a"), files_of(tmp_path / "b")
+    assert a.keys() == b.keys() and all(a[k] == b[k] for k in a)
+    generate("dut3d", tmp_path / "c", seed=6, n_scenes=1, workers=1)
+    assert files_of(tmp_path / "c")["scan0000.npz"] != a["scan0000.npz"]
+
+
+def test_annotations_match_the_truth_masks(tmp_path):
+    generate("dut3d", tmp_path, seed=11, n_scenes=2, workers=1)
+    for name in ("scan0000", "scan0001"):
+        annotation = read_annotation(tmp_path / f"{name}.json")
+        truth = json.loads((tmp_path / "truth" / f"{name}.json").read_text())
+        masks = np.load(tmp_path / "truth" / f"{name}.npz", allow_pickle=False)
+        assert masks["instance"].shape == (annotation.image_height, annotation.image_width)
+        assert len(truth["objects"]) == len(annotation.objects)
+        for obj, shape in zip(truth["objects"], annotation.objects, strict=True):
+            rows, cols = np.nonzero(masks["instance"] == obj["instance"])
+            assert list(shape.box) == [cols.min(), rows.min(), cols.max() + 1, rows.max() + 1]
+            assert shape.label == obj["label"] and shape.view == obj["view"]
+            assert 0 < obj["visible_fraction"] <= 1 and 0 <= obj["truncation"] <= 1
+            assert obj["pixels"] == rows.size
+
+
+@pytest.mark.slow
+def test_dut3d_meets_the_paper_class_counts(tmp_path):
+    """Tables III / IV of paper 000, scaled to the reduced size in CI."""
+    n = 40 if REDUCED else 400
+    manifest = generate("dut3d", tmp_path, seed=0, n_scenes=n, workers=2)
+    scale = n / 400
+    for label in TABLE_III_IMAGES:
+        need = max(TABLE_III_IMAGES[label], TABLE_IV_IMAGES[label]) * scale
+        assert manifest["images_per_class"][label] >= need, label
+    assert sum(manifest["objects_per_class"].values()) > 600 * scale
+    train = (tmp_path / "train.txt").read_text().split()
+    test = (tmp_path / "test.txt").read_text().split()
+    assert not set(train) & set(test) and len(train) + len(test) == n
+
+
+@pytest.mark.parametrize("view", [0, 3, 7, 11])
+def test_multiview_chairs_have_their_view(view):
+    sample = multiview_sample(seed=0, index=view * 10 + 4)
+    annotation = json.loads(sample.files[f"chair_v{view:02d}_04.json"])
+    truth = json.loads(sample.files[f"truth/chair_v{view:02d}_04.json"])
+    placed = max(truth["objects"], key=lambda o: o["instance"])  # the chair added last
+    assert placed["label"] == "chair" and placed["view"] == view
+    assert placed["n_views"] == N_VIEWS
+    assert any(s["description"] == f"view={view}" for s in annotation["shapes"])
