@@ -158,3 +158,50 @@ def test_point_cloud_options_reach_the_projection(tmp_path, capsys):
     summary = json.loads(capsys.readouterr().out)
     assert (summary["n_beam"], summary["n_rot"]) == (theta.size, phi.size)
     assert summary["valid_fraction"] == 1.0
+
+
+def test_simulate_then_render(tmp_path, capsys):
+    out = tmp_path / "sim"
+    assert (
+        main(
+            [
+                "simulate",
+                "laser",
+                "--preset",
+                "dut3d",
+                "--out",
+                str(out),
+                "--seed",
+                "3",
+                "--scenes",
+                "2",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
+    manifest = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert manifest["samples"] == 2 and (out / "dataset.json").is_file()
+    assert sorted(p.name for p in out.glob("*.npz")) == ["scan0000.npz", "scan0001.npz"]
+    sheet = tmp_path / "sheet.png"
+    assert main(["render", str(out), "--out", str(sheet), "--columns", "2"]) == 0
+    image = cv2.imread(str(sheet))
+    assert image is not None and image.shape[1] == 2 * 360
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["simulate", "rgbd", "--preset", "dut3d"], "is for the laser"),
+        (["simulate", "laser", "--preset", "nope"], "unknown preset"),
+    ],
+)
+def test_simulate_refuses_bad_presets(tmp_path, capsys, args, message):
+    assert main([*args, "--out", str(tmp_path / "o")]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_render_of_a_folder_without_annotations(tmp_path, capsys):
+    assert main(["render", str(tmp_path), "--out", str(tmp_path / "s.png")]) == 2
+    assert "no NAME.json" in capsys.readouterr().err
