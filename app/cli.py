@@ -144,6 +144,21 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment(args: argparse.Namespace) -> int:
+    import os
+
+    from workers.experiments import EXPERIMENTS
+
+    run = EXPERIMENTS.get(args.name)
+    if run is None:
+        raise BadInput(f"unknown experiment {args.name!r}; expected one of {sorted(EXPERIMENTS)}")
+    reduced = args.reduced or os.environ.get("SCANDET_CI_REDUCED") == "1"
+    report = run(Path(args.out), reduced)
+    if not args.quiet:
+        print(json.dumps(report))
+    return 0
+
+
 def _openapi(args: argparse.Namespace) -> int:
     from app.openapi_export import render_openapi_yaml
 
@@ -239,6 +254,17 @@ def build_parser() -> argparse.ArgumentParser:
     render.add_argument("--columns", type=_positive(int), default=4)
     render.add_argument("--limit", type=_positive(int), default=24, help="items at most")
     render.set_defaults(handler=_render)
+
+    experiment = verbs.add_parser(
+        "experiment", help="reproduce a table or figure; results and plots into --out"
+    )
+    experiment.add_argument("name", help="realism")
+    experiment.add_argument("--out", required=True, help="folder for NAME.json and plots")
+    experiment.add_argument(
+        "--reduced", action="store_true", help="a smaller, faster run (also SCANDET_CI_REDUCED=1)"
+    )
+    experiment.add_argument("--quiet", action="store_true", help="no summary on stdout")
+    experiment.set_defaults(handler=_experiment)
 
     openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
     openapi.add_argument("--out", default="-", help="file to write (default stdout)")

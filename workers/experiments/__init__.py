@@ -1,0 +1,17 @@
+"""Experiments: each reproduces a figure or table (or checks the simulator against real
+data) as a plain function ``run(out_dir, reduced) -> dict`` that writes its figures and
+a ``NAME.json`` into ``out_dir``. ``scandet experiment NAME --out DIR`` runs one."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+
+def _realism(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.realism import run
+
+    return run(out_dir, reduced)
+
+
+EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {"realism": _realism}
