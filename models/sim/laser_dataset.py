@@ -30,7 +30,12 @@ from models.scan.formats.npz import scan_to_npz_bytes
 from models.sim.ground_truth import instance_boxes, labelme_document, view_index
 from models.sim.laser import LaserConfig, LaserPose, laser_rays, simulate_laser
 from models.sim.raycast import RayCaster
-from models.sim.scenes import SENSOR_HEIGHT_M, compose_room, free_floor_point
+from models.sim.scenes import (
+    SENSOR_HEIGHT_M,
+    NoFreeFloorError,
+    compose_room,
+    free_floor_point,
+)
 from models.sim.world import STRUCTURE_LABELS, TARGET_LABELS, Scene
 
 #: Views over 360 deg in the labels; coarser view sets are merged from these.
@@ -195,13 +200,31 @@ def random_pose(scene: Scene, rng: np.random.Generator, look_at=None) -> LaserPo
     )
 
 
+def furnished_room_and_pose(
+    rng: np.random.Generator, look_at_target: bool = False, tries: int = 20
+) -> tuple[Scene, LaserPose]:
+    """A furnished room with a free spot for the robot, and the robot's pose there
+    (looking roughly towards one of the room's targets when ``look_at_target``).
+
+    A room crowded so that no spot is free is drawn again.
+    """
+    for _ in range(tries):
+        scene = compose_room(rng)
+        targets = [obj for obj in scene.objects if obj.label in TARGET_LABELS]
+        look_at = None
+        if look_at_target and targets:
+            look_at = targets[rng.integers(len(targets))].position
+        try:
+            return scene, random_pose(scene, rng, look_at)
+        except NoFreeFloorError:
+            continue
+    raise RuntimeError(f"no room with free floor for the robot in {tries} tries")
+
+
 def dut3d_sample(seed: int, index: int, config: LaserConfig | None = None) -> Sample:
     """One scan of the ``dut3d`` preset: a random furnished room, the robot looking
     roughly towards one of its targets (as a robot exploring a room does)."""
     rng = sample_rng(seed, index)
-    scene = compose_room(rng)
-    targets = [obj for obj in scene.objects if obj.label in TARGET_LABELS]
-    look_at = targets[rng.integers(len(targets))].position if targets else None
-    pose = random_pose(scene, rng, look_at)
+    scene, pose = furnished_room_and_pose(rng, look_at_target=True)
     capture = simulate_laser(scene, pose, config or LaserConfig(), rng)
     return annotate_capture(scene, capture, f"scan{index:04d}", rng)

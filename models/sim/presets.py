@@ -27,11 +27,11 @@ from models.sim.laser_dataset import (
     Sample,
     annotate_capture,
     dut3d_sample,
-    random_pose,
+    furnished_room_and_pose,
     sample_rng,
 )
 from models.sim.objects import make_object
-from models.sim.scenes import compose_room, place_if_free
+from models.sim.scenes import place_if_free
 from models.sim.world import TARGET_LABELS
 
 #: Images per class in paper 000: Table III (multiclass detection) and IV (BA vs depth).
@@ -46,8 +46,7 @@ def multiview_sample(seed: int, index: int, config: LaserConfig | None = None) -
     rng = sample_rng(seed, index, stream=1)
     view = (index // 10) % N_VIEWS
     for _ in range(50):
-        scene = compose_room(rng)
-        pose = random_pose(scene, rng)
+        scene, pose = furnished_room_and_pose(rng)
         distance = rng.uniform(1.5, 4.0)
         bearing = pose.heading + rng.normal(0, np.deg2rad(15))
         chair = make_object("chair", rng)

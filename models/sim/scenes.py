@@ -46,6 +46,10 @@ def _structure(label: str, extent, centre, material: Material) -> SimObject:
     return SimObject(label, label, [Part(_box_mesh(extent, centre), material)], tuple(extent))
 
 
+class NoFreeFloorError(ValueError):
+    """The room is too crowded to hold the robot anywhere."""
+
+
 def rectangles_overlap(a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> bool:
     """Do two convex quadrilaterals (4, 2) overlap once grown by ``margin`` (metres)?
 
@@ -298,4 +302,4 @@ def free_floor_point(scene: Scene, rng: np.random.Generator, tries: int = 200) -
         square = point + ROBOT_RADIUS_M * np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
         if not any(rectangles_overlap(square, footprint) for footprint in footprints):
             return point
-    raise ValueError("the room has no free floor for the robot")
+    raise NoFreeFloorError("the room has no free floor for the robot")

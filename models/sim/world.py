@@ -18,7 +18,14 @@ import open3d as o3d
 TARGET_LABELS = ("chair", "monitor", "desk", "sofa")
 #: Clutter that makes scenes realistic; never a detection target.
 DISTRACTOR_LABELS = (
-    "cabinet", "shelf", "box", "bin", "plant", "door", "radiator", "person",
+    "cabinet",
+    "shelf",
+    "box",
+    "bin",
+    "plant",
+    "door",
+    "radiator",
+    "person",
 )
 #: Room structure: not objects, but hit by every ray.
 STRUCTURE_LABELS = ("wall", "floor", "ceiling", "pillar", "window")

@@ -20,7 +20,7 @@ from models.scan.formats import read_scan
 from models.scan.geometry import organized_points
 from models.scan.images import render_scan_images
 from models.sim.laser import LaserConfig, simulate_laser
-from models.sim.laser_dataset import random_pose, sample_rng
+from models.sim.laser_dataset import furnished_room_and_pose, sample_rng
 from models.sim.realism import (
     binned_median,
     depth_frame_points,
@@ -28,7 +28,6 @@ from models.sim.realism import (
     histogram,
     planar_patch_noise,
 )
-from models.sim.scenes import compose_room
 
 REAL_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real"
 RANGE_BINS_M = np.array([0.5, 1, 2, 4, 8, 16])
@@ -89,8 +88,8 @@ def simulated_laser_scans(count: int, seed: int = 0):
     scans = []
     for index in range(count):
         rng = sample_rng(seed, index, stream=7)
-        scene = compose_room(rng)
-        scans.append(simulate_laser(scene, random_pose(scene, rng), config, rng).scan)
+        scene, pose = furnished_room_and_pose(rng)
+        scans.append(simulate_laser(scene, pose, config, rng).scan)
     return scans
 
 

@@ -67,8 +67,11 @@ def make_cabinet(rng: np.random.Generator, kind: str | None = None) -> SimObject
         height = plinth + n_drawers * rng.uniform(0.28, 0.33) + 0.02
         family = "paint" if rng.random() < 0.5 else "paint_colored"
     else:
-        width, depth, height = (rng.uniform(0.80, 1.20), rng.uniform(0.40, 0.60),
-                                rng.uniform(0.75, 2.00))
+        width, depth, height = (
+            rng.uniform(0.80, 1.20),
+            rng.uniform(0.40, 0.60),
+            rng.uniform(0.75, 2.00),
+        )
         n_drawers = 2
         plinth = rng.uniform(0.03, 0.10)
         family = ("laminate", "wood", "paint")[int(rng.integers(3))]
@@ -88,8 +91,12 @@ def make_cabinet(rng: np.random.Generator, kind: str | None = None) -> SimObject
 
     def handle(y_centre, z_centre, along_y, length):
         half = np.array([length / 2, 0.006]) if along_y else np.array([0.006, length / 2])
-        handles.append(box((x_front, y_centre - half[0], z_centre - half[1]),
-                           (x_face, y_centre + half[0], z_centre + half[1])))
+        handles.append(
+            box(
+                (x_front, y_centre - half[0], z_centre - half[1]),
+                (x_face, y_centre + half[0], z_centre + half[1]),
+            )
+        )
 
     n_doors = 0
     if kind == "filing":
@@ -112,18 +119,29 @@ def make_cabinet(rng: np.random.Generator, kind: str | None = None) -> SimObject
             front(y0, y1_, plinth, drawer_bottom)
             handle(y_bar, bar_z, False, bar)
     parts = [(carcass, carcass_material), (fronts, front_material), (handles, handle_material)]
-    return assemble("cabinet", kind, parts, {
-        "width": width, "depth": depth, "height": height, "n_drawers": n_drawers,
-        "n_doors": n_doors,
-    })
+    return assemble(
+        "cabinet",
+        kind,
+        parts,
+        {
+            "width": width,
+            "depth": depth,
+            "height": height,
+            "n_drawers": n_drawers,
+            "n_doors": n_doors,
+        },
+    )
 
 
 def make_shelf(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     """A bookshelf with random books; ``attributes``: width, depth, height (m), n_shelves
     (compartments), n_books, has_back."""
     kind = pick_kind(rng, SHELF_KINDS, kind)
-    width, depth, height = (rng.uniform(0.60, 1.20), rng.uniform(0.25, 0.40),
-                            rng.uniform(0.80, 2.00))
+    width, depth, height = (
+        rng.uniform(0.60, 1.20),
+        rng.uniform(0.25, 0.40),
+        rng.uniform(0.80, 2.00),
+    )
     board = rng.uniform(0.016, 0.025)
     plinth = rng.uniform(0.0, 0.08)
     has_back = bool(rng.random() < 0.7)
@@ -156,14 +174,25 @@ def make_shelf(rng: np.random.Generator, kind: str | None = None) -> SimObject:
             deep = rng.uniform(0.12, min(0.25, depth - back - 0.02))
             front = x1 - rng.uniform(0.005, min(0.04, depth - back - deep - 0.005))
             books[int(rng.integers(len(covers)))].append(
-                box((front - deep, y, z_floor), (front, y + thickness, z_floor + tall)))
+                box((front - deep, y, z_floor), (front, y + thickness, z_floor + tall))
+            )
             y += thickness + rng.uniform(0.0, 0.003)
-    parts = [(frame, wood)] + [(meshes, cover) for meshes, cover in zip(books, covers,
-                                                                        strict=True) if meshes]
-    return assemble("shelf", kind, parts, {
-        "width": width, "depth": depth, "height": height, "n_shelves": n_compartments,
-        "n_books": sum(len(meshes) for meshes in books), "has_back": has_back,
-    })
+    parts = [(frame, wood)] + [
+        (meshes, cover) for meshes, cover in zip(books, covers, strict=True) if meshes
+    ]
+    return assemble(
+        "shelf",
+        kind,
+        parts,
+        {
+            "width": width,
+            "depth": depth,
+            "height": height,
+            "n_shelves": n_compartments,
+            "n_books": sum(len(meshes) for meshes in books),
+            "has_back": has_back,
+        },
+    )
 
 
 def make_box(rng: np.random.Generator, kind: str | None = None) -> SimObject:
@@ -187,8 +216,9 @@ def make_box(rng: np.random.Generator, kind: str | None = None) -> SimObject:
         hi = np.array([*(centre + size[:2] / 2), z + size[2]])
         pivot = (*centre, 0.0)
         boxes.append(rotate_about_z(box(lo, hi), yaw, pivot))
-        strip = box((lo[0], centre[1] - 0.024, hi[2] - 0.0005), (hi[0], centre[1] + 0.024,
-                                                                 hi[2] + 0.001))
+        strip = box(
+            (lo[0], centre[1] - 0.024, hi[2] - 0.0005), (hi[0], centre[1] + 0.024, hi[2] + 0.001)
+        )
         tapes.append(rotate_about_z(strip, yaw, pivot))
         z += size[2]
     return assemble("box", kind, [(boxes, cardboard), (tapes, tape)], {"n_boxes": len(boxes)})
@@ -202,9 +232,19 @@ def make_bin(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     height = rng.uniform(0.28, 0.50)
     wall = rng.uniform(0.003, 0.006)
     material = random_material(
-        rng, ("plastic_dark", "plastic_light", "metal", "paint_colored")[int(rng.integers(4))])
-    shell = lathe([(0.0, 0.0), (bottom, 0.0), (top, height), (top - wall, height),
-                   (bottom - wall, 0.01), (0.0, 0.01)], resolution=20)
+        rng, ("plastic_dark", "plastic_light", "metal", "paint_colored")[int(rng.integers(4))]
+    )
+    shell = lathe(
+        [
+            (0.0, 0.0),
+            (bottom, 0.0),
+            (top, height),
+            (top - wall, height),
+            (bottom - wall, 0.01),
+            (0.0, 0.01),
+        ],
+        resolution=20,
+    )
     return assemble("bin", kind, [(shell, material)], {"radius": top, "height": height})
 
 
@@ -219,8 +259,16 @@ def make_plant(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     pot_material = random_material(rng, "ceramic" if rng.random() < 0.6 else "plastic_dark")
     leaves = random_material(rng, "foliage")
     wall = 0.01
-    pot = lathe([(0.0, 0.0), (pot_bottom, 0.0), (pot_top, pot_height),
-                 (pot_top - wall, pot_height), (pot_bottom - wall, 0.02), (0.0, 0.02)])
+    pot = lathe(
+        [
+            (0.0, 0.0),
+            (pot_bottom, 0.0),
+            (pot_top, pot_height),
+            (pot_top - wall, pot_height),
+            (pot_bottom - wall, 0.02),
+            (0.0, 0.02),
+        ]
+    )
     soil_z = pot_height - rng.uniform(0.02, 0.05)
     soil_radius = pot_bottom + (pot_top - pot_bottom) * soil_z / pot_height - wall - 0.002
     soil = cylinder_between((0, 0, soil_z - 0.02), (0, 0, soil_z), soil_radius, resolution=16)
@@ -244,6 +292,13 @@ def make_plant(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     parts = [(pot, pot_material), (soil, random_material(rng, "soil")), (blobs, leaves)]
     if stems:
         parts.append((stems, random_material(rng, "wood")))
-    return assemble("plant", kind, parts, {
-        "height": height, "pot_height": pot_height, "n_stems": n_stems,
-    })
+    return assemble(
+        "plant",
+        kind,
+        parts,
+        {
+            "height": height,
+            "pot_height": pot_height,
+            "n_stems": n_stems,
+        },
+    )

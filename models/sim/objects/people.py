@@ -63,8 +63,10 @@ def make_person(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     torso_half_width = 0.1295 * h * girth - 2 * upper_radius
     corners = np.empty((2, 2, 2, 3))
     for k, (z, half_width, half_depth) in enumerate(
-        ((0.50 * h, 0.090 * h * girth, 0.055 * h * girth),
-         (0.83 * h, torso_half_width, 0.060 * h * girth))
+        (
+            (0.50 * h, 0.090 * h * girth, 0.055 * h * girth),
+            (0.83 * h, torso_half_width, 0.060 * h * girth),
+        )
     ):
         for i in range(2):
             for j in range(2):
@@ -88,26 +90,42 @@ def make_person(rng: np.random.Generator, kind: str | None = None) -> SimObject:
         ankle = np.array([0.0, sign * stance, 0.039 * h])
         knee = hip + (ankle - hip) * (0.530 - 0.285) / (0.530 - 0.039)
         trouser_meshes.append(cylinder_between(hip, knee, 0.040 * h * girth, resolution=10))
-        trouser_meshes.append(cylinder_between(knee, ankle + [0, 0, 0.01 * h],
-                                               0.028 * h * girth, resolution=10))
-        foot = box((-0.035 * h, ankle[1] - 0.0275 * h, 0.0),
-                   (0.117 * h, ankle[1] + 0.0275 * h, 0.045 * h))
+        trouser_meshes.append(
+            cylinder_between(knee, ankle + [0, 0, 0.01 * h], 0.028 * h * girth, resolution=10)
+        )
+        foot = box(
+            (-0.035 * h, ankle[1] - 0.0275 * h, 0.0), (0.117 * h, ankle[1] + 0.0275 * h, 0.045 * h)
+        )
         shoe_meshes.append(rotate_about_z(foot, sign * toe_out, (0.0, ankle[1], 0.0)))
 
-    parts = [(skin_meshes, skin), (shirt_meshes, shirt), (trouser_meshes, trousers),
-             (shoe_meshes, shoes)]
+    parts = [
+        (skin_meshes, skin),
+        (shirt_meshes, shirt),
+        (trouser_meshes, trousers),
+        (shoe_meshes, shoes),
+    ]
     if hair is not None:
         parts.append((hair, random_material(rng, "hair")))
-    return assemble("person", kind, parts, {
-        "stature": stature, "girth": girth, "long_sleeves": long_sleeves, "has_hair": has_hair,
-    })
+    return assemble(
+        "person",
+        kind,
+        parts,
+        {
+            "stature": stature,
+            "girth": girth,
+            "long_sleeves": long_sleeves,
+            "has_hair": has_hair,
+        },
+    )
 
 
 def _limb_direction(swing: float, abduction: float) -> np.ndarray:
     """Unit vector of a hanging limb swung forward (+x) by ``swing`` and out sideways by
     ``abduction`` (rad, positive towards +y)."""
-    return np.array([
-        np.sin(swing) * np.cos(abduction),
-        np.sin(abduction),
-        -np.cos(swing) * np.cos(abduction),
-    ])
+    return np.array(
+        [
+            np.sin(swing) * np.cos(abduction),
+            np.sin(abduction),
+            -np.cos(swing) * np.cos(abduction),
+        ]
+    )

@@ -135,8 +135,9 @@ def lathe(profile_rz: Sequence[tuple[float, float]], *, resolution: int = 16) ->
         c, d = b + resolution, a + resolution
         triangles += [np.stack([a, b, c], axis=1), np.stack([a, c, d], axis=1)]
     last = (n_rings - 1) * resolution
-    triangles.append(np.stack([last + sector, last + following, np.full(resolution, top_pole)],
-                              axis=1))
+    triangles.append(
+        np.stack([last + sector, last + following, np.full(resolution, top_pole)], axis=1)
+    )
     return _mesh(vertices, np.concatenate(triangles))
 
 
@@ -186,8 +187,9 @@ def assemble(
     must already be at z = 0 (within ``_FLOOR_TOLERANCE_M``; it is then set exactly) and
     height attributes (seat height, screen centre, ...) stay valid.
     """
-    meshes = [(merge(mesh) if isinstance(mesh, Sequence) else mesh, material)
-              for mesh, material in parts]
+    meshes = [
+        (merge(mesh) if isinstance(mesh, Sequence) else mesh, material) for mesh, material in parts
+    ]
     points = np.vstack([np.asarray(mesh.vertices) for mesh, _ in meshes])
     lo, hi = points.min(axis=0), points.max(axis=0)
     if abs(lo[2]) > _FLOOR_TOLERANCE_M:

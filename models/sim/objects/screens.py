@@ -76,8 +76,11 @@ def _flat_monitor(rng: np.random.Generator) -> SimObject:
     disc_base = bool(rng.random() < 0.3)
     base_thickness = rng.uniform(0.012, 0.02)
     housing_material = random_material(
-        rng, ("plastic_dark", "plastic_dark", "plastic_dark", "plastic_light", "metal")[
-            int(rng.integers(5))])
+        rng,
+        ("plastic_dark", "plastic_dark", "plastic_dark", "plastic_light", "metal")[
+            int(rng.integers(5))
+        ],
+    )
     base_material = housing_material if rng.random() < 0.7 else random_material(rng, "metal")
     screen_material = random_material(rng, "screen")
 
@@ -89,37 +92,63 @@ def _flat_monitor(rng: np.random.Generator) -> SimObject:
     housing_back = neck_depth / 2 - 0.005
     front = housing_back + housing_depth + slab
     panel = box((front - slab, -panel_width / 2, panel_bottom), (front, panel_width / 2, panel_top))
-    screen = box((front - 0.002, -screen_width / 2, screen_bottom),
-                 (front + 0.001, screen_width / 2, screen_bottom + screen_height))
+    screen = box(
+        (front - 0.002, -screen_width / 2, screen_bottom),
+        (front + 0.001, screen_width / 2, screen_bottom + screen_height),
+    )
     housing_half = housing_share * [panel_width / 2, (panel_top - panel_bottom) / 2]
-    housing = box((housing_back, -housing_half[0], centre_z - housing_half[1]),
-                  (front - slab, housing_half[0], centre_z + housing_half[1]))
+    housing = box(
+        (housing_back, -housing_half[0], centre_z - housing_half[1]),
+        (front - slab, housing_half[0], centre_z + housing_half[1]),
+    )
     pivot_x = housing_back + housing_depth / 2
     tilt_back([panel, screen, housing], tilt, (pivot_x, 0.0, centre_z))
-    neck = box((-neck_depth / 2, -neck_width / 2, base_thickness / 2),
-               (neck_depth / 2, neck_width / 2, centre_z))
+    neck = box(
+        (-neck_depth / 2, -neck_width / 2, base_thickness / 2),
+        (neck_depth / 2, neck_width / 2, centre_z),
+    )
     if disc_base:
-        base = cylinder_between((base_x, 0.0, 0.0), (base_x, 0.0, base_thickness),
-                                rng.uniform(0.09, 0.13), resolution=24)
+        base = cylinder_between(
+            (base_x, 0.0, 0.0),
+            (base_x, 0.0, base_thickness),
+            rng.uniform(0.09, 0.13),
+            resolution=24,
+        )
     else:
         base_depth, base_width = rng.uniform(0.14, 0.22), rng.uniform(0.18, 0.28)
-        base = box((base_x - base_depth / 2, -base_width / 2, 0.0),
-                   (base_x + base_depth / 2, base_width / 2, base_thickness))
-    parts = [([panel, housing, neck], housing_material), (base, base_material),
-             (screen, screen_material)]
-    return assemble("monitor", "flat", parts, {
-        "diagonal_in": diagonal, "aspect": name, "screen_width": screen_width,
-        "screen_height": screen_height, "tilt_rad": tilt,
-        # The tilt turns the screen about a pivot behind it, lifting its centre slightly.
-        "screen_center_height": centre_z + (front - pivot_x) * np.sin(tilt),
-    })
+        base = box(
+            (base_x - base_depth / 2, -base_width / 2, 0.0),
+            (base_x + base_depth / 2, base_width / 2, base_thickness),
+        )
+    parts = [
+        ([panel, housing, neck], housing_material),
+        (base, base_material),
+        (screen, screen_material),
+    ]
+    return assemble(
+        "monitor",
+        "flat",
+        parts,
+        {
+            "diagonal_in": diagonal,
+            "aspect": name,
+            "screen_width": screen_width,
+            "screen_height": screen_height,
+            "tilt_rad": tilt,
+            # The tilt turns the screen about a pivot behind it, lifting its centre slightly.
+            "screen_center_height": centre_z + (front - pivot_x) * np.sin(tilt),
+        },
+    )
 
 
 def _crt_monitor(rng: np.random.Generator) -> SimObject:
     diagonal = rng.uniform(15.0, 19.0)
     screen_width, screen_height = _screen_size(diagonal, 4 / 3)
-    side, top, bottom = (rng.uniform(0.025, 0.045), rng.uniform(0.025, 0.04),
-                         rng.uniform(0.04, 0.07))
+    side, top, bottom = (
+        rng.uniform(0.025, 0.045),
+        rng.uniform(0.025, 0.04),
+        rng.uniform(0.04, 0.07),
+    )
     front_depth = rng.uniform(0.05, 0.09)
     depth = rng.uniform(0.35, 0.45)
     back_share = rng.uniform(0.5, 0.7), rng.uniform(0.55, 0.8)
@@ -127,21 +156,28 @@ def _crt_monitor(rng: np.random.Generator) -> SimObject:
     plinth_height = rng.uniform(0.02, 0.05)
     plinth_size = rng.uniform(0.22, 0.30, size=2)
     plinth_setback = rng.uniform(0.02, 0.08)  # of the plinth's front edge behind the bezel
-    casing_material = random_material(rng, "plastic_light" if rng.random() < 0.7
-                                      else "plastic_dark")
+    casing_material = random_material(
+        rng, "plastic_light" if rng.random() < 0.7 else "plastic_dark"
+    )
     screen_material = random_material(rng, "screen")
 
     front_width, front_height = screen_width + 2 * side, screen_height + top + bottom
     front = depth / 2
     casing_bottom = plinth_height
     front_centre = casing_bottom + front_height / 2
-    bezel = box((front - front_depth, -front_width / 2, casing_bottom),
-                (front, front_width / 2, casing_bottom + front_height))
+    bezel = box(
+        (front - front_depth, -front_width / 2, casing_bottom),
+        (front, front_width / 2, casing_bottom + front_height),
+    )
     # The tube housing: a frustum from just inside the bezel box to the back face.
     corners = np.empty((2, 2, 2, 3))
     faces = (
-        (front - depth, back_share[0] * front_width, back_share[1] * front_height,
-         front_centre + back_rise),
+        (
+            front - depth,
+            back_share[0] * front_width,
+            back_share[1] * front_height,
+            front_centre + back_rise,
+        ),
         (front - front_depth + 0.001, 0.97 * front_width, 0.97 * front_height, front_centre),
     )
     for i, (x, width, height, centre) in enumerate(faces):
@@ -150,14 +186,26 @@ def _crt_monitor(rng: np.random.Generator) -> SimObject:
                 corners[i, j, k] = (x, (j - 0.5) * width, centre + (k - 0.5) * height)
     housing = hexahedron(corners)
     screen_bottom = casing_bottom + bottom
-    screen = box((front - 0.002, -screen_width / 2, screen_bottom),
-                 (front + 0.004, screen_width / 2, screen_bottom + screen_height))
+    screen = box(
+        (front - 0.002, -screen_width / 2, screen_bottom),
+        (front + 0.004, screen_width / 2, screen_bottom + screen_height),
+    )
     plinth_x = front - plinth_setback - plinth_size[0] / 2
-    plinth = box((plinth_x - plinth_size[0] / 2, -plinth_size[1] / 2, 0.0),
-                 (plinth_x + plinth_size[0] / 2, plinth_size[1] / 2, plinth_height))
+    plinth = box(
+        (plinth_x - plinth_size[0] / 2, -plinth_size[1] / 2, 0.0),
+        (plinth_x + plinth_size[0] / 2, plinth_size[1] / 2, plinth_height),
+    )
     parts = [([bezel, housing, plinth], casing_material), (screen, screen_material)]
-    return assemble("monitor", "crt", parts, {
-        "diagonal_in": diagonal, "aspect": "4:3", "screen_width": screen_width,
-        "screen_height": screen_height, "tilt_rad": 0.0,
-        "screen_center_height": screen_bottom + screen_height / 2,
-    })
+    return assemble(
+        "monitor",
+        "crt",
+        parts,
+        {
+            "diagonal_in": diagonal,
+            "aspect": "4:3",
+            "screen_width": screen_width,
+            "screen_height": screen_height,
+            "tilt_rad": 0.0,
+            "screen_center_height": screen_bottom + screen_height / 2,
+        },
+    )

@@ -104,8 +104,10 @@ def _four_legged_chair(rng: np.random.Generator) -> SimObject:
         seat_material = frame
     else:
         seat_material = random_material(
-            rng, ("fabric", "fabric_dark", "plastic_dark", "plastic_light", "leather")[
-                int(rng.integers(5))]
+            rng,
+            ("fabric", "fabric_dark", "plastic_dark", "plastic_light", "leather")[
+                int(rng.integers(5))
+            ],
         )
     back_material = seat_material if back_style == "panel" else frame
 
@@ -125,13 +127,13 @@ def _four_legged_chair(rng: np.random.Generator) -> SimObject:
         stretcher_z = rng.uniform(0.12, 0.22)
         for y in (-y_leg, y_leg):
             frame_meshes.append(
-                member((x_rear, y, stretcher_z), (x_front, y, stretcher_z), 0.6 * leg))
+                member((x_rear, y, stretcher_z), (x_front, y, stretcher_z), 0.6 * leg)
+            )
 
     # The back is built upright on the rear legs, then reclined about the seat's rear edge.
     post_length = (back_top - seat_bottom) / np.cos(recline)
     post_top = seat_bottom + post_length
-    posts = [member((x_rear, y, seat_bottom), (x_rear, y, post_top), leg)
-             for y in (-y_leg, y_leg)]
+    posts = [member((x_rear, y, seat_bottom), (x_rear, y, post_top), leg) for y in (-y_leg, y_leg)]
     slat_depth = rng.uniform(0.015, 0.025)
     rail_low = seat_height + rng.uniform(0.03, 0.08)
     rail_high = seat_height + rng.uniform(0.12, 0.16)
@@ -155,16 +157,30 @@ def _four_legged_chair(rng: np.random.Generator) -> SimObject:
         n_spindles = int(rng.integers(3, 8))
         spindle = rng.uniform(0.015, 0.025)
         for y in np.linspace(-y_leg, y_leg, n_spindles + 2)[1:-1]:
-            back_meshes.append(box((x_rear - spindle / 2, y - spindle / 2, rail_high),
-                                   (x_rear + spindle / 2, y + spindle / 2, top - top_rail)))
+            back_meshes.append(
+                box(
+                    (x_rear - spindle / 2, y - spindle / 2, rail_high),
+                    (x_rear + spindle / 2, y + spindle / 2, top - top_rail),
+                )
+            )
     tilt_back(posts + back_meshes, recline, (x_rear, 0.0, seat_bottom))
-    seat = box((-seat_depth / 2, -seat_width / 2, seat_bottom),
-               (seat_depth / 2, seat_width / 2, seat_height))
+    seat = box(
+        (-seat_depth / 2, -seat_width / 2, seat_bottom),
+        (seat_depth / 2, seat_width / 2, seat_height),
+    )
     parts = [(frame_meshes + posts, frame), (seat, seat_material), (back_meshes, back_material)]
-    return _finish_chair("four_legged", parts, {
-        "seat_height": seat_height, "seat_width": seat_width, "seat_depth": seat_depth,
-        "has_arms": False, "recline_rad": recline, "back_style": back_style,
-    })
+    return _finish_chair(
+        "four_legged",
+        parts,
+        {
+            "seat_height": seat_height,
+            "seat_width": seat_width,
+            "seat_depth": seat_depth,
+            "has_arms": False,
+            "recline_rad": recline,
+            "back_style": back_style,
+        },
+    )
 
 
 def _swivel_chair(rng: np.random.Generator) -> SimObject:
@@ -195,12 +211,15 @@ def _swivel_chair(rng: np.random.Generator) -> SimObject:
     base_meshes, caster_meshes = [], []
     for k in range(5):
         angle = phase + 2 * np.pi * k / 5
-        spoke = centred_box(((base_radius + 0.02) / 2, 0.0, (spoke_bottom + spoke_top) / 2),
-                            (base_radius + 0.02, spoke_width, spoke_height))
+        spoke = centred_box(
+            ((base_radius + 0.02) / 2, 0.0, (spoke_bottom + spoke_top) / 2),
+            (base_radius + 0.02, spoke_width, spoke_height),
+        )
         base_meshes.append(rotate_about_z(spoke, angle))
         end = base_radius * np.array([np.cos(angle), np.sin(angle)])
-        caster_meshes.append(cylinder_between((*end, caster_radius), (*end, spoke_bottom),
-                                              0.008, resolution=8))
+        caster_meshes.append(
+            cylinder_between((*end, caster_radius), (*end, spoke_bottom), 0.008, resolution=8)
+        )
         rolling = rng.uniform(0.0, 2 * np.pi)
         centre = end + 0.02 * np.array([np.cos(rolling), np.sin(rolling)])
         axle = caster_width / 2 * np.array([-np.sin(rolling), np.cos(rolling), 0.0])
@@ -213,20 +232,26 @@ def _swivel_chair(rng: np.random.Generator) -> SimObject:
     mechanism_top = seat_height - cushion
     mechanism_bottom = mechanism_top - rng.uniform(0.04, 0.06)
     column = cylinder_between((0, 0, hub_top), (0, 0, mechanism_bottom), column_radius)
-    mechanism = centred_box((seat_x, 0.0, (mechanism_top + mechanism_bottom) / 2),
-                            (rng.uniform(0.18, 0.24), rng.uniform(0.18, 0.24),
-                             mechanism_top - mechanism_bottom))
-    seat = box((seat_x - seat_depth / 2, -seat_width / 2, mechanism_top),
-               (seat_x + seat_depth / 2, seat_width / 2, seat_height))
+    mechanism = centred_box(
+        (seat_x, 0.0, (mechanism_top + mechanism_bottom) / 2),
+        (rng.uniform(0.18, 0.24), rng.uniform(0.18, 0.24), mechanism_top - mechanism_bottom),
+    )
+    seat = box(
+        (seat_x - seat_depth / 2, -seat_width / 2, mechanism_top),
+        (seat_x + seat_depth / 2, seat_width / 2, seat_height),
+    )
 
     back_front = seat_x - seat_depth / 2 + rng.uniform(0.0, 0.03)
     back_bottom = seat_height + back_gap
     back_length = (back_top - back_bottom) / np.cos(recline)
-    back = box((back_front - back_thickness, -back_width / 2, back_bottom),
-               (back_front, back_width / 2, back_bottom + back_length))
+    back = box(
+        (back_front - back_thickness, -back_width / 2, back_bottom),
+        (back_front, back_width / 2, back_bottom + back_length),
+    )
     spine_x = back_front - back_thickness - 0.012
-    spine = box((spine_x - 0.01, -0.03, mechanism_bottom), (spine_x + 0.01, 0.03,
-                                                            back_bottom + 0.15))
+    spine = box(
+        (spine_x - 0.01, -0.03, mechanism_bottom), (spine_x + 0.01, 0.03, back_bottom + 0.15)
+    )
     tilt_back([back, spine], recline, (back_front - back_thickness / 2, 0.0, seat_height))
     spine_arm = box((spine_x, -0.025, mechanism_bottom), (seat_x, 0.025, mechanism_bottom + 0.02))
 
@@ -237,12 +262,21 @@ def _swivel_chair(rng: np.random.Generator) -> SimObject:
         pad_x = seat_x - rng.uniform(0.0, 0.05)
         for side in (-1.0, 1.0):
             y = side * (seat_width / 2 + 0.025)
-            arm_meshes.append(bar_between((seat_x, y, mechanism_bottom),
-                                          (seat_x, y, arm_height - 0.02), 0.03))
-            arm_meshes.append(box((seat_x - 0.015, min(y, 0.5 * y), mechanism_bottom),
-                                  (seat_x + 0.015, max(y, 0.5 * y), mechanism_bottom + 0.02)))
-            arm_meshes.append(box((pad_x - pad_length / 2, y - pad_width / 2, arm_height - 0.025),
-                                  (pad_x + pad_length / 2, y + pad_width / 2, arm_height)))
+            arm_meshes.append(
+                bar_between((seat_x, y, mechanism_bottom), (seat_x, y, arm_height - 0.02), 0.03)
+            )
+            arm_meshes.append(
+                box(
+                    (seat_x - 0.015, min(y, 0.5 * y), mechanism_bottom),
+                    (seat_x + 0.015, max(y, 0.5 * y), mechanism_bottom + 0.02),
+                )
+            )
+            arm_meshes.append(
+                box(
+                    (pad_x - pad_length / 2, y - pad_width / 2, arm_height - 0.025),
+                    (pad_x + pad_length / 2, y + pad_width / 2, arm_height),
+                )
+            )
     parts = [
         (base_meshes, base_material),
         (caster_meshes, dark),
@@ -250,11 +284,19 @@ def _swivel_chair(rng: np.random.Generator) -> SimObject:
         (seat, upholstery),
         (back, back_material),
     ]
-    return _finish_chair("swivel", parts, {
-        "seat_height": seat_height, "seat_width": seat_width, "seat_depth": seat_depth,
-        "has_arms": has_arms, "arm_height": arm_height, "recline_rad": recline,
-        "base_diameter": 2 * (base_radius + 0.02 + caster_radius),
-    })
+    return _finish_chair(
+        "swivel",
+        parts,
+        {
+            "seat_height": seat_height,
+            "seat_width": seat_width,
+            "seat_depth": seat_depth,
+            "has_arms": has_arms,
+            "arm_height": arm_height,
+            "recline_rad": recline,
+            "base_diameter": 2 * (base_radius + 0.02 + caster_radius),
+        },
+    )
 
 
 def _armchair(rng: np.random.Generator) -> SimObject:
@@ -272,11 +314,18 @@ def _armchair(rng: np.random.Generator) -> SimObject:
         arm_width=rng.uniform(0.10, min(0.20, (width - 0.48) / 2)),
         back_cushions=bool(rng.random() < 0.5),
     )
-    return _finish_chair("armchair", parts, {
-        "seat_height": seat_height, "seat_width": width - 2 * attributes["arm_width"],
-        "seat_depth": attributes["seat_depth"], "has_arms": True,
-        "arm_height": attributes["arm_height"], "recline_rad": 0.0,
-    })
+    return _finish_chair(
+        "armchair",
+        parts,
+        {
+            "seat_height": seat_height,
+            "seat_width": width - 2 * attributes["arm_width"],
+            "seat_depth": attributes["seat_depth"],
+            "has_arms": True,
+            "arm_height": attributes["arm_height"],
+            "recline_rad": 0.0,
+        },
+    )
 
 
 def _finish_chair(kind: str, parts, attributes: dict) -> SimObject:
@@ -321,31 +370,46 @@ def _upholstered(
         box((x0, -y1, foot_height), (x0 + back_frame, y1, height)),
     ]
     if arm_width > 0:
-        body_meshes += [box((x0, -y1, foot_height), (x1, -inner, arm_height)),
-                        box((x0, inner, foot_height), (x1, y1, arm_height))]
+        body_meshes += [
+            box((x0, -y1, foot_height), (x1, -inner, arm_height)),
+            box((x0, inner, foot_height), (x1, y1, arm_height)),
+        ]
     cushion_width = (2 * inner - (n_seats - 1) * cushion_gap) / n_seats
     cushion_meshes = []
     for seat in range(n_seats):
         y_lo = -inner + seat * (cushion_width + cushion_gap)
-        cushion_meshes.append(box((x0 + back_frame, y_lo, base_top),
-                                  (x1, y_lo + cushion_width, seat_height)))
+        cushion_meshes.append(
+            box((x0 + back_frame, y_lo, base_top), (x1, y_lo + cushion_width, seat_height))
+        )
         if back_cushion > 0:
-            cushion_meshes.append(box((x0 + back_frame, y_lo, seat_height),
-                                      (x0 + back_frame + back_cushion, y_lo + cushion_width,
-                                       back_cushion_top)))
+            cushion_meshes.append(
+                box(
+                    (x0 + back_frame, y_lo, seat_height),
+                    (x0 + back_frame + back_cushion, y_lo + cushion_width, back_cushion_top),
+                )
+            )
     parts = [(body_meshes, body), (cushion_meshes, cushions)]
     if has_feet:
-        feet_material = random_material(rng, ("wood", "metal", "plastic_dark")[
-            int(rng.integers(3))])
+        feet_material = random_material(
+            rng, ("wood", "metal", "plastic_dark")[int(rng.integers(3))]
+        )
         inset = rng.uniform(0.03, 0.06)
         xs = (x0 + inset, x1 - inset)
         ys = (-y1 + inset, 0.0, y1 - inset) if width > 1.8 else (-y1 + inset, y1 - inset)
         foot = rng.uniform(0.02, 0.03)
-        feet = [cylinder_between((x, y, 0.0), (x, y, foot_height + 0.01), foot, resolution=10)
-                for x in xs for y in ys]
+        feet = [
+            cylinder_between((x, y, 0.0), (x, y, foot_height + 0.01), foot, resolution=10)
+            for x in xs
+            for y in ys
+        ]
         parts.append((feet, feet_material))
     return parts, {
-        "width": width, "depth": depth, "back_height": height, "seat_height": seat_height,
-        "seat_depth": seat_depth, "has_arms": arm_width > 0, "arm_width": arm_width,
+        "width": width,
+        "depth": depth,
+        "back_height": height,
+        "seat_height": seat_height,
+        "seat_depth": seat_depth,
+        "has_arms": arm_width > 0,
+        "arm_width": arm_width,
         "arm_height": arm_height,
     }

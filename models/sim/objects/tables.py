@@ -48,8 +48,12 @@ def make_desk(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     x0, x1, y1 = -depth / 2, depth / 2, width / 2
     top = box((x0, -y1, under), (x1, y1, height))
     panel_thickness = rng.uniform(0.016, 0.025)
-    attributes = {"top_height": height, "width": width, "depth": depth,
-                  "top_thickness": top_thickness}
+    attributes = {
+        "top_height": height,
+        "width": width,
+        "depth": depth,
+        "top_thickness": top_thickness,
+    }
 
     if kind == "four_legged":
         frame_material = random_material(rng, "metal" if rng.random() < 0.5 else "wood")
@@ -63,8 +67,9 @@ def make_desk(rng: np.random.Generator, kind: str | None = None) -> SimObject:
                 if round_legs:
                     frame.append(cylinder_between((x, y, 0.0), (x, y, under), leg / 2))
                 else:
-                    frame.append(box((x - leg / 2, y - leg / 2, 0.0),
-                                     (x + leg / 2, y + leg / 2, under)))
+                    frame.append(
+                        box((x - leg / 2, y - leg / 2, 0.0), (x + leg / 2, y + leg / 2, under))
+                    )
         if rng.random() < 0.5:
             apron = rng.uniform(0.05, 0.08)
             rail = 0.02
@@ -86,8 +91,11 @@ def make_desk(rng: np.random.Generator, kind: str | None = None) -> SimObject:
         return assemble("desk", kind, parts, attributes)
 
     carcass_material = top_material if rng.random() < 0.6 else random_material(rng, "laminate")
-    front_material = carcass_material if rng.random() < 0.5 else random_material(
-        rng, ("laminate", "paint", "wood")[int(rng.integers(3))])
+    front_material = (
+        carcass_material
+        if rng.random() < 0.5
+        else random_material(rng, ("laminate", "paint", "wood")[int(rng.integers(3))])
+    )
     handle_material = random_material(rng, "metal" if rng.random() < 0.6 else "plastic_dark")
     pedestal_width = rng.uniform(0.38, 0.45)
     setback = rng.uniform(0.05, 0.08)  # the pedestal's front face behind the top's edge
@@ -99,22 +107,31 @@ def make_desk(rng: np.random.Generator, kind: str | None = None) -> SimObject:
         outer = sign * (y1 - 0.01)
         if side in sides:
             inner = outer - sign * pedestal_width
-            carcass.append(box((x0 + 0.01, min(outer, inner), 0.0),
-                               (front_x, max(outer, inner), under)))
-            fronts_, handles_ = _drawer_fronts(rng, front_x, min(outer, inner),
-                                               max(outer, inner), under)
+            carcass.append(
+                box((x0 + 0.01, min(outer, inner), 0.0), (front_x, max(outer, inner), under))
+            )
+            fronts_, handles_ = _drawer_fronts(
+                rng, front_x, min(outer, inner), max(outer, inner), under
+            )
             fronts += fronts_
             handles += handles_
         else:
             inner = outer - sign * panel_thickness
-            carcass.append(box((x0 + 0.02, min(outer, inner), 0.0),
-                               (x1 - 0.02, max(outer, inner), under)))
+            carcass.append(
+                box((x0 + 0.02, min(outer, inner), 0.0), (x1 - 0.02, max(outer, inner), under))
+            )
         inner_edges.append(inner)
     panel_bottom = rng.uniform(0.20, 0.35)
-    panel = box((x0 + 0.02, inner_edges[1], panel_bottom),
-                (x0 + 0.02 + panel_thickness, inner_edges[0], under))
-    parts = [(top, top_material), ([*carcass, panel], carcass_material),
-             (fronts, front_material), (handles, handle_material)]
+    panel = box(
+        (x0 + 0.02, inner_edges[1], panel_bottom),
+        (x0 + 0.02 + panel_thickness, inner_edges[0], under),
+    )
+    parts = [
+        (top, top_material),
+        ([*carcass, panel], carcass_material),
+        (fronts, front_material),
+        (handles, handle_material),
+    ]
     attributes.update(has_modesty_panel=True, pedestals=list(sides))
     return assemble("desk", kind, parts, attributes)
 
@@ -139,6 +156,10 @@ def _drawer_fronts(
     for z0, z1 in zip(bounds[:-1], bounds[1:], strict=True):
         fronts.append(box((front_x, y0 + gap, z0 + gap), (front_x + 0.018, y1 - gap, z1 - gap)))
         z = z1 - handle_drop
-        handles.append(box((front_x + 0.018, y_mid - handle_width / 2, z - 0.006),
-                           (front_x + 0.04, y_mid + handle_width / 2, z + 0.006)))
+        handles.append(
+            box(
+                (front_x + 0.018, y_mid - handle_width / 2, z - 0.006),
+                (front_x + 0.04, y_mid + handle_width / 2, z + 0.006),
+            )
+        )
     return fronts, handles
