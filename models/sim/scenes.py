@@ -101,8 +101,12 @@ class _Layout:
         """Place ``obj`` with its back (-x side) to a random wall, facing the room."""
         x0, y0, x1, y1 = self.bounds
         depth, width = obj.extent[0], obj.extent[1]
+        along = {0: x1 - x0, 1: x1 - x0, 2: y1 - y0, 3: y1 - y0}
+        walls = [wall for wall, length in along.items() if length > width + 2 * CLEARANCE_M]
+        if not walls:
+            return None
         for _ in range(tries):
-            wall = self.rng.integers(4)
+            wall = walls[self.rng.integers(len(walls))]
             gap = self.rng.uniform(0.0, 0.04)
             offset = depth / 2 + gap
             if wall == 0:  # wall at y = y0, facing +y
@@ -167,12 +171,13 @@ def _room_shell(rng: np.random.Generator, kind: str) -> Scene:
     for _ in range(rng.integers(0, 3)):
         pane_width = rng.uniform(0.8, 1.8)
         top = min(height - 0.2, 2.3)
+        margin = pane_width / 2 + 0.2  # clear of the corners
         if rng.random() < 0.5:
-            x = rng.uniform(x0 + pane_width, x1 - pane_width)
+            x = rng.uniform(x0 + margin, x1 - margin)
             y = y0 if rng.random() < 0.5 else y1
             extent, centre = (pane_width, 0.02, top - 0.9), (x, y, (top + 0.9) / 2)
         else:
-            y = rng.uniform(y0 + pane_width, y1 - pane_width)
+            y = rng.uniform(y0 + margin, y1 - margin)
             x = x0 if rng.random() < 0.5 else x1
             extent, centre = (0.02, pane_width, top - 0.9), (x, y, (top + 0.9) / 2)
         scene.objects.append(_structure("window", extent, centre, glass))

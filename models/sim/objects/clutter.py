@@ -254,7 +254,8 @@ def make_plant(rng: np.random.Generator, kind: str | None = None) -> SimObject:
     pot_height = rng.uniform(0.18, 0.40)
     pot_bottom = rng.uniform(0.08, 0.16)
     pot_top = pot_bottom * rng.uniform(1.10, 1.35)
-    height = rng.uniform(0.50, 1.80)
+    # Foliage needs at least 0.25 m above the pot's rim.
+    height = max(rng.uniform(0.50, 1.80), pot_height + 0.3)
     n_stems = int(rng.integers(1, 4)) if height > 1.0 and rng.random() < 0.7 else 0
     pot_material = random_material(rng, "ceramic" if rng.random() < 0.6 else "plastic_dark")
     leaves = random_material(rng, "foliage")
@@ -283,7 +284,8 @@ def make_plant(rng: np.random.Generator, kind: str | None = None) -> SimObject:
             centre = (0.0, 0.0, height - radii[2])
         else:
             offset = crown * 0.6 * rng.uniform(-1.0, 1.0, size=2)
-            centre = (*offset, rng.uniform(crown_base + radii[2], height - radii[2]))
+            room = max(0.0, height - crown_base - 2 * radii[2])  # >= 0 despite rounding
+            centre = (*offset, crown_base + radii[2] + room * rng.random())
         blobs.append(ellipsoid(centre, radii, resolution=6))
     for _ in range(n_stems):
         tip = (*(0.3 * crown * rng.uniform(-1.0, 1.0, size=2)), crown_base + 0.1)
