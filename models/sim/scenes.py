@@ -58,7 +58,10 @@ def rectangles_overlap(a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> boo
     for polygon in (a, b):
         edges = np.roll(polygon, -1, axis=0) - polygon
         for normal in np.stack([-edges[:, 1], edges[:, 0]], axis=1):
-            normal = normal / np.linalg.norm(normal)
+            length = np.linalg.norm(normal)
+            if length == 0:
+                continue  # a repeated corner has no edge
+            normal = normal / length
             pa, pb = a @ normal, b @ normal
             if pa.max() + margin <= pb.min() or pb.max() + margin <= pa.min():
                 return False

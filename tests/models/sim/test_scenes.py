@@ -63,10 +63,9 @@ def test_monitors_stand_on_desks():
             monitors += 1
             under = [d for d in desks if abs(d.extent[2] - monitor.position[2]) < 1e-9]
             assert under, "a monitor floats"
-            centre = np.array(monitor.position[:2])
-            assert any(
-                rectangles_overlap(d.footprint(), centre + 1e-3 * np.eye(4, 2)) for d in under
-            )
+            square = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]])
+            dot = np.array(monitor.position[:2]) + 1e-3 * square
+            assert any(rectangles_overlap(d.footprint(), dot) for d in under)
     assert monitors > 20
 
 
