@@ -123,10 +123,21 @@ def _simulate(args: argparse.Namespace) -> int:
         raise BadInput(f"unknown preset {args.preset!r}; expected one of {sorted(PRESETS)}")
     if preset.sensor != args.sensor:
         raise BadInput(f"preset {args.preset!r} is for the {preset.sensor}, not the {args.sensor}")
+    options = {}
+    if args.frames_per_view is not None:
+        if args.preset != "fusion":
+            raise BadInput("--frames-per-view applies to the fusion preset only")
+        options["frames_per_view"] = args.frames_per_view
     total = preset.default_scenes if args.scenes is None else args.scenes
-    with tqdm(total=total, unit="scan", disable=args.quiet or None, desc=args.preset) as bar:
+    with tqdm(total=total, unit="sample", disable=args.quiet or None, desc=args.preset) as bar:
         manifest = generate(
-            args.preset, Path(args.out), args.seed, args.scenes, args.workers, bar.update
+            args.preset,
+            Path(args.out),
+            args.seed,
+            args.scenes,
+            args.workers,
+            bar.update,
+            **options,
         )
     if not args.quiet:
         print(json.dumps(manifest))
@@ -245,6 +256,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="number of samples (default: the preset's)",
     )
     simulate.add_argument("--workers", type=_positive(int), default=2, help="processes")
+    simulate.add_argument(
+        "--frames-per-view",
+        type=_positive(int),
+        default=None,
+        help="fusion: frames per object and view (default 4; the paper took 100)",
+    )
     simulate.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     simulate.set_defaults(handler=_simulate)
 

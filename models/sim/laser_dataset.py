@@ -50,11 +50,14 @@ TRUNCATION_SAMPLES = 400
 
 @dataclass(frozen=True)
 class Sample:
-    """The files of one sample (name -> bytes) and its per-class object counts."""
+    """One generated sample: its files (relative name -> bytes), its annotated objects
+    per class, and per image (scan or frame) name what the splits need to know
+    (``labels`` present, and for RGB-D frames ``view`` and ``frame``)."""
 
     name: str
     files: dict[str, bytes]
     counts: dict[str, int]
+    images: dict[str, dict]
 
 
 def sample_rng(seed: int, index: int, stream: int = 0) -> np.random.Generator:
@@ -182,7 +185,8 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
         f"truth/{name}.json": json.dumps(truth_document, indent=1).encode(),
         f"truth/{name}.npz": masks.getvalue(),
     }
-    return Sample(name, files, counts)
+    labels = sorted(label for label, n in counts.items() if n)
+    return Sample(name, files, counts, {name: {"labels": labels}})
 
 
 def random_pose(scene: Scene, rng: np.random.Generator, look_at=None) -> LaserPose:

@@ -4,7 +4,9 @@
   chairs, monitors, desks and sofas, at least the per-class image counts of Tables III
   and IV of paper 000, and train / test splits of Table III (20 training images per
   class);
-- ``dut3d-multiview``: 120 chair scans, 10 at each of 12 views 30 deg apart (Fig. 9).
+- ``dut3d-multiview``: 120 chair scans, 10 at each of 12 views 30 deg apart (Fig. 9);
+- ``fusion``: RGB-D frames of 53 objects of 7 classes from 6 views 60 deg apart
+  (paper 001, section 2.3), see :mod:`models.sim.rgbd_dataset`.
 
 Every sample is a pure function of (preset, seed, index), so the same seed gives the
 same bytes whatever the number of worker processes.
@@ -31,6 +33,7 @@ from models.sim.laser_dataset import (
     sample_rng,
 )
 from models.sim.objects import make_object
+from models.sim.rgbd_dataset import N_FUSION_VIEWS, fusion_catalogue, fusion_sample, fusion_splits
 from models.sim.scenes import place_if_free
 from models.sim.world import TARGET_LABELS
 
@@ -109,7 +112,57 @@ def split_train_test(
         chosen = rng.choice(len(candidates), size=min(need, len(candidates)), replace=False)
         train.update(candidates[i] for i in chosen)
     test = sorted(set(image_classes) - train)
-    return sorted(train), test
+    return {"train": sorted(train), "test": test}
+
+
+@dataclass(frozen=True)
+class Preset:
+    """``make_sample(seed, index, **options)`` builds sample ``index``; ``split(images,
+    seed)`` names the images of each split (written as ``SPLIT.txt``)."""
+
+    name: str
+    sensor: str
+    default_scenes: int
+    make_sample: Callable[..., Sample]
+    split: Callable[[dict[str, dict], int], dict[str, list[str]]]
+    n_views: int
+    description: str
+
+
+PRESETS = {
+    "dut3d": Preset(
+        "dut3d",
+        "laser",
+        400,
+        dut3d_sample,
+        split_train_test,
+        N_VIEWS,
+        "~400 office and household scans, four classes (Tables III, IV)",
+    ),
+    "dut3d-multiview": Preset(
+        "dut3d-multiview",
+        "laser",
+        120,
+        multiview_sample,
+        split_train_test,
+        N_VIEWS,
+        "120 chair scans, 10 at each of 12 views (Fig. 9)",
+    ),
+    "fusion": Preset(
+        "fusion",
+        "rgbd",
+        len(fusion_catalogue()) * N_FUSION_VIEWS,
+        fusion_sample,
+        lambda images, seed: fusion_splits(images),
+        N_FUSION_VIEWS,
+        "53 objects of 7 classes x 6 views, RGB-D frames (paper 001, 2.3)",
+    ),
+}
+
+
+def _make(args) -> Sample:
+    preset, seed, index, options = args
+    return PRESETS[preset].make_sample(seed, index, **options)
 
 
 def generate(
@@ -119,9 +172,12 @@ def generate(
     n_scenes: int | None = None,
     workers: int = 2,
     progress: Callable[[int], None] | None = None,
+    **options,
 ) -> dict:
     """Generate a preset into ``out_dir``; returns the manifest (also written as
-    ``dataset.json``). ``progress(n)`` is called as samples complete."""
+    ``dataset.json``). ``progress(n)`` is called as samples complete; ``options`` go to
+    the preset's sample function (``frames_per_view`` for ``fusion``). For ``fusion`` a
+    sample is one (object, view) pair, so ``n_scenes`` counts those."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
     spec = PRESETS[preset]
@@ -130,32 +186,35 @@ def generate(
         raise ValueError(f"--scenes must be at least 1, got {count}")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    jobs = [(preset, seed, index) for index in range(count)]
-    image_classes: dict[str, set[str]] = {}
-    objects = {label: 0 for label in TARGET_LABELS}
+    jobs = [(preset, seed, index, options) for index in range(count)]
+    images: dict[str, dict] = {}
+    objects: dict[str, int] = {}
     with ProcessPoolExecutor(max_workers=workers) if workers > 1 else _Inline() as pool:
         for sample in pool.map(_make, jobs, chunksize=1):
             for name, data in sample.files.items():
                 write_bytes_atomic(out_dir / name, data)
-            image_classes[sample.name] = {lab for lab, n in sample.counts.items() if n}
+            images.update(sample.images)
             for label, n in sample.counts.items():
-                objects[label] += n
+                objects[label] = objects.get(label, 0) + n
             if progress is not None:
                 progress(1)
-    train, test = split_train_test(image_classes, seed)
-    write_bytes_atomic(out_dir / "train.txt", "".join(f"{n}\n" for n in train).encode())
-    write_bytes_atomic(out_dir / "test.txt", "".join(f"{n}\n" for n in test).encode())
-    images = {label: sum(label in c for c in image_classes.values()) for label in TARGET_LABELS}
+    splits = spec.split(images, seed)
+    for split, names in splits.items():
+        write_bytes_atomic(out_dir / f"{split}.txt", "".join(f"{n}\n" for n in names).encode())
+    labels = sorted({label for info in images.values() for label in info["labels"]})
     manifest = {
         "preset": preset,
         "description": spec.description,
         "seed": seed,
         "samples": count,
-        "n_views": N_VIEWS,
-        "objects_per_class": objects,
-        "images_per_class": images,
-        "train": len(train),
-        "test": len(test),
+        "options": options,
+        "n_views": spec.n_views,
+        "images": len(images),
+        "objects_per_class": dict(sorted(objects.items())),
+        "images_per_class": {
+            label: sum(label in info["labels"] for info in images.values()) for label in labels
+        },
+        "splits": {split: len(names) for split, names in splits.items()},
     }
     write_bytes_atomic(out_dir / "dataset.json", json.dumps(manifest, indent=1).encode())
     return manifest
