@@ -42,8 +42,9 @@ is the echo strength of a Lambertian target (radar equation, relative units).
   weak echo ``p = 2^(-s / dropout_echo_half)`` (dark and far surfaces; the half-point
   ``1e-3`` is the echo of the datasheet's 10 % remission target at 10 m, not a
   measurement); grazing ``p = grazing_max (cos_knee - cos i)_+ / cos_knee`` beyond
-  ``grazing_knee_deg`` (80 deg); specular ``p = specular_max S^2 (1 - cos^n i)`` (glossy
-  and glass surfaces mirror the pulse away unless hit head-on; n = 20).
+  ``grazing_knee_deg`` (80 deg); specular ``p = specular_max g (1 - cos^n i)`` with
+  ``g = ((S - knee) / (1 - knee))_+^2``, knee 0.3 (chrome and glass mirror the pulse away
+  unless hit head-on, n = 20; varnish and laminate do not).
 - Mixed pixels ("veiling"): the LMS200's spot diverges by about 4.4 mrad (0.25 deg,
   datasheet spot size). Beams whose neighbours do not lie on their plane (a depth edge
   or a hit / no-hit border) are cast again with ``mixed_subrays`` sub-rays on a circle
@@ -107,6 +108,7 @@ class LaserConfig:
     dropout_echo_half: float = 1.0e-3  # echo strength with 50 % dropouts; 0 = none
     grazing_knee_deg: float = 80.0  # incidence beyond which grazing dropouts start
     grazing_dropout_max: float = 0.5  # dropout probability at 90 deg incidence
+    specular_knee: float = 0.3  # specularity below which the pulse is not lost
     specular_dropout_max: float = 0.8  # dropout probability of a mirror (S = 1) off-axis
     specular_lobe_exponent: float = 20.0  # cos^n i: width of the head-on specular lobe
     beam_divergence_mrad: float = 4.4  # full angle, LMS200 spot size
@@ -203,9 +205,10 @@ def _rotate(points, rotation: np.ndarray) -> np.ndarray:
 class LaserPose:
     """Where the sensor frame sits in the world (see the module docstring).
 
-    ``position``: the rotation axis at the height of the scanning plane's centre, world
-    (x, y, z), metres. ``heading``: direction of sensor +y, radians counter-clockwise
-    from world +x. ``pitch``, ``roll``: small tilts of the platform, radians.
+    ``position``: the sensor frame's origin (on the rotation axis, at the height of the
+    optical centre), world (x, y, z), metres. ``heading``: direction of sensor +y,
+    radians counter-clockwise from world +x. ``pitch``, ``roll``: small tilts of the
+    platform, radians.
     """
 
     position: tuple[float, float, float]
@@ -541,17 +544,29 @@ def simulate_laser(
     )
 
 
+def _specular_excess(specular: np.ndarray, knee: float) -> np.ndarray:
+    """``((S - knee) / (1 - knee))_+^2``: 0 for matt to satin surfaces, 1 for a mirror."""
+    return np.clip((specular - knee) / (1.0 - knee), 0.0, 1.0) ** 2
+
+
 def _dropout_probability(returns: _Returns, config: LaserConfig) -> np.ndarray:
+    """Probability (n,) that a return is lost, its causes independent; each is evaluated
+    only on the returns it can touch."""
     keep = np.ones(returns.range.size)
     if config.dropout_echo_half > 0:
-        keep *= 1.0 - np.exp2(-returns.echo / config.dropout_echo_half)
+        weak = returns.echo / config.dropout_echo_half
+        some = weak < 60.0  # beyond, 2^-weak is 0 in float64 terms (and denormals slow)
+        keep[some] = 1.0 - np.exp2(-weak[some])
+    cos_i = returns.cos_incidence
     if config.grazing_dropout_max > 0:
         knee = np.cos(np.deg2rad(config.grazing_knee_deg))
-        grazing = np.clip((knee - returns.cos_incidence) / knee, 0.0, 1.0)
-        keep *= 1.0 - config.grazing_dropout_max * grazing
+        some = cos_i < knee
+        keep[some] *= 1.0 - config.grazing_dropout_max * (knee - cos_i[some]) / knee
     if config.specular_dropout_max > 0:
-        lobe = returns.cos_incidence**config.specular_lobe_exponent
-        keep *= 1.0 - config.specular_dropout_max * returns.specular**2 * (1.0 - lobe)
+        some = returns.specular > config.specular_knee
+        glossy = _specular_excess(returns.specular[some], config.specular_knee)
+        lobe = cos_i[some] ** config.specular_lobe_exponent
+        keep[some] *= 1.0 - config.specular_dropout_max * glossy * (1.0 - lobe)
     return 1.0 - keep
 
 

@@ -34,11 +34,12 @@ camera's right, and measures disparity ``d = b f / z`` pixels:
 - weak pattern: invalid with ``p = 2^(-s / dark_echo_half)``, ``s = R cos i / z^2``
   (R the NIR reflectance; black surfaces beyond a couple of metres lose the speckle),
   grazing ``p = grazing_invalid_max (cos_knee - cos i)_+ / cos_knee`` beyond
-  ``grazing_knee_deg``, specular ``p = specular_invalid_max S^2`` (paper 001 sec. 2.3:
-  "too reflective for the Kinect to perceive it"). These holes come in blobs: the
-  uniform draw they are compared with is a Gaussian random field of correlation
-  ``invalid_blob_px`` pixels mapped through the normal CDF. The numbers are modelling
-  choices, not measurements.
+  ``grazing_knee_deg``, specular ``p = specular_invalid_max ((S - knee) / (1 - knee))_+^2``
+  with knee 0.3 (paper 001 sec. 2.3: a computer "too reflective for the Kinect to perceive
+  it"; varnish and laminate keep the pattern). These holes come in blobs: a pixel is lost
+  where a unit Gaussian random field of correlation ``invalid_blob_px`` pixels falls
+  below the normal quantile of its p. The numbers are modelling choices, not
+  measurements.
 
 Colour model
 ------------
@@ -47,11 +48,11 @@ in the object's frame, filtered to the pixel footprint) x (``ambient`` + a ceili
 light at the room's centre under the ceiling, Lambertian with falloff ``1 / (1 +
 (dist / ceiling_light_falloff_m)^2)``, + a ``headlight`` along the viewing rays), plus
 ``screen_luminance`` x texture for emissive ("screen") surfaces; no cast shadows.
-Then ``exposure``, optional misregistration (colour shifted by ``misregistration_px``
-(columns, rows) against depth) and motion blur (a line kernel of ``motion_blur_px`` at
-``motion_blur_angle_deg``) - paper 001's robot moved while recording, both off by
-default - sensor noise ``N(0, read_noise^2 + shot_noise * signal)`` per channel, and
-8-bit sRGB encoding.
+Then ``exposure``, optional misregistration (the colour content moved by
+``misregistration_px`` = (columns right, rows down) against the depth) and motion blur
+(a line kernel of ``motion_blur_px`` at ``motion_blur_angle_deg``) - paper 001's robot
+moved while recording, both off by default - sensor noise
+``N(0, read_noise^2 + shot_noise * signal)`` per channel, and 8-bit sRGB encoding.
 
 :meth:`CameraConfig.noiseless` turns off every effect that makes the depth differ from
 the true depth (noise, quantisation, all invalidity including the shadow) and the
@@ -66,10 +67,10 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
-from scipy.special import ndtr, ndtri
+from scipy.special import ndtri
 
 from models.sim import textures
-from models.sim.raycast import RayCaster
+from models.sim.raycast import Hits, RayCaster
 from models.sim.world import Scene
 
 #: Projector-shadow tests allow this much disparity (pixels) before a pixel counts as
@@ -77,6 +78,12 @@ from models.sim.world import Scene
 SHADOW_TOLERANCE_PX = 0.5
 #: Pixel footprints on the surface grow as 1 / cos(incidence), capped here.
 MIN_FOOTPRINT_COS = 0.25
+#: Invalidity probabilities below this count as 0 (spares the normal quantile of most
+#: pixels of bright, matt surfaces).
+NEGLIGIBLE_PROBABILITY = 1e-6
+#: Pixels shaded at a time: the block's float32 temporaries (128 kB each) stay in the
+#: cache; shading whole frames at once took twice as long.
+SHADING_BLOCK = 2**15
 #: Colour of emissive screens (a cool white), linear RGB.
 SCREEN_TINT = (0.85, 0.92, 1.0)
 
@@ -99,9 +106,10 @@ class CameraConfig:
     projector_shadow: bool = True
     edge_gap_m: float = 0.05
     edge_invalid_probability: float = 0.3
-    dark_echo_half: float = 0.004  # 0 = no dark holes
+    dark_echo_half: float = 0.002  # 0 = no dark holes
     grazing_knee_deg: float = 75.0
     grazing_invalid_max: float = 0.8
+    specular_knee: float = 0.3  # specularity below which the pattern survives
     specular_invalid_max: float = 0.9
     invalid_blob_px: float = 1.5
     ambient: float = 0.35
@@ -280,6 +288,15 @@ def _camera_rays(config: CameraConfig) -> np.ndarray:
     return rays
 
 
+def camera_rays(pose: CameraPose, config: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
+    """World-frame rays through every pixel centre, row-major over (height, width):
+    origins (n, 3) (the camera position) and unit directions (n, 3), metres, ready for
+    :meth:`RayCaster.cast`."""
+    directions = _rotate(_camera_rays(config).T, pose.rotation())
+    origins = np.tile(np.asarray(pose.position, float), (directions.shape[0], 1))
+    return origins, directions
+
+
 @lru_cache(maxsize=1)
 def _normal_quantiles() -> np.ndarray:
     """Standard normal quantiles of the 2^16 midpoints of [0, 1], float32."""
@@ -310,50 +327,41 @@ class _SceneTables:
         self.scale = np.array([m.texture_scale_m for m in materials] + [1.0], f32)
         emissive = [m.texture in textures.EMISSIVE_TEXTURES for m in materials]
         self.emissive = np.array(emissive + [False])
-        # Object frames: yaw about z and a translation (world.py's SimObject.transform).
-        self.cos_yaw = np.array([np.cos(o.yaw) for o in scene.objects] + [1.0], f32)
-        self.sin_yaw = np.array([np.sin(o.yaw) for o in scene.objects] + [0.0], f32)
-        self.origin = np.array([o.position for o in scene.objects] + [(0, 0, 0)], f32).T
+        # Object frames, one row per instance: cos yaw, sin yaw and the origin x, y, z
+        # (world.py's SimObject.transform is a turn about z and a translation).
+        frames = [(np.cos(o.yaw), np.sin(o.yaw), *o.position) for o in scene.objects]
+        self.frame = np.array(frames + [(1.0, 0.0, 0.0, 0.0, 0.0)], f32)
         x0, y0, x1, y1 = scene.bounds
         self.ceiling_light = np.array([(x0 + x1) / 2, (y0 + y1) / 2, scene.height - 0.05], f32)
 
 
 @dataclass
 class _Surface:
-    """What every pixel's ray hit, float32 components first (3, n) or flat (n,)."""
+    """What a block of pixels' rays hit: float32, components first (3, n) or flat (n,)."""
 
     hit: np.ndarray
-    instance: np.ndarray  # int32, -1 for a miss
-    instance_row: np.ndarray  # intp row of the per-instance tables (the last for a miss)
-    material_row: np.ndarray  # intp row of the per-material tables (the last for a miss)
-    distance: np.ndarray  # metres along the ray, 0 for a miss
+    instance_row: np.ndarray  # row of the per-instance tables (the last for a miss)
+    material_row: np.ndarray  # row of the per-material tables (the last for a miss)
     depth: np.ndarray  # metres along the optical axis, 0 for a miss
     points: np.ndarray  # (3, n) world
     normals: np.ndarray  # (3, n) world, facing the camera
     cos_incidence: np.ndarray
 
 
-def _cast(
-    scene_caster: RayCaster, tables: _SceneTables, pose: CameraPose, config: CameraConfig
-) -> _Surface:
-    """Cast every pixel's ray (float32 throughout: it halves the memory traffic)."""
-    rays = _camera_rays(config)
-    directions = np.einsum("ij,jn->in", pose.rotation().astype(np.float32), rays)
-    position = np.asarray(pose.position, np.float32)
-    hits = scene_caster.cast(position, directions.T)
-    hit = hits.hit
-    last_instance, last_material = tables.cos_yaw.size - 1, tables.color.shape[0] - 1
-    distance = np.where(hit, hits.distance, 0.0).astype(np.float32)
-    normals = np.ascontiguousarray(hits.normal.T, dtype=np.float32)
-    cos_incidence = -(normals * directions).sum(axis=0)
+def _surface(hits: Hits, hit, directions, ray_z, position, tables: _SceneTables, pixels):
+    """The :class:`_Surface` of a block of pixels from the ray-cast hits and hit mask
+    (flat, all pixels) and the world ray directions (3, H * W)."""
+    hit = hit[pixels]
+    distance = np.where(hit, hits.distance[pixels], 0.0).astype(np.float32)
+    direction = directions[:, pixels]
+    normals = hits.normal[pixels].T.astype(np.float32)
+    cos_incidence = -(normals * direction).sum(axis=0)
     return _Surface(
         hit=hit,
-        instance=hits.instance,
-        instance_row=np.where(hit, hits.instance, last_instance).astype(np.intp),
-        material_row=np.where(hit, hits.material, last_material).astype(np.intp),
-        distance=distance,
-        depth=distance * rays[2],
-        points=position[:, None] + directions * distance,
+        instance_row=np.where(hit, hits.instance[pixels], tables.frame.shape[0] - 1),
+        material_row=np.where(hit, hits.material[pixels], tables.color.shape[0] - 1),
+        depth=distance * ray_z[pixels],
+        points=position[:, None] + direction * distance,
         normals=normals,
         cos_incidence=np.clip(cos_incidence, 0.0, 1.0),
     )
@@ -373,7 +381,8 @@ def simulate_rgbd(
     scene : Scene
     pose : CameraPose
     config : CameraConfig, default ``CameraConfig()``
-    rng : numpy Generator or seed; the same seed gives the same arrays
+    rng : numpy Generator or seed; the same seed gives the same arrays. Depth and colour
+        noise come from two independent child streams of it.
     caster : RayCaster of ``scene``, optional; pass one to reuse it across poses
 
     Returns
@@ -381,29 +390,42 @@ def simulate_rgbd(
     RGBDCapture with images of shape (config.height, config.width).
     """
     config = config or CameraConfig()
-    rng = np.random.default_rng(rng)
+    depth_rng, color_rng = np.random.default_rng(rng).spawn(2)
     caster = caster or RayCaster(scene)
     tables = _SceneTables(scene, caster)
     shape = (config.height, config.width)
-    surface = _cast(caster, tables, pose, config)
-    material = surface.material_row
+    rays = _camera_rays(config)
+    directions = np.einsum("ij,jn->in", pose.rotation().astype(np.float32), rays)
+    position = np.asarray(pose.position, np.float32)
+    hits = caster.cast(position, directions.T)
+    hit = hits.hit
+
+    # Shade block by block (cache-sized temporaries); keep what the depth model needs.
+    n = rays.shape[1]
+    radiance = np.empty((n, 3), np.float32)
+    true_depth, cos_incidence = np.empty(n, np.float32), np.empty(n, np.float32)
+    reflectance, specular = np.empty(n, np.float32), np.empty(n, np.float32)
+    for start in range(0, n, SHADING_BLOCK):
+        block = slice(start, start + SHADING_BLOCK)
+        surface = _surface(hits, hit, directions, rays[2], position, tables, block)
+        radiance[block] = _shade(surface, tables, config)
+        true_depth[block], cos_incidence[block] = surface.depth, surface.cos_incidence
+        reflectance[block] = tables.reflectance.take(surface.material_row)
+        specular[block] = tables.specular.take(surface.material_row)
+
     depth = _measure_depth(
-        surface.depth.reshape(shape),
-        surface.hit.reshape(shape),
-        tables.reflectance.take(material).reshape(shape),
-        tables.specular.take(material).reshape(shape),
-        surface.cos_incidence.reshape(shape),
+        *(a.reshape(shape) for a in (true_depth, reflectance, specular, cos_incidence)),
+        hit.reshape(shape),
         config,
-        rng,
+        depth_rng,
     )
-    radiance = _render(surface, tables, config)
-    color = _expose(radiance.reshape(*shape, 3), config, rng)
+    color = _expose(radiance.reshape(*shape, 3), config, color_rng)
     return RGBDCapture(
         color=color,
         depth_m=depth,
         intrinsics=config.intrinsics,
-        instance=surface.instance.reshape(shape).astype(np.int32),
-        true_depth=surface.depth.reshape(shape),
+        instance=hits.instance.reshape(shape).astype(np.int32),
+        true_depth=true_depth.reshape(shape),
         pose=pose,
         config=config,
     )
@@ -438,52 +460,60 @@ def _depth_edges(true_depth: np.ndarray, hit: np.ndarray, gap_m: float) -> np.nd
     return edge & hit
 
 
-def _blob_uniforms(shape, sigma_px: float, rng: np.random.Generator) -> np.ndarray:
-    """Uniform [0, 1] draws, float32 (H, W), correlated over ``sigma_px`` pixels: a
-    Gaussian random field through the normal CDF."""
+def _blob_field(shape, sigma_px: float, rng: np.random.Generator) -> np.ndarray:
+    """A unit-variance Gaussian random field, float32 (H, W), correlated over
+    ``sigma_px`` pixels. ``field < ndtri(p)`` happens with probability p, in blobs."""
     field = _standard_normal(rng, shape)
     if sigma_px > 0:
         kernel = cv2.getGaussianKernel(int(2 * np.ceil(3 * sigma_px) + 1), sigma_px)
         field = cv2.sepFilter2D(field, -1, kernel, kernel, borderType=cv2.BORDER_REFLECT)
         # The separable kernel k k^T has sum of squares sum(k^2)^2: the field's variance.
         field /= np.float32(np.sum(kernel**2))
-    return ndtr(field)
+    return field
 
 
 def _invalid_probability(reflectance, specular, cos_i, depth, config) -> np.ndarray:
     """Probability that the pattern is lost on a pixel's surface (weak, grazing,
-    specular causes combined), float32 (H, W)."""
+    specular causes combined), float32 (H, W); each cause is evaluated only on the
+    pixels it can touch."""
     keep = np.ones(depth.shape, np.float32)
     if config.dark_echo_half > 0:
         z = np.maximum(depth, np.float32(1e-3))
-        keep *= 1 - np.exp2(-reflectance * cos_i / (z * z) / np.float32(config.dark_echo_half))
+        weak = reflectance * cos_i / (z * z) / np.float32(config.dark_echo_half)
+        some = weak < 60  # beyond, 2^-weak is 0 here (and denormals are slow)
+        keep[some] = 1 - np.exp2(-weak[some])
     if config.grazing_invalid_max > 0:
         knee = np.float32(np.cos(np.deg2rad(config.grazing_knee_deg)))
-        grazing = np.clip((knee - cos_i) / knee, 0.0, 1.0)
-        keep *= 1 - np.float32(config.grazing_invalid_max) * grazing
+        some = cos_i < knee
+        keep[some] *= 1 - np.float32(config.grazing_invalid_max) * (knee - cos_i[some]) / knee
     if config.specular_invalid_max > 0:
-        keep *= 1 - np.float32(config.specular_invalid_max) * specular**2
+        knee = np.float32(config.specular_knee)
+        some = specular > knee
+        glossy = ((specular[some] - knee) / (1 - knee)) ** 2
+        keep[some] *= 1 - np.float32(config.specular_invalid_max) * glossy
     return 1 - keep
 
 
-def _measure_depth(true_depth, hit, reflectance, specular, cos_i, config, rng) -> np.ndarray:
+def _measure_depth(true_depth, reflectance, specular, cos_i, hit, config, rng) -> np.ndarray:
     """Measured depth, float32 (H, W), metres, 0 = invalid. Inputs (H, W)."""
     disparity_noise = _standard_normal(rng, true_depth.shape)
     edge_draw = rng.random(true_depth.shape, dtype=np.float32)
-    blobs = _blob_uniforms(true_depth.shape, config.invalid_blob_px, rng)
+    blobs = _blob_field(true_depth.shape, config.invalid_blob_px, rng)
 
-    focal_baseline = np.float32(config.baseline_m * config.fx)
-    disparity = np.zeros(true_depth.shape, np.float32)
-    np.divide(focal_baseline, true_depth, out=disparity, where=hit)
-    sigma = config.disparity_sigma_px
-    if sigma > 0:
-        disparity += np.float32(sigma) * disparity_noise
-    if config.disparity_step_px > 0:
-        step = np.float32(config.disparity_step_px)
-        disparity = np.rint(disparity / step) * step
-    valid = hit & (disparity > 0)
-    depth = np.zeros(true_depth.shape, np.float32)
-    np.divide(focal_baseline, disparity, out=depth, where=valid)
+    sigma, step = config.disparity_sigma_px, config.disparity_step_px
+    if sigma > 0 or step > 0:
+        focal_baseline = np.float32(config.baseline_m * config.fx)
+        disparity = np.zeros(true_depth.shape, np.float32)
+        np.divide(focal_baseline, true_depth, out=disparity, where=hit)
+        if sigma > 0:
+            disparity += np.float32(sigma) * disparity_noise
+        if step > 0:
+            disparity = np.rint(disparity / np.float32(step)) * np.float32(step)
+        valid = hit & (disparity > 0)
+        depth = np.zeros(true_depth.shape, np.float32)
+        np.divide(focal_baseline, disparity, out=depth, where=valid)
+    else:  # exact: b f / (b f / z) would lose an ulp
+        valid, depth = hit.copy(), true_depth
     valid &= (depth >= config.min_depth_m) & (depth <= config.max_depth_m)
 
     if config.projector_shadow:
@@ -491,19 +521,20 @@ def _measure_depth(true_depth, hit, reflectance, specular, cos_i, config, rng) -
     if config.edge_invalid_probability > 0:
         edges = _depth_edges(true_depth, hit, config.edge_gap_m)
         valid &= ~(edges & (edge_draw < config.edge_invalid_probability))
-    valid &= blobs >= _invalid_probability(reflectance, specular, cos_i, true_depth, config)
+    probability = _invalid_probability(reflectance, specular, cos_i, true_depth, config)
+    risky = valid & (probability > NEGLIGIBLE_PROBABILITY)
+    valid[risky] = blobs[risky] >= ndtri(probability[risky])
     return np.where(valid, depth, np.float32(0.0))
 
 
-def _render(surface: _Surface, tables: _SceneTables, config: CameraConfig) -> np.ndarray:
-    """Linear radiance (H * W, 3), float32, before exposure and noise. Table lookups use
-    ``take`` with non-negative rows: several times faster than fancy indexing."""
+def _shade(surface: _Surface, tables: _SceneTables, config: CameraConfig) -> np.ndarray:
+    """Linear radiance (n, 3), float32, of a block of pixels, before exposure and noise.
+    Table lookups use ``take`` with non-negative rows: much faster than fancy indexing."""
     instance, material = surface.instance_row, surface.material_row
     px, py, pz = surface.points
     nx, ny, nz = surface.normals
     # Hit points and normals in their object's frame (yaw about z, then translation).
-    c, s = tables.cos_yaw.take(instance), tables.sin_yaw.take(instance)
-    ox, oy, oz = (axis.take(instance) for axis in tables.origin)
+    c, s, ox, oy, oz = tables.frame.take(instance, axis=0).T
     lx, ly = px - ox, py - oy
     local_points = (c * lx + s * ly, c * ly - s * lx, pz - oz)
     local_normals = (c * nx + s * ny, c * ny - s * nx, nz)
@@ -567,11 +598,17 @@ def _expose(radiance: np.ndarray, config: CameraConfig, rng: np.random.Generator
     if config.motion_blur_px > 1:
         kernel = _motion_kernel(config.motion_blur_px, config.motion_blur_angle_deg)
         signal = cv2.filter2D(signal, -1, kernel, borderType=cv2.BORDER_REFLECT)
-    if config.read_noise > 0 or config.shot_noise > 0:
-        variance = np.float32(config.read_noise**2) + np.float32(config.shot_noise) * signal
-        signal += np.sqrt(np.maximum(variance, np.float32(0.0))) * noise
     table = _srgb_table()
-    signal *= np.float32(table.size - 1)
-    signal += np.float32(0.5)
-    np.clip(signal, 0, table.size - 1, out=signal)
-    return table.take(signal.astype(np.uint16))
+    flat_signal, flat_noise = signal.reshape(-1), noise.reshape(-1)
+    image = np.empty(flat_signal.shape, np.uint8)
+    for start in range(0, flat_signal.size, SHADING_BLOCK):
+        block = slice(start, start + SHADING_BLOCK)
+        values = flat_signal[block].copy()
+        if config.read_noise > 0 or config.shot_noise > 0:
+            variance = np.float32(config.read_noise**2) + np.float32(config.shot_noise) * values
+            values += np.sqrt(variance) * flat_noise[block]  # radiance >= 0: variance too
+        values *= np.float32(table.size - 1)
+        values += np.float32(0.5)
+        np.clip(values, 0, table.size - 1, out=values)
+        image[block] = table.take(values.astype(np.uint16))
+    return image.reshape(signal.shape)

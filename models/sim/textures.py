@@ -9,18 +9,18 @@ object's own frame (:func:`surface_coordinates`), so a texture sticks to its obj
 wherever the object stands.
 
 To keep the camera free of aliasing (which would hand SIFT keypoints that no real camera
-sees), each tile is stored as a pyramid of ``MIP_LEVELS`` progressively blurred copies at
-full size (level l: periodic Gaussian of sigma ``0.5 * 2^l`` texels), and each pixel reads
-the level matching its footprint on the surface (:func:`sample_texture`).
+sees), each tile is stored as a mipmap of ``MIP_LEVELS`` levels, level l being the tile
+low-passed (periodic Gaussian, sigma 1 texel of the level above) and decimated to
+``TILE_TEXELS / 2^l`` texels a side; each pixel reads the level whose texels match its
+footprint on the surface (:func:`sample_texture`).
 
 The patterns:
 
 - ``plain``: paint, 3 % low-frequency unevenness;
-- ``wood``: growth rings (one ring per period) warped by low-frequency noise, with fine
-  fibres along the grain; the grain runs along the tile's first axis (horizontal on
-  vertical faces);
+- ``wood``: dark latewood rings (one per period) bent by figure noise, with pores and
+  streaks along the grain; the grain runs along u (horizontal on vertical faces);
 - ``fabric``: a plain weave of two threads per period, each thread shaded across its
-  width, with fibre noise;
+  width, with fibre noise and a mottle (uneven dye) that survives at a distance;
 - ``grain``: multi-octave noise (leather, cardboard, carpet, soil);
 - ``checker``: two squares per period, factors 0.35 and 1.0 (calibration boards,
   tiles);
@@ -37,9 +37,9 @@ import numpy as np
 TEXTURES = ("plain", "wood", "fabric", "grain", "checker", "screen")
 #: Textures the camera renders as light sources (plus their reflected light).
 EMISSIVE_TEXTURES = frozenset({"screen"})
-TILE_TEXELS = 256
-TILE_PERIODS = 4
-MIP_LEVELS = 6
+TILE_TEXELS = 512
+TILE_PERIODS = 8
+MIP_LEVELS = 7
 #: Fixed seed of the tiles: a texture looks the same in every run and process.
 TILE_SEED = 20140423
 
@@ -83,26 +83,32 @@ def _grid() -> tuple[np.ndarray, np.ndarray]:
 
 
 def _plain(rng) -> np.ndarray:
-    return 1.0 + 0.03 * _noise(rng, 48)
+    return 1.0 + 0.03 * _noise(rng, 96)
 
 
 def _wood(rng) -> np.ndarray:
     rows, _ = _grid()
-    warp = _noise(rng, 96, 160)
-    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (rows + 0.35 * warp))
-    fibres = _noise(rng, 2, 40)  # short across the grain, long along it
-    return 0.72 + 0.4 * rings**3 + 0.06 * fibres
+    period = TILE_TEXELS / TILE_PERIODS
+    # Rings (one per period across the grain) bent by figure noise long along the grain.
+    figure = _noise(rng, 1.5 * period, 6 * period)
+    rings = 0.5 + 0.5 * np.sin(2 * np.pi * (rows + 0.6 * figure))
+    pores = _noise(rng, 1.5, period)  # short across the grain, long along it
+    streaks = _noise(rng, period / 3, 1.5 * period)
+    return 1.08 - 0.5 * rings**3 + 0.07 * pores + 0.1 * streaks
 
 
 def _fabric(rng) -> np.ndarray:
     rows, cols = _grid()
+    period = TILE_TEXELS / TILE_PERIODS
     threads_r, threads_c = np.floor(2 * rows), np.floor(2 * cols)
     across_r, across_c = 2 * rows - threads_r, 2 * cols - threads_c
     warp_on_top = (threads_r + threads_c) % 2 == 0
-    # A thread running along the rows is shaded across its width (the column direction).
+    # The thread on top runs along the rows (warp) or the columns (weft) and is shaded
+    # across its width.
     profile = np.where(warp_on_top, np.sin(np.pi * across_c), np.sin(np.pi * across_r))
-    fibres = np.where(warp_on_top, _noise(rng, 12, 1.5), _noise(rng, 1.5, 12))
-    return 0.62 + 0.45 * profile + 0.06 * fibres + 0.03 * _noise(rng, 96)
+    fibres = np.where(warp_on_top, _noise(rng, period / 3, 1.5), _noise(rng, 1.5, period / 3))
+    mottle = _noise(rng, 1.5 * period)  # uneven dye and wear, seen from afar
+    return 0.62 + 0.45 * profile + 0.06 * fibres + 0.08 * mottle
 
 
 def _grain(rng) -> np.ndarray:
@@ -119,20 +125,21 @@ def _checker(rng) -> np.ndarray:
 
 
 def _screen(rng) -> np.ndarray:
-    tile = np.full((TILE_TEXELS, TILE_TEXELS), 0.08)
-    rows = np.arange(TILE_TEXELS)
-    for _ in range(10):
-        r0, c0 = rng.integers(TILE_TEXELS, size=2)
-        height, width = rng.integers(24, 110, size=2)
-        level = rng.uniform(0.35, 1.0)
-        window = np.ix_((r0 + rows[:height]) % TILE_TEXELS, (c0 + rows[:width]) % TILE_TEXELS)
+    """Windows of text on a dark desktop; one window per period on average."""
+    size = TILE_TEXELS
+    tile = np.full((size, size), 0.08)
+    period = size // TILE_PERIODS
+    steps = np.arange(size)
+    for _ in range(TILE_PERIODS**2 // 2):
+        r0, c0 = rng.integers(size, size=2)
+        height, width = rng.integers(period // 3, 2 * period, size=2)
+        window = np.ix_((r0 + steps[:height]) % size, (c0 + steps[:width]) % size)
         # Text: dark lines of random length every 6 texels below a title bar.
         text = np.ones((height, width))
         for line in range(10, height - 4, 6):
-            length = rng.integers(width // 4, width)
-            text[line : line + 2, 4 : min(length, width - 4)] = 0.25
+            text[line : line + 2, 4 : min(int(rng.integers(width // 4, width)), width - 4)] = 0.25
         text[:8] = 0.6
-        tile[window] = level * text
+        tile[window] = rng.uniform(0.35, 1.0) * text
     return tile / tile.mean()
 
 
@@ -146,18 +153,29 @@ _GENERATORS = {
 }
 
 
+def _level_offsets() -> np.ndarray:
+    """Start of each (texture, level) in the flat mipmap, int32 (n_textures, MIP_LEVELS)."""
+    sizes = (TILE_TEXELS >> np.arange(MIP_LEVELS)) ** 2
+    per_texture = int(sizes.sum())
+    starts = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+    return (np.arange(len(TEXTURES))[:, None] * per_texture + starts[None, :]).astype(np.int32)
+
+
 @lru_cache(maxsize=1)
-def texture_pyramid() -> np.ndarray:
-    """All tiles with their blurred levels, float32 of shape (len(TEXTURES), MIP_LEVELS,
-    TILE_TEXELS, TILE_TEXELS), read-only; built once per process (~0.3 s)."""
-    pyramid = np.empty((len(TEXTURES), MIP_LEVELS, TILE_TEXELS, TILE_TEXELS), np.float32)
+def texture_mipmaps() -> tuple[np.ndarray, np.ndarray]:
+    """All mipmaps in one flat float32 array, and the offset of each (texture, level)
+    in it (:func:`_level_offsets`); read-only, built once per process (~0.2 s, 8 MB)."""
+    offsets = _level_offsets()
+    flat = np.empty(offsets[-1, -1] + (TILE_TEXELS >> (MIP_LEVELS - 1)) ** 2, np.float32)
     for t, name in enumerate(TEXTURES):
-        rng = np.random.default_rng([TILE_SEED, t])
-        tile = _GENERATORS[name](rng)
-        for level in range(MIP_LEVELS):
-            pyramid[t, level] = _periodic_blur(tile, 0.5 * 2**level if level else 0.0)
-    pyramid.setflags(write=False)
-    return pyramid
+        level = _GENERATORS[name](np.random.default_rng([TILE_SEED, t]))
+        for index in range(MIP_LEVELS):
+            if index:
+                level = _periodic_blur(level, 1.0)[::2, ::2]
+            flat[offsets[t, index] : offsets[t, index] + level.size] = level.ravel()
+    flat.setflags(write=False)
+    offsets.setflags(write=False)
+    return flat, offsets
 
 
 def surface_coordinates(points, normals) -> tuple[np.ndarray, np.ndarray]:
@@ -190,14 +208,15 @@ def sample_texture(
     texture : int array (n,), index into :data:`TEXTURES`
     u_m, v_m : (n,) surface coordinates, metres (:func:`surface_coordinates`)
     scale_m : (n,) texture period, metres (``Material.texture_scale_m``)
-    footprint_m : (n,) size of the pixel on the surface, metres; picks the blur level
+    footprint_m : (n,) size of the pixel on the surface, metres; picks the mipmap level
     """
-    pyramid = texture_pyramid()
+    flat, offsets = texture_mipmaps()
     per_texel = np.float32(TILE_TEXELS / TILE_PERIODS) / np.maximum(scale_m, np.float32(1e-6))
     ratio = np.maximum(footprint_m * per_texel, np.float32(1.0))
+    # int32 is enough (texel indices of surfaces within 100 m) and halves the traffic.
     level = np.minimum(np.rint(np.log2(ratio)), MIP_LEVELS - 1).astype(np.int32)
-    mask = TILE_TEXELS - 1
-    column = np.floor(u_m * per_texel).astype(np.int64) & mask
-    row = np.floor(v_m * per_texel).astype(np.int64) & mask
-    flat = ((texture * MIP_LEVELS + level) * TILE_TEXELS + row) * TILE_TEXELS + column
-    return pyramid.reshape(-1)[flat]
+    size = np.int32(TILE_TEXELS) >> level  # texels a side at that level
+    column = (np.floor(u_m * per_texel).astype(np.int32) >> level) & (size - 1)
+    row = (np.floor(v_m * per_texel).astype(np.int32) >> level) & (size - 1)
+    start = offsets.reshape(-1).take(texture * np.int32(MIP_LEVELS) + level)
+    return flat.take(start + row * size + column)

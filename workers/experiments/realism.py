@@ -1,15 +1,20 @@
 """``realism``: the simulator against the real captures of ../shared/data/real.
 
-Laser: the three 3DTK scans (a pitching SICK LMS 2xx) against simulated dut3d scans in
-the LMS200's cm mode (the 3DTK scans reach 32 m, so they were not taken in the 8 m mm
-mode). Compared: RMS residual of planar patches against range, BA histograms on floors
-and walls, the fraction of beams without a return. RGB-D: the Kinect frames (TUM, NYU,
-the Open3D PrimeSense pair) against simulated frames, the planar-patch depth noise
-against depth, with the k z^2 model the simulator implements.
+Laser: the three 3DTK scans (a pitching SICK LMS 2xx) against simulated scans of the
+same scanner: the simulated platform rolled by -90 deg turns its rotation axis
+horizontal, which is exactly the 3DTK geometry in the frame the 3DTK reader uses (x
+up, y forward, z left; docs/FORMATS.md), on the 3DTK grid (360 beams of 0.5 deg, 226
+pitch steps of 0.517 deg from -48.7 deg), with a 32 m range limit and 1 mm resolution
+(the 3DTK coordinates are not on a 1 cm grid), in furnished simulated rooms.
+Compared: RMS residual of planar patches against range, BA histograms (along the scan
+line) on floors and walls, the fraction of beams without a return. RGB-D: the Kinect
+frames (TUM and the Open3D PrimeSense pair) against simulated frames, the planar-patch
+depth noise against depth, with the k z^2 model the simulator implements.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -28,6 +33,7 @@ from models.sim.realism import (
     histogram,
     planar_patch_noise,
 )
+from models.sim.rgbd import CameraConfig, CameraPose, simulate_rgbd
 
 REAL_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real"
 RANGE_BINS_M = np.array([0.5, 1, 2, 4, 8, 16])
@@ -43,8 +49,9 @@ KINECT_INTRINSICS = {"fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5}
 
 
 def laser_statistics(scans, up_axes) -> dict:
-    """Noise-vs-range medians, floor/wall BA histograms and invalid fraction of scans
-    (each a PolarScan with the up direction of its sensor frame)."""
+    """Noise-vs-range medians, floor/wall BA histograms (along the scan line) and
+    invalid fraction of scans (each a PolarScan with the up direction of its sensor
+    frame)."""
     ranges, rms, floor_ba, wall_ba, invalid = [], [], [], [], []
     for scan, up in zip(scans, up_axes, strict=True):
         points = organized_points(scan).astype(np.float64)
@@ -83,14 +90,47 @@ def depth_statistics(frames) -> dict:
     }
 
 
+#: The 3DTK scanner (see the module docstring) as a LaserConfig.
+THREEDTK_LIKE = LaserConfig(
+    theta_min_deg=-90.0,
+    theta_max_deg=89.5,
+    theta_step_deg=0.5,
+    phi_min_deg=-48.7,
+    phi_max_deg=67.6,
+    phi_step_deg=0.517,
+    c_m=0.0,
+    epsilon_deg=0.0,
+    max_range_m=32.0,
+)
+
+
 def simulated_laser_scans(count: int, seed: int = 0):
-    config = LaserConfig.cm_mode()
+    """Scans of the 3DTK-like pitching scanner in furnished simulated rooms."""
     scans = []
     for index in range(count):
         rng = sample_rng(seed, index, stream=7)
-        scene, pose = furnished_room_and_pose(rng)
-        scans.append(simulate_laser(scene, pose, config, rng).scan)
+        scene, level = furnished_room_and_pose(rng)
+        pose = dataclasses.replace(level, roll=-np.pi / 2)
+        scans.append(simulate_laser(scene, pose, THREEDTK_LIKE, rng).scan)
     return scans
+
+
+def simulated_depth_frames(count: int, seed: int = 0):
+    """(depth_m, intrinsics) of simulated Kinect frames from robot poses in furnished
+    rooms, the camera 0.55-0.75 m high and tilted 8-18 deg down like paper 001's."""
+    config = CameraConfig()
+    frames = []
+    for index in range(count):
+        rng = sample_rng(seed, index, stream=8)
+        scene, pose = furnished_room_and_pose(rng, look_at_target=True)
+        camera = CameraPose(
+            position=(pose.position[0], pose.position[1], rng.uniform(0.55, 0.75)),
+            yaw=pose.heading,
+            pitch=-np.deg2rad(rng.uniform(8, 18)),
+        )
+        capture = simulate_rgbd(scene, camera, config, rng)
+        frames.append((capture.depth_m.astype(np.float64), capture.intrinsics))
+    return frames
 
 
 def real_kinect_frames(real: Path):
@@ -129,6 +169,12 @@ def _plot(report: dict, path: Path) -> None:
                 axes[3].plot(
                     depth_centres, np.array(rgbd["noise_vs_depth_m"]) * 1000, style, label=key
                 )
+        axes[3].plot(
+            depth_centres,
+            np.array(report["rgbd"]["model_sigma_m"]) * 1000,
+            "k:",
+            label="k z^2 (configured)",
+        )
         axes[3].set(xlabel="depth (m)", ylabel="planar RMS (mm)", title="Kinect noise on planes")
     for axis in axes:
         axis.legend()
@@ -150,13 +196,19 @@ def run(out_dir: Path, reduced: bool = False, real: Path = REAL_DATA) -> dict:
         "laser": {
             # 3DTK's frame after reading: x up (see docs/FORMATS.md); simulation: z up.
             "real": laser_statistics(real_scans, [(1, 0, 0)] * len(real_scans)),
-            "sim": laser_statistics(sim_scans, [(0, 0, 1)] * len(sim_scans)),
+            "sim": laser_statistics(sim_scans, [(1, 0, 0)] * len(sim_scans)),
         },
         "range_bins_m": RANGE_BINS_M.tolist(),
         "depth_bins_m": DEPTH_BINS_M.tolist(),
     }
     kinect = real_kinect_frames(real)
-    report["rgbd"] = {"real": depth_statistics(kinect) if kinect else None}
+    report["rgbd"] = {
+        "real": depth_statistics(kinect) if kinect else None,
+        "sim": depth_statistics(simulated_depth_frames(3 if reduced else 12)),
+        "model_sigma_m": CameraConfig()
+        .depth_sigma_m(0.5 * (DEPTH_BINS_M[1:] + DEPTH_BINS_M[:-1]))
+        .tolist(),
+    }
     (out_dir / "realism.json").write_text(json.dumps(report, indent=1))
     _plot(report, out_dir / "realism.png")
     return report

@@ -32,7 +32,9 @@ def test_view_sectors_are_centred():
 
 
 def test_labelme_rectangle_document():
-    doc = labelme_document([{"label": "chair", "box": [1, 2, 30, 40], "view": 3}], 361, 400, "s.png")
+    doc = labelme_document(
+        [{"label": "chair", "box": [1, 2, 30, 40], "view": 3}], 361, 400, "s.png"
+    )
     shape = doc["shapes"][0]
     assert shape["points"] == [[1.0, 2.0], [30.0, 40.0]]
     assert shape["shape_type"] == "rectangle" and shape["description"] == "view=3"

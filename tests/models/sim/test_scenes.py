@@ -36,8 +36,8 @@ def test_separating_axis_test_against_hand_cases():
 @pytest.mark.parametrize("scene", ROOMS[:20])
 def test_nothing_interpenetrates_but_chairs_under_their_desks(scene):
     objects = standing(scene)
-    for a, (i, first) in enumerate(objects):
-        for j, second in objects[a + 1 :]:
+    for a, (_, first) in enumerate(objects):
+        for _, second in objects[a + 1 :]:
             if {first.label, second.label} == {"chair", "desk"}:
                 continue  # a chair may be pushed under a desk top
             assert not rectangles_overlap(first.footprint(), second.footprint(), CLEARANCE_M / 2), (
