@@ -75,7 +75,8 @@ def run(repeats: int, with_preset: bool) -> tuple[str, dict]:
         preset_line = (
             f"The whole `dut3d` preset ({manifest['samples']} scans, "
             f"{sum(manifest['objects_per_class'].values())} annotated objects, two worker "
-            f"processes) took {timings['preset_s']:.0f} s (target <= {TARGET_MS['preset_s']:.0f} s)."
+            f"processes) took {timings['preset_s']:.0f} s "
+            f"(target <= {TARGET_MS['preset_s']:.0f} s)."
         )
     markdown = "\n".join(
         [
