@@ -98,10 +98,11 @@ def _make(args) -> Sample:
 
 
 def split_train_test(
-    image_classes: dict[str, set[str]], seed: int, per_class: int = TRAINING_IMAGES_PER_CLASS
-) -> tuple[list[str], list[str]]:
+    images: dict[str, dict], seed: int, per_class: int = TRAINING_IMAGES_PER_CLASS
+) -> dict[str, list[str]]:
     """Table III's split: ``per_class`` training images for each class (an image counts
     for every class it shows), the rest for testing; rarest class picked first."""
+    image_classes = {name: set(info["labels"]) for name, info in images.items()}
     rng = np.random.default_rng(np.random.SeedSequence([seed, 99]))
     train: set[str] = set()
     totals = {label: sum(label in c for c in image_classes.values()) for label in TARGET_LABELS}

@@ -57,6 +57,7 @@ def test_dut3d_meets_the_paper_class_counts(tmp_path):
     train = (tmp_path / "train.txt").read_text().split()
     test = (tmp_path / "test.txt").read_text().split()
     assert not set(train) & set(test) and len(train) + len(test) == n
+    assert manifest["splits"]["train"] >= 20  # at least Table III's 20 per class
 
 
 @pytest.mark.parametrize("view", [0, 3, 7, 11])
@@ -68,3 +69,18 @@ def test_multiview_chairs_have_their_view(view):
     assert placed["label"] == "chair" and placed["view"] == view
     assert placed["n_views"] == N_VIEWS
     assert any(s["description"] == f"view={view}" for s in annotation["shapes"])
+
+
+def test_table_iii_split_gives_every_class_its_training_images():
+    from models.sim.presets import split_train_test
+
+    rng = np.random.default_rng(0)
+    labels = ["chair", "monitor", "desk", "sofa"]
+    images = {
+        f"s{i:03d}": {"labels": [lab for lab in labels if rng.random() < 0.5]} for i in range(200)
+    }
+    splits = split_train_test(images, seed=1, per_class=20)
+    train = splits["train"]
+    for label in labels:
+        assert sum(label in images[name]["labels"] for name in train) >= 20
+    assert set(train).isdisjoint(splits["test"]) and len(train) + len(splits["test"]) == 200
