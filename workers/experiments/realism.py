@@ -184,8 +184,57 @@ def _plot(report: dict, path: Path) -> None:
     plt.close(figure)
 
 
+def markdown_tables(report: dict) -> str:
+    """The report as the Markdown tables of docs/SIMULATOR.md."""
+
+    def mm(values) -> list[str]:
+        return [
+            "-" if value is None or not np.isfinite(value) else f"{value * 1000:.1f}"
+            for value in values
+        ]
+
+    def ba_moments(histogram_values) -> str:
+        weights = np.asarray(histogram_values)
+        centres = np.rad2deg(0.5 * (BA_BINS[1:] + BA_BINS[:-1]))
+        mean = float((weights * centres).sum())
+        spread = float(np.sqrt((weights * (centres - mean) ** 2).sum()))
+        return f"{mean:.0f} +- {spread:.0f}"
+
+    laser, rgbd = report["laser"], report["rgbd"]
+    ranges = [f"{a:g}-{b:g} m" for a, b in zip(RANGE_BINS_M[:-1], RANGE_BINS_M[1:], strict=True)]
+    depths = [f"{a:g}-{b:g} m" for a, b in zip(DEPTH_BINS_M[:-1], DEPTH_BINS_M[1:], strict=True)]
+    lines = [
+        "| laser | " + " | ".join(ranges) + " | invalid | floor BA (deg) | wall BA (deg) |",
+        "|---|" + "---|" * (len(ranges) + 3),
+    ]
+    for key in ("real", "sim"):
+        side = laser[key]
+        lines.append(
+            f"| {key}: planar RMS (mm) | "
+            + " | ".join(mm(side["noise_vs_range_m"]))
+            + f" | {side['invalid_fraction']:.1%} | {ba_moments(side['floor_ba_hist'])} | "
+            f"{ba_moments(side['wall_ba_hist'])} |"
+        )
+    lines += [
+        "",
+        "| Kinect | " + " | ".join(depths) + " | invalid |",
+        "|---|" + "---|" * (len(depths) + 1),
+    ]
+    for key in ("real", "sim"):
+        side = rgbd.get(key)
+        if side:
+            lines.append(
+                f"| {key}: planar RMS (mm) | "
+                + " | ".join(mm(side["noise_vs_depth_m"]))
+                + f" | {side['invalid_fraction']:.1%} |"
+            )
+    lines.append("| configured k z^2 (mm) | " + " | ".join(mm(rgbd["model_sigma_m"])) + " | |")
+    return "\n".join(lines)
+
+
 def run(out_dir: Path, reduced: bool = False, real: Path = REAL_DATA) -> dict:
-    """Compute both sides, write ``realism.json`` and ``realism.png`` into ``out_dir``."""
+    """Compute both sides, write ``realism.json``, ``realism.md`` (tables) and
+    ``realism.png`` into ``out_dir``."""
     if not real.is_dir():
         raise FileNotFoundError(f"the real captures are not at {real}")
     out_dir = Path(out_dir)
@@ -210,5 +259,6 @@ def run(out_dir: Path, reduced: bool = False, real: Path = REAL_DATA) -> dict:
         .tolist(),
     }
     (out_dir / "realism.json").write_text(json.dumps(report, indent=1))
+    (out_dir / "realism.md").write_text(markdown_tables(report) + "\n")
     _plot(report, out_dir / "realism.png")
     return report
