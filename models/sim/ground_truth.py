@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage
 
+from models.sim.world import STRUCTURE_LABELS, SimObject
+
 LABELME_VERSION = "5.0.1"
 
 
@@ -80,3 +82,50 @@ def labelme_document(
         "imageHeight": int(image_height),
         "imageWidth": int(image_width),
     }
+
+
+def class_image(
+    instance_image: np.ndarray, labels: list[str], class_names: tuple[str, ...]
+) -> np.ndarray:
+    """Per-pixel class (uint8 index into ``class_names``) of an instance image.
+
+    ``class_names[0]`` is the background (instance -1); labels not in ``class_names``
+    map to ``"structure"`` (walls, floor, ...) or ``"clutter"``, which must be in it.
+    """
+
+    def index(label: str) -> int:
+        if label in class_names:
+            return class_names.index(label)
+        return class_names.index("structure" if label in STRUCTURE_LABELS else "clutter")
+
+    lookup = np.array([index(label) for label in labels] + [0], dtype=np.uint8)
+    return lookup[instance_image]  # -1 picks the trailing background entry
+
+
+def sample_surface(mesh, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` points uniformly on a triangle mesh's surface (area-weighted), (count, 3).
+
+    Open3D's own sampler takes no seed; this one is deterministic given ``rng``.
+    """
+    vertices, triangles = np.asarray(mesh.vertices), np.asarray(mesh.triangles)
+    corners = vertices[triangles]  # (n_triangles, 3, 3)
+    areas = 0.5 * np.linalg.norm(
+        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
+    )
+    chosen = rng.choice(len(triangles), size=count, p=areas / areas.sum())
+    u, v = rng.random(count), rng.random(count)
+    flip = u + v > 1
+    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
+    a, b, c = corners[chosen, 0], corners[chosen, 1], corners[chosen, 2]
+    return a + u[:, None] * (b - a) + v[:, None] * (c - a)
+
+
+def surface_points(obj: SimObject, count_per_part: int, rng: np.random.Generator) -> np.ndarray:
+    """Points sampled uniformly on every part of a placed object, world frame (n, 3)."""
+    return np.concatenate(
+        [
+            sample_surface(mesh, count_per_part, rng)
+            for mesh, _ in obj.world_meshes()
+            if mesh.has_triangles()
+        ]
+    )

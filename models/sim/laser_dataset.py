@@ -27,7 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from models.scan.formats.npz import scan_to_npz_bytes
-from models.sim.ground_truth import instance_boxes, labelme_document, view_index
+from models.sim.ground_truth import (
+    class_image,
+    instance_boxes,
+    labelme_document,
+    surface_points,
+    view_index,
+)
 from models.sim.laser import LaserConfig, LaserPose, laser_rays, simulate_laser
 from models.sim.raycast import RayCaster
 from models.sim.scenes import (
@@ -36,7 +42,7 @@ from models.sim.scenes import (
     compose_room,
     free_floor_point,
 )
-from models.sim.world import STRUCTURE_LABELS, TARGET_LABELS, Scene
+from models.sim.world import TARGET_LABELS, Scene
 
 #: Views over 360 deg in the labels; coarser view sets are merged from these.
 N_VIEWS = 12
@@ -65,33 +71,10 @@ def sample_rng(seed: int, index: int, stream: int = 0) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, stream, index]))
 
 
-def sample_surface(mesh, count: int, rng: np.random.Generator) -> np.ndarray:
-    """``count`` points uniformly on a triangle mesh's surface (area-weighted), (count, 3).
-
-    Open3D's own sampler takes no seed; this one is deterministic given ``rng``.
-    """
-    vertices, triangles = np.asarray(mesh.vertices), np.asarray(mesh.triangles)
-    corners = vertices[triangles]  # (n_triangles, 3, 3)
-    areas = 0.5 * np.linalg.norm(
-        np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
-    )
-    chosen = rng.choice(len(triangles), size=count, p=areas / areas.sum())
-    u, v = rng.random(count), rng.random(count)
-    flip = u + v > 1
-    u, v = np.where(flip, 1 - u, u), np.where(flip, 1 - v, v)
-    a, b, c = corners[chosen, 0], corners[chosen, 1], corners[chosen, 2]
-    return a + u[:, None] * (b - a) + v[:, None] * (c - a)
-
-
 def _truncation(scene: Scene, instance: int, pose: LaserPose, theta, phi, rng) -> float:
     """Fraction of the object's surface outside the scan's angular field of view
     (sampled points, the optical-centre offset neglected)."""
-    points = [
-        sample_surface(mesh, TRUNCATION_SAMPLES, rng)
-        for mesh, _ in scene.objects[instance].world_meshes()
-        if mesh.has_triangles()
-    ]
-    local = pose.to_sensor(np.concatenate(points))
+    local = pose.to_sensor(surface_points(scene.objects[instance], TRUNCATION_SAMPLES, rng))
     rho = np.linalg.norm(local, axis=1)
     point_theta = np.arcsin(np.clip(local[:, 2] / rho, -1, 1))
     point_phi = np.arctan2(local[:, 0], local[:, 1])
@@ -151,20 +134,10 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
                 "box3d_sensor": _box_in_sensor_frame(obj.oriented_box(), pose),
             }
         )
-    class_of = np.array(
-        [
-            CLASS_NAMES.index(label)
-            if label in TARGET_LABELS
-            else CLASS_NAMES.index("structure" if label in STRUCTURE_LABELS else "clutter")
-            for label in labels
-        ]
-        + [0],
-        dtype=np.uint8,
-    )
-    class_image = class_of[instance_image]  # -1 picks the trailing background entry
+    classes = class_image(instance_image, labels, CLASS_NAMES)
     height, width = scan.image_shape
     masks = io.BytesIO()
-    np.savez_compressed(masks, instance=instance_image, **{"class": class_image})
+    np.savez_compressed(masks, instance=instance_image, **{"class": classes})
     document = labelme_document(shapes, height, width, f"{name}.npz")
     truth_document = {
         "objects": truth,

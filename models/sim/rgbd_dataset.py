@@ -10,9 +10,11 @@ robot's jitter (heading, pitch and roll wobble, lateral drift). One sample is on
   ``{height_m, pitch_deg, roll_deg}``;
 - ``NAME.json``: LabelMe rectangle of the object's visible extent in the colour image,
   its class and ``view=K`` of 6;
-- ``truth/NAME.npz``: per-pixel ``instance`` image (int16, -1 = nothing) and
-  ``object`` mask of the shot object (uint8); ``truth/NAME.json``: object id, class,
-  kind, view, distance, the object's 3-D box in the camera frame.
+- ``truth/NAME.npz``: per-pixel ``instance`` (int16, -1 = nothing), ``class`` (uint8
+  index into ``FUSION_CLASS_NAMES``) and ``object`` (uint8 mask of the shot object);
+  ``truth/NAME.json``: object id, class, kind, view, distance, the object's 3-D box in
+  the camera frame, its visible fraction (its pixels over those it covers when shot
+  alone) and truncation (share of its surface outside the image).
 
 The paper's first experiment series uses "the 7 objects from the 3 classes cabinet,
 chair and sofa": objects 0-6 here (``series1`` in the manifest).
@@ -26,13 +28,13 @@ import json
 import cv2
 import numpy as np
 
-from models.sim.ground_truth import instance_boxes, labelme_document
+from models.sim.ground_truth import class_image, instance_boxes, labelme_document, surface_points
 from models.sim.laser_dataset import Sample, sample_rng
 from models.sim.objects import make_object
 from models.sim.raycast import RayCaster
-from models.sim.rgbd import CameraConfig, CameraPose, simulate_rgbd
+from models.sim.rgbd import CameraConfig, CameraPose, camera_rays, simulate_rgbd
 from models.sim.scenes import ROBOT_RADIUS_M, compose_room, place_if_free, rectangles_overlap
-from models.sim.world import STRUCTURE_LABELS
+from models.sim.world import STRUCTURE_LABELS, TARGET_LABELS
 
 #: The 53 objects: class -> count. Paper 001 names cabinet, chair and sofa among its 7
 #: classes and shows a computer; the other classes are our choice of common objects.
@@ -45,6 +47,16 @@ FUSION_OBJECTS = {
     "box": 6,
     "bin": 6,
 }
+#: Class image values: the database's classes, any other target seen in the room,
+#: then clutter and structure.
+FUSION_CLASS_NAMES = (
+    "background",
+    *sorted(set(FUSION_OBJECTS) | set(TARGET_LABELS)),
+    "clutter",
+    "structure",
+)
+#: Points sampled per part to estimate truncation.
+TRUNCATION_SAMPLES = 400
 #: The first series' 7 objects of 3 classes, by class.
 SERIES1 = {"chair": 3, "cabinet": 2, "sofa": 2}
 N_FUSION_VIEWS = 6
@@ -177,6 +189,17 @@ def _frame_pose(obj, view: int, frame: int, frames: int, far: float, rng) -> Cam
     )
 
 
+def _truncation(points_world: np.ndarray, pose: CameraPose, config: CameraConfig) -> float:
+    """Share of surface points that project outside the image (or behind the camera)."""
+    camera = pose.to_camera(points_world)
+    k = config.intrinsics
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = k["fx"] * camera[:, 0] / camera[:, 2] + k["cx"]
+        v = k["fy"] * camera[:, 1] / camera[:, 2] + k["cy"]
+    inside = (camera[:, 2] > 0) & (u >= 0) & (u < k["width"]) & (v >= 0) & (v < k["height"])
+    return float(1.0 - inside.mean())
+
+
 def _png(image: np.ndarray) -> bytes:
     ok, buffer = cv2.imencode(".png", image)
     if not ok:
@@ -193,6 +216,9 @@ def fusion_sample(seed: int, index: int, frames_per_view: int = DEFAULT_FRAMES_P
     scene, instance, far = _stage(seed, object_id, view, rng)
     obj = scene.objects[instance]
     caster = RayCaster(scene)
+    alone = RayCaster(scene, only={instance})
+    labels = scene.instance_labels()
+    surface = surface_points(obj, TRUNCATION_SAMPLES, rng)
     config = CameraConfig()
     files, images = {}, {}
     for frame in range(frames_per_view):
@@ -206,10 +232,18 @@ def fusion_sample(seed: int, index: int, frames_per_view: int = DEFAULT_FRAMES_P
         height, width = capture.depth_m.shape
         instance_image = capture.instance.astype(np.int16)
         masks = io.BytesIO()
+        object_mask = instance_image == instance
         np.savez_compressed(
-            masks, instance=instance_image, object=(instance_image == instance).astype(np.uint8)
+            masks,
+            instance=instance_image,
+            object=object_mask.astype(np.uint8),
+            **{"class": class_image(instance_image, labels, FUSION_CLASS_NAMES)},
         )
-        centre = pose.to_camera(np.array(obj.oriented_box()["center"]))
+        box = obj.oriented_box()
+        centre = pose.to_camera(np.array(box["center"]))
+        front = pose.to_camera(np.array(box["center"]) + [np.cos(obj.yaw), np.sin(obj.yaw), 0])
+        pixels = int(object_mask.sum())
+        unoccluded = int(alone.cast(*camera_rays(pose, config)).hit.sum())
         truth = {
             "object_id": object_id,
             "label": obj.label,
@@ -222,8 +256,12 @@ def fusion_sample(seed: int, index: int, frames_per_view: int = DEFAULT_FRAMES_P
             "box3d_camera": {
                 "center": centre.round(4).tolist(),
                 "extent": np.round(obj.extent, 4).tolist(),
+                # The object's front (+x) in the camera frame, a unit vector.
+                "front": np.round(front - centre, 5).tolist(),
             },
-            "pixels": int((instance_image == instance).sum()),
+            "pixels": pixels,
+            "visible_fraction": round(pixels / max(unoccluded, pixels, 1), 4),
+            "truncation": round(_truncation(surface, pose, config), 4),
         }
         files.update(
             {

@@ -150,7 +150,8 @@ class _Layout:
         return None
 
 
-def _room_shell(rng: np.random.Generator, kind: str) -> Scene:
+def empty_room(rng: np.random.Generator, kind: str) -> Scene:
+    """Walls, floor, ceiling and windows of a random ``kind`` room, no furniture."""
     (long_lo, long_hi), (short_lo, short_hi), (h_lo, h_hi) = ROOM_SIZES[kind]
     length, width = rng.uniform(long_lo, long_hi), rng.uniform(short_lo, short_hi)
     if rng.random() < 0.5:
@@ -248,7 +249,7 @@ def _desk_with_chair_and_monitor(layout: _Layout, rng: np.random.Generator) -> N
 def compose_room(rng: np.random.Generator, kind: str | None = None) -> Scene:
     """A furnished room. ``kind``: "office" or "household" (random when None)."""
     kind = kind or ("office" if rng.random() < 0.6 else "household")
-    scene = _room_shell(rng, kind)
+    scene = empty_room(rng, kind)
     layout = _Layout(scene, rng, [])
     _add_pillars(layout, rng)
     if kind == "office":

@@ -54,6 +54,15 @@ def test_a_sample_holds_contract_frames_of_one_object_and_view():
         # The object's pixels carry valid depth close to its distance.
         object_depth = depth[masks["object"] == 1] / 1000.0
         assert np.mean(object_depth > 0) > 0.5
+        assert masks["class"].shape == (480, 640) and masks["class"].dtype == np.uint8
+        assert 0 < truth["visible_fraction"] <= 1 and 0 <= truth["truncation"] <= 1
+        assert abs(np.linalg.norm(truth["box3d_camera"]["front"]) - 1) < 1e-3
+
+
+def test_fusion_samples_are_deterministic():
+    first, second = fusion_sample(3, 7, 1), fusion_sample(3, 7, 1)
+    assert first.files.keys() == second.files.keys()
+    assert all(first.files[k] == second.files[k] for k in first.files)
 
 
 def test_the_same_object_in_every_view():

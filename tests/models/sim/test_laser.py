@@ -32,8 +32,9 @@ def wall_ahead(position, heading, distance, material=WHITE):
     ``heading``, perpendicular to it."""
     forward = np.array([np.cos(heading), np.sin(heading)])
     centre = np.asarray(position[:2]) + (distance + 0.05) * forward
-    return slab(0.1, 40.0, 20.0, *centre, z=position[2] - 10.0, yaw=heading, material=material,
-                label="wall")
+    return slab(
+        0.1, 40.0, 20.0, *centre, z=position[2] - 10.0, yaw=heading, material=material, label="wall"
+    )
 
 
 def box_before_wall():
@@ -155,8 +156,14 @@ def flat_wall_capture(material, distance, config, seed=SEED):
 
 
 def test_range_noise_matches_the_configured_sigma():
-    narrow = dict(theta_min_deg=-15, theta_max_deg=15, phi_min_deg=-15, phi_max_deg=15,
-                  theta_step_deg=0.25, phi_step_deg=0.25)
+    narrow = dict(
+        theta_min_deg=-15,
+        theta_max_deg=15,
+        phi_min_deg=-15,
+        phi_max_deg=15,
+        theta_step_deg=0.25,
+        phi_step_deg=0.25,
+    )
     config = LaserConfig(**narrow)
     capture = flat_wall_capture(WHITE, 3.0, config)
     valid = capture.scan.valid
@@ -258,8 +265,9 @@ def test_instance_image_is_where_the_noise_free_ranges_hit_the_box():
     scene, pose = box_before_wall()
     capture = simulate_laser(scene, pose, LaserConfig.noiseless(**FAN), SEED)
     scan = capture.scan
-    local = polar_to_cartesian(capture.true_range, scan.theta, scan.phi, scan.c, scan.epsilon,
-                               np.float64)
+    local = polar_to_cartesian(
+        capture.true_range, scan.theta, scan.phi, scan.c, scan.epsilon, np.float64
+    )
     world = pose.to_world(local)
     box = scene.objects[1]
     (x, y, z), (length, width, height) = box.position, box.extent

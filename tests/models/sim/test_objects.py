@@ -113,8 +113,12 @@ def test_parts_are_closed_meshes_with_valid_materials(label, kind):
             assert len(triangles) > 0
             n_triangles += len(triangles)
             corners = vertices[triangles]
-            areas = np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
-                                            corners[:, 2] - corners[:, 0]), axis=1) / 2
+            areas = (
+                np.linalg.norm(
+                    np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]), axis=1
+                )
+                / 2
+            )
             assert areas.min() > 1e-8, (seed, areas.min())  # no degenerate triangles
             assert mesh.is_edge_manifold(allow_boundary_edges=False)  # closed surfaces
             assert mesh.has_triangle_normals() and mesh.has_vertex_normals()

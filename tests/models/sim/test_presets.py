@@ -84,3 +84,23 @@ def test_table_iii_split_gives_every_class_its_training_images():
     for label in labels:
         assert sum(label in images[name]["labels"] for name in train) >= 20
     assert set(train).isdisjoint(splits["test"]) and len(train) + len(splits["test"]) == 200
+
+
+def test_turning_a_chair_by_90_degrees_in_a_scan_moves_its_view_by_a_quarter():
+    from models.sim.laser import LaserConfig, LaserPose, simulate_laser
+    from models.sim.laser_dataset import annotate_capture, sample_rng
+    from models.sim.objects import make_object
+    from models.sim.scenes import empty_room
+
+    views = []
+    for turn in (0.0, np.pi / 2):
+        rng = sample_rng(0, 0, stream=9)
+        scene = empty_room(rng, "office")
+        chair = make_object("chair", rng, kind="swivel")
+        chair.position, chair.yaw = (2.0, 0.0, 0.0), np.pi + turn  # facing the sensor at 0
+        scene.objects.append(chair)
+        pose = LaserPose(position=(0.0, 0.0, 0.8), heading=0.0)
+        capture = simulate_laser(scene, pose, LaserConfig.noiseless(), rng)
+        truth = json.loads(annotate_capture(scene, capture, "s", rng).files["truth/s.json"])
+        views.append([o["view"] for o in truth["objects"] if o["label"] == "chair"][0])
+    assert views == [0, N_VIEWS // 4]

@@ -37,8 +37,9 @@ def slab(length, width, height, x, y, z=0.0, yaw=0.0, material=GREY, label="box"
 def wall_scene(distance, material=WHITE, yaw=0.0):
     """A 20 m x 10 m wall ``distance`` ahead of a camera at (0, 0, 1) looking along +x,
     turned by ``yaw`` about its centre on the optical axis."""
-    wall = slab(0.1, 20.0, 10.0, distance + 0.05, 0.0, -4.0, yaw=yaw, material=material,
-                label="wall")
+    wall = slab(
+        0.1, 20.0, 10.0, distance + 0.05, 0.0, -4.0, yaw=yaw, material=material, label="wall"
+    )
     if yaw:  # keep the face through the optical axis at ``distance``
         wall.position = (distance + 0.05 * np.cos(yaw), 0.05 * np.sin(yaw), -4.0)
     return Scene([wall], (-10, -10, 10, 10), 10.0), CameraPose((0.0, 0.0, 1.0), yaw=0.0)
@@ -92,7 +93,12 @@ def test_noiseless_wall_depth_is_exact():
     assert capture.color.shape == (480, 640, 3) and capture.color.dtype == np.uint8
     assert capture.depth_m.shape == (480, 640) and capture.depth_m.dtype == np.float32
     assert capture.intrinsics == {
-        "fx": 525.0, "fy": 525.0, "cx": 319.5, "cy": 239.5, "width": 640, "height": 480
+        "fx": 525.0,
+        "fy": 525.0,
+        "cx": 319.5,
+        "cy": 239.5,
+        "width": 640,
+        "height": 480,
     }
     assert (capture.instance == 0).all()
     np.testing.assert_allclose(capture.depth_m, 2.0, atol=2e-5)
@@ -188,8 +194,10 @@ def test_misregistration_and_motion_blur():
     shifted = simulate_rgbd(scene, pose, config.replace(misregistration_px=(4.0, 0.0)), SEED)
     np.testing.assert_array_equal(shifted.color[:, 4:], still[:, :-4])
     blurred = simulate_rgbd(scene, pose, config.replace(motion_blur_px=9.0), SEED).color
-    sharpness = [cv2.Laplacian(cv2.cvtColor(np.uint8(c), cv2.COLOR_RGB2GRAY), cv2.CV_64F).var()
-                 for c in (still, blurred)]
+    sharpness = [
+        cv2.Laplacian(cv2.cvtColor(np.uint8(c), cv2.COLOR_RGB2GRAY), cv2.CV_64F).var()
+        for c in (still, blurred)
+    ]
     assert sharpness[1] < 0.5 * sharpness[0]
 
 
