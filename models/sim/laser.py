@@ -76,6 +76,7 @@ import numpy as np
 from models.scan.geometry import polar_to_cartesian
 from models.scan.polar import PolarScan
 from models.sim.raycast import Hits, RayCaster
+from models.sim.rigid import RigidPose, rotate
 from models.sim.world import Scene
 
 #: The echo strength uses ranges of at least this much (the receiver's near-field
@@ -195,14 +196,8 @@ def _angles(low_deg: float, high_deg: float, step_deg: float) -> np.ndarray:
     return np.deg2rad(low_deg + step_deg * np.arange(count))
 
 
-def _rotate(points, rotation: np.ndarray) -> np.ndarray:
-    """``points`` (..., 3) times ``rotation`` (3, 3) from the left. Not ``@``: BLAS
-    threads fighting over 2 cores made this 30x slower under load."""
-    return np.einsum("...j,ij->...i", np.asarray(points, float), rotation)
-
-
 @dataclass(frozen=True)
-class LaserPose:
+class LaserPose(RigidPose):
     """Where the sensor frame sits in the world (see the module docstring).
 
     ``position``: the sensor frame's origin (on the rotation axis, at the height of the
@@ -226,20 +221,7 @@ class LaserPose:
         roll = np.array([[cr, 0.0, sr], [0.0, 1.0, 0.0], [-sr, 0.0, cr]])
         return level @ pitch @ roll
 
-    def transform(self) -> np.ndarray:
-        """4x4 sensor-to-world transform."""
-        matrix = np.eye(4)
-        matrix[:3, :3] = self.rotation()
-        matrix[:3, 3] = self.position
-        return matrix
-
-    def to_world(self, points: np.ndarray) -> np.ndarray:
-        """Sensor-frame points (..., 3) to the world frame, metres."""
-        return _rotate(points, self.rotation()) + np.asarray(self.position, float)
-
-    def to_sensor(self, points: np.ndarray) -> np.ndarray:
-        """World points (..., 3) to the sensor frame, metres."""
-        return _rotate(np.asarray(points) - np.asarray(self.position, float), self.rotation().T)
+    to_sensor = RigidPose.to_local
 
 
 @lru_cache(maxsize=8)
@@ -266,7 +248,7 @@ def laser_rays(pose: LaserPose, config: LaserConfig) -> tuple[np.ndarray, np.nda
     rotation = pose.rotation()
     n_beam = directions.shape[1]
     world_origins = np.repeat(pose.to_world(origins), n_beam, axis=0)
-    world_directions = _rotate(directions.reshape(-1, 3), rotation)
+    world_directions = rotate(directions.reshape(-1, 3), rotation)
     return world_origins, world_directions
 
 
@@ -421,7 +403,7 @@ def _mix_edges(
         return
     k = config.mixed_subrays
     origins, directions = _sensor_beams(config)
-    sub_directions = _rotate(_subray_directions(index, config).reshape(-1, 3), pose.rotation())
+    sub_directions = rotate(_subray_directions(index, config).reshape(-1, 3), pose.rotation())
     sub_origins = np.repeat(pose.to_world(origins[index // directions.shape[1]]), k, axis=0)
     sub = caster.cast(sub_origins, sub_directions)
     sub_usable = _usable(sub, config.max_range_m)

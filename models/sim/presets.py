@@ -65,38 +65,6 @@ def multiview_sample(seed: int, index: int, config: LaserConfig | None = None) -
     raise RuntimeError(f"could not place the chair of multiview sample {index}")
 
 
-@dataclass(frozen=True)
-class Preset:
-    name: str
-    sensor: str
-    default_scenes: int
-    make_sample: Callable[[int, int], Sample]
-    description: str
-
-
-PRESETS = {
-    "dut3d": Preset(
-        "dut3d",
-        "laser",
-        400,
-        dut3d_sample,
-        "~400 office and household scans, four classes (Tables III, IV)",
-    ),
-    "dut3d-multiview": Preset(
-        "dut3d-multiview",
-        "laser",
-        120,
-        multiview_sample,
-        "120 chair scans, 10 at each of 12 views (Fig. 9)",
-    ),
-}
-
-
-def _make(args) -> Sample:
-    preset, seed, index = args
-    return PRESETS[preset].make_sample(seed, index)
-
-
 def split_train_test(
     images: dict[str, dict], seed: int, per_class: int = TRAINING_IMAGES_PER_CLASS
 ) -> dict[str, list[str]]:

@@ -71,6 +71,7 @@ from scipy.special import ndtri
 
 from models.sim import textures
 from models.sim.raycast import Hits, RayCaster
+from models.sim.rigid import RigidPose, rotate
 from models.sim.world import Scene
 
 #: Projector-shadow tests allow this much disparity (pixels) before a pixel counts as
@@ -178,14 +179,8 @@ class CameraConfig:
         return self.depth_noise_k_per_m * np.asarray(depth_m, float) ** 2
 
 
-def _rotate(points, rotation: np.ndarray) -> np.ndarray:
-    """``points`` (..., 3) times ``rotation`` (3, 3) from the left. Not ``@``: BLAS
-    threads fighting over 2 cores made this 30x slower under load."""
-    return np.einsum("...j,ij->...i", np.asarray(points, float), rotation)
-
-
 @dataclass(frozen=True)
-class CameraPose:
+class CameraPose(RigidPose):
     """Camera position (world x, y, z, metres) and orientation (radians); see the module
     docstring for the conventions."""
 
@@ -204,20 +199,7 @@ class CameraPose:
         roll = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
         return level @ pitch @ roll
 
-    def transform(self) -> np.ndarray:
-        """4x4 camera-to-world transform."""
-        matrix = np.eye(4)
-        matrix[:3, :3] = self.rotation()
-        matrix[:3, 3] = self.position
-        return matrix
-
-    def to_world(self, points: np.ndarray) -> np.ndarray:
-        """Camera-frame points (..., 3) to the world frame, metres."""
-        return _rotate(points, self.rotation()) + np.asarray(self.position, float)
-
-    def to_camera(self, points: np.ndarray) -> np.ndarray:
-        """World points (..., 3) to the camera frame, metres."""
-        return _rotate(np.asarray(points) - np.asarray(self.position, float), self.rotation().T)
+    to_camera = RigidPose.to_local
 
     def pose_json(self) -> dict:
         """DESIGN.md's frame pose: camera height over the floor and its tilts, degrees."""
@@ -292,7 +274,7 @@ def camera_rays(pose: CameraPose, config: CameraConfig) -> tuple[np.ndarray, np.
     """World-frame rays through every pixel centre, row-major over (height, width):
     origins (n, 3) (the camera position) and unit directions (n, 3), metres, ready for
     :meth:`RayCaster.cast`."""
-    directions = _rotate(_camera_rays(config).T, pose.rotation())
+    directions = rotate(_camera_rays(config).T, pose.rotation())
     origins = np.tile(np.asarray(pose.position, float), (directions.shape[0], 1))
     return origins, directions
 
