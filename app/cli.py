@@ -149,9 +149,12 @@ def _render(args: argparse.Namespace) -> int:
 
     from models.dataset.contact_sheet import contact_sheet
 
+    out = Path(args.out)
+    if out.suffix.lower() not in (".png", ".jpg", ".jpeg"):
+        raise BadInput(f"--out {out}: write the contact sheet as .png or .jpg")
     sheet = contact_sheet(Path(args.dir), columns=args.columns, limit=args.limit)
-    if not cv2.imwrite(str(args.out), sheet):
-        raise BadInput(f"cannot write {args.out} (the suffix must be an image type, e.g. .png)")
+    if not cv2.imwrite(str(out), sheet):
+        raise BadInput(f"cannot write {out}")
     return 0
 
 

@@ -71,18 +71,19 @@ def sample_rng(seed: int, index: int, stream: int = 0) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([seed, stream, index]))
 
 
-def _truncation(scene: Scene, instance: int, pose: LaserPose, theta, phi, rng) -> float:
+def _truncation(scene: Scene, instance: int, pose: LaserPose, scan, rng) -> float:
     """Fraction of the object's surface outside the scan's angular field of view
-    (sampled points, the optical-centre offset neglected)."""
+    (sampled points; the beams' azimuths are phi - epsilon, the optical-centre offset
+    c is neglected)."""
     local = pose.to_sensor(surface_points(scene.objects[instance], TRUNCATION_SAMPLES, rng))
     rho = np.linalg.norm(local, axis=1)
     point_theta = np.arcsin(np.clip(local[:, 2] / rho, -1, 1))
     point_phi = np.arctan2(local[:, 0], local[:, 1])
     inside = (
-        (point_theta >= theta.min())
-        & (point_theta <= theta.max())
-        & (point_phi >= phi.min())
-        & (point_phi <= phi.max())
+        (point_theta >= scan.theta.min())
+        & (point_theta <= scan.theta.max())
+        & (point_phi >= scan.phi.min() - scan.epsilon)
+        & (point_phi <= scan.phi.max() - scan.epsilon)
     )
     return float(1.0 - inside.mean())
 
@@ -128,9 +129,7 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
                 "n_views": N_VIEWS,
                 "pixels": visible,
                 "visible_fraction": round(visible / max(alone, visible), 4),
-                "truncation": round(
-                    _truncation(scene, instance, pose, scan.theta, scan.phi, rng), 4
-                ),
+                "truncation": round(_truncation(scene, instance, pose, scan, rng), 4),
                 "box3d_sensor": _box_in_sensor_frame(obj.oriented_box(), pose),
             }
         )

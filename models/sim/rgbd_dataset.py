@@ -282,7 +282,8 @@ def fusion_sample(seed: int, index: int, frames_per_view: int = DEFAULT_FRAMES_P
             "frame": frame,
             "object_id": object_id,
         }
-    return Sample(f"obj{object_id:02d}_v{view}", files, {obj.label: frames_per_view}, images)
+    shown = sum(1 for info in images.values() if info["labels"])  # frames with a LabelMe box
+    return Sample(f"obj{object_id:02d}_v{view}", files, {obj.label: shown}, images)
 
 
 def fusion_splits(images: dict[str, dict]) -> dict[str, list[str]]:

@@ -4,9 +4,11 @@ An office has desks against its walls with monitors on them and chairs pushed pa
 under them; a household room has sofas along its walls; both get cabinets, shelves and
 radiators against walls and boxes, bins, plants, people and free-standing chairs in
 between. Nothing interpenetrates: footprints are oriented rectangles kept apart by a
-margin (separating-axis test), except a chair and the desk it is pushed under, whose
-seat is below the desk top. The walls, floor, ceiling, windows and pillars are scene
-objects too (labels in ``STRUCTURE_LABELS``), so every ray has something to hit.
+margin (separating-axis test); a chair pushed under a desk and the monitors on a desk
+are checked part by part instead (each part's box in 3-D), so the seat may go under
+the top but not into a pedestal, and two monitors stay apart. The walls, floor,
+ceiling, windows and pillars are scene objects too (labels in ``STRUCTURE_LABELS``), so
+every ray has something to hit.
 """
 
 from __future__ import annotations
@@ -50,6 +52,39 @@ class NoFreeFloorError(ValueError):
     """The room is too crowded to hold the robot anywhere."""
 
 
+def part_boxes(obj: SimObject) -> list[tuple[np.ndarray, float, float]]:
+    """Every connected piece of a placed object (a leg, the top, a pedestal: a part
+    may hold several pieces of one material) as (footprint (4, 2) world metres,
+    z_min, z_max): the piece's axis-aligned box in the object frame, turned and moved
+    with the object."""
+    c, s = np.cos(obj.yaw), np.sin(obj.yaw)
+    turn = np.array([[c, s], [-s, c]])
+    boxes = []
+    for part in obj.parts:
+        clusters, _, _ = part.mesh.cluster_connected_triangles()
+        clusters = np.asarray(clusters)
+        vertices, triangles = np.asarray(part.mesh.vertices), np.asarray(part.mesh.triangles)
+        for cluster in np.unique(clusters):
+            piece = vertices[np.unique(triangles[clusters == cluster])]
+            (x0, y0, z0), (x1, y1, z1) = piece.min(axis=0), piece.max(axis=0)
+            corners = np.array([[x1, y1], [x0, y1], [x0, y0], [x1, y0]]) @ turn
+            boxes.append((corners + obj.position[:2], z0 + obj.position[2], z1 + obj.position[2]))
+    return boxes
+
+
+def parts_collide(first: SimObject, second: SimObject, margin: float = 0.0) -> bool:
+    """Do any two parts' boxes of the objects overlap in 3-D (footprints and heights)?
+
+    Finer than footprints: a chair's seat may sit under a desk top (its heights are
+    below the top's), but not inside the desk's pedestal or legs.
+    """
+    for print_a, low_a, high_a in part_boxes(first):
+        for print_b, low_b, high_b in part_boxes(second):
+            if low_a < high_b and low_b < high_a and rectangles_overlap(print_a, print_b, margin):
+                return True
+    return False
+
+
 def rectangles_overlap(a: np.ndarray, b: np.ndarray, margin: float = 0.0) -> bool:
     """Do two convex quadrilaterals (4, 2) overlap once grown by ``margin`` (metres)?
 
@@ -80,12 +115,20 @@ class _Layout:
     def bounds(self):
         return self.scene.bounds
 
-    def fits(self, obj: SimObject, ignore: set[int] = frozenset()) -> bool:
+    def inside(self, obj: SimObject) -> bool:
+        """Is the object's footprint within the room's free floor?"""
         footprint = obj.footprint()
         x0, y0, x1, y1 = self.bounds
-        if footprint[:, 0].min() < x0 or footprint[:, 0].max() > x1:
-            return False
-        if footprint[:, 1].min() < y0 or footprint[:, 1].max() > y1:
+        return bool(
+            footprint[:, 0].min() >= x0
+            and footprint[:, 0].max() <= x1
+            and footprint[:, 1].min() >= y0
+            and footprint[:, 1].max() <= y1
+        )
+
+    def fits(self, obj: SimObject, ignore: set[int] = frozenset()) -> bool:
+        footprint = obj.footprint()
+        if not self.inside(obj):
             return False
         return not any(
             rectangles_overlap(footprint, other, CLEARANCE_M)
@@ -179,10 +222,13 @@ def empty_room(rng: np.random.Generator, kind: str) -> Scene:
         if rng.random() < 0.5:
             x = rng.uniform(x0 + margin, x1 - margin)
             y = y0 if rng.random() < 0.5 else y1
+            # The pane's inner face 1 mm in front of the wall: flush, without z-fighting.
+            y += -0.009 if y == y0 else 0.009
             extent, centre = (pane_width, 0.02, top - 0.9), (x, y, (top + 0.9) / 2)
         else:
             y = rng.uniform(y0 + margin, y1 - margin)
             x = x0 if rng.random() < 0.5 else x1
+            x += -0.009 if x == x0 else 0.009
             extent, centre = (0.02, pane_width, top - 0.9), (x, y, (top + 0.9) / 2)
         scene.objects.append(_structure("window", extent, centre, glass))
     return scene
@@ -215,6 +261,7 @@ def _desk_with_chair_and_monitor(layout: _Layout, rng: np.random.Generator) -> N
     if desk_index is None:
         return
     desk_height = desk.extent[2]
+    monitors: list[SimObject] = []
     for _ in range(rng.choice([1, 1, 1, 2])):
         monitor = make_object("monitor", rng)
         if monitor.extent[1] > desk.extent[1] * 0.9:
@@ -227,7 +274,13 @@ def _desk_with_chair_and_monitor(layout: _Layout, rng: np.random.Generator) -> N
         y = desk.position[1] + s * back + c * along
         monitor.position = (float(x), float(y), float(desk_height))
         monitor.yaw = float(desk.yaw + rng.normal(0, 0.15))
-        layout.add(monitor, blocks_floor=False)
+        # On the top, inside the room, clear of the other monitor.
+        if layout.inside(monitor) and not any(
+            rectangles_overlap(monitor.footprint(), other.footprint(), CLEARANCE_M)
+            for other in monitors
+        ):
+            monitors.append(monitor)
+            layout.add(monitor, blocks_floor=False)
     if rng.random() < 0.85:
         chair = make_object("chair", rng, kind=rng.choice(["swivel", "swivel", "four_legged"]))
         # Pushed partly under the desk: seat front 0.05-0.35 m under the desk's front edge.
@@ -241,8 +294,8 @@ def _desk_with_chair_and_monitor(layout: _Layout, rng: np.random.Generator) -> N
             0.0,
         )
         chair.yaw = float(desk.yaw + np.pi + rng.normal(0, 0.35))  # facing the desk
-        seat_height = chair.attributes.get("seat_height", 0.5)
-        if seat_height < desk_height - 0.1 and layout.fits(chair, ignore={desk_index}):
+        # Under the top but clear of the desk's legs, pedestals and panel, part by part.
+        if layout.fits(chair, ignore={desk_index}) and not parts_collide(chair, desk):
             layout.add(chair)
 
 

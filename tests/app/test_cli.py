@@ -202,6 +202,11 @@ def test_simulate_refuses_bad_presets(tmp_path, capsys, args, message):
     assert message in capsys.readouterr().err
 
 
+def test_render_needs_an_image_suffix(tmp_path, capsys):
+    assert main(["render", str(tmp_path), "--out", str(tmp_path / "sheet.foo")]) == 2
+    assert "as .png or .jpg" in capsys.readouterr().err
+
+
 def test_render_of_a_folder_without_annotations(tmp_path, capsys):
     assert main(["render", str(tmp_path), "--out", str(tmp_path / "s.png")]) == 2
     assert "no NAME.json" in capsys.readouterr().err

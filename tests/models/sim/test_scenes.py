@@ -8,6 +8,7 @@ from models.sim.scenes import (
     ROBOT_RADIUS_M,
     compose_room,
     free_floor_point,
+    parts_collide,
     rectangles_overlap,
 )
 from models.sim.world import STRUCTURE_LABELS
@@ -53,6 +54,40 @@ def test_everything_is_inside_the_room(scene):
         corners = obj.footprint()
         assert corners[:, 0].min() >= x0 - 1e-9 and corners[:, 0].max() <= x1 + 1e-9
         assert corners[:, 1].min() >= y0 - 1e-9 and corners[:, 1].max() <= y1 + 1e-9
+
+
+def test_monitors_on_a_desk_stay_apart_and_inside_the_room():
+    for scene in ROOMS:
+        monitors = [o for o in scene.objects if o.label == "monitor"]
+        x0, y0, x1, y1 = scene.bounds
+        for a, first in enumerate(monitors):
+            corners = first.footprint()
+            assert corners[:, 0].min() >= x0 - 1e-9 and corners[:, 0].max() <= x1 + 1e-9
+            assert corners[:, 1].min() >= y0 - 1e-9 and corners[:, 1].max() <= y1 + 1e-9
+            for second in monitors[a + 1 :]:
+                assert not parts_collide(first, second)
+
+
+def test_pushed_chairs_do_not_enter_their_desks_parts():
+    for scene in ROOMS:
+        desks = [o for o in scene.objects if o.label == "desk"]
+        for chair in (o for o in scene.objects if o.label == "chair"):
+            for desk in desks:
+                assert not parts_collide(chair, desk)
+
+
+def test_parts_collide_in_3d_not_in_plan():
+    from models.sim.objects import make_object
+
+    rng = np.random.default_rng(4)
+    desk = make_object("desk", rng, kind="four_legged")
+    box = make_object("box", rng)
+    box.position = (0.0, 0.0, 0.0)  # under the top, between the legs
+    if box.extent[2] < desk.extent[2] - 0.1:
+        assert rectangles_overlap(box.footprint(), desk.footprint())
+        assert not parts_collide(box, desk)
+    box.position = (0.0, 0.0, desk.extent[2] - 0.02)  # sunk into the top
+    assert parts_collide(box, desk)
 
 
 def test_monitors_stand_on_desks():
