@@ -261,7 +261,7 @@ def test_same_seed_gives_the_same_bytes():
     assert other.scan.range.tobytes() != one.scan.range.tobytes()
 
 
-def test_instance_image_is_where_the_noise_free_ranges_hit_the_box():
+def test_instance_image_is_where_the_noise_free_ranges_hit_the_box(inside_box):
     scene, pose = box_before_wall()
     capture = simulate_laser(scene, pose, LaserConfig.noiseless(**FAN), SEED)
     scan = capture.scan
@@ -269,15 +269,7 @@ def test_instance_image_is_where_the_noise_free_ranges_hit_the_box():
         capture.true_range, scan.theta, scan.phi, scan.c, scan.epsilon, np.float64
     )
     world = pose.to_world(local)
-    box = scene.objects[1]
-    (x, y, z), (length, width, height) = box.position, box.extent
-    tolerance = 1e-4
-    inside = (
-        (np.abs(world[..., 0] - x) <= length / 2 + tolerance)
-        & (np.abs(world[..., 1] - y) <= width / 2 + tolerance)
-        & (world[..., 2] >= z - tolerance)
-        & (world[..., 2] <= z + height + tolerance)
-    )
+    inside = inside_box(world, scene.objects[1])
     assert inside.sum() > 100
     np.testing.assert_array_equal(capture.instance == 1, inside)
     assert capture.instance.dtype == np.int32 and capture.true_range.dtype == np.float32

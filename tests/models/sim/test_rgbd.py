@@ -201,19 +201,11 @@ def test_misregistration_and_motion_blur():
     assert sharpness[1] < 0.5 * sharpness[0]
 
 
-def test_instance_image_is_the_noise_free_first_hit():
+def test_instance_image_is_the_noise_free_first_hit(inside_box):
     scene, pose = box_before_wall()
     capture = simulate_rgbd(scene, pose, CameraConfig(), SEED)
     world = capture.points_world(capture.true_depth)
-    box = scene.objects[1]
-    (x, y, z), (length, width, height) = box.position, box.extent
-    tolerance = 1e-4
-    inside = (
-        (np.abs(world[..., 0] - x) <= length / 2 + tolerance)
-        & (np.abs(world[..., 1] - y) <= width / 2 + tolerance)
-        & (world[..., 2] >= z - tolerance)
-        & (world[..., 2] <= z + height + tolerance)
-    )
+    inside = inside_box(world, scene.objects[1])
     assert inside.sum() > 1000
     np.testing.assert_array_equal(capture.instance == 1, inside)
     assert capture.instance.dtype == np.int32 and capture.true_depth.dtype == np.float32
