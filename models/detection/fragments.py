@@ -1,0 +1,600 @@
+"""Fragment features of paper 000, Section III-C, Eq. (6) (after Torralba, Murphy and
+Freeman, PAMI 2007):
+
+    v_j(I, r, c) = [ |I * s_j| (x) f_j ]^e * w_j
+
+``s_j`` is one of :data:`SPATIAL_FILTERS`, ``(x)`` the normalised cross-correlation with
+the fragment ``f_j``, ``e = 3`` an element-wise exponent and ``w_j`` a delta at the
+fragment's offset from the object centre, so a fragment found at ``(r, c)`` votes at
+``(r - offset_r, c - offset_c)``, the centre of the object it was cut from.
+
+Conventions (all inside images are row/column, never x/y):
+
+* Images are 2-D float arrays, e.g. BA images in radians ([0, pi]) or any float image in
+  [0, 1]; they are converted to float32. NaN pixels (no return) must be filled first
+  (``models.scan.hole_filling``); any NaN left is treated as 0 after filtering.
+* Fragments are stored *already filtered*: they are cut from ``|window * s_j|``, so the
+  filter never sees the fragment's own border.
+* The *centre pixel* of a window of ``h`` x ``w`` pixels is ``(h // 2, w // 2)``, and of a
+  box ``[x0, y0, x1, y1]`` (pixel edges) it is ``(floor((y0 + y1) / 2),
+  floor((x0 + x1) / 2))`` - the pixel containing the geometric centre. Offsets are whole
+  pixels so that ``w_j`` is an exact shift.
+* Border handling: the NCC is defined only where the whole fragment lies inside the
+  image; elsewhere the response is 0 (no padding is invented). Flat windows (standard
+  deviation below :data:`FLAT_WINDOW_STD`, where float32 correlation is noise) and flat
+  fragments also give 0, never NaN. The shift by the offset fills
+  with 0. So every map is NaN-free and 0 where the fragment cannot be evaluated.
+* Sign: the exponent is odd, ``np.power`` keeps the sign of the NCC (anti-correlation is
+  a strong negative feature value), as in the paper; nothing is clipped.
+* ``w_j`` is a pure delta (no blur): a blurred vote belongs to the Hough voting step,
+  which can blur its accumulator once instead of once per fragment.
+
+Two computations give the same numbers (to ~1e-6): :func:`feature_maps` /
+:func:`iter_feature_maps` evaluate whole images with OpenCV correlations (detection, only
+for the boosted fragments; the iterator streams one map at a time), and
+:func:`features_at` evaluates only the requested points with a vectorised NCC on the
+patches that matter (training, all 2400 fragments at ~31 points per object).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
+
+from models.scan.resample import PixelTransform, crop_and_scale
+
+#: Paper 000's exponent ``e`` of Eq. (6).
+EXPONENT = 3
+
+#: Height and width every training object is scaled to fit (paper 000, Section III-C).
+OBJECT_WINDOW = (28, 56)
+
+#: Fragment side lengths (odd, inclusive) of paper 000: 7x7 to 21x21.
+FRAGMENT_SIZES = (7, 21)
+
+#: A window whose standard deviation is below this (image units) counts as flat: its NCC
+#: is 0. It only catches float noise in constant regions (OpenCV's own relative test,
+#: 10 * FLT_EPSILON of the window's energy, is applied as well).
+FLAT_WINDOW_STD = 1e-3
+
+#: Up to this fragment size ``cv2.filter2D`` (direct sums) beats ``cv2.matchTemplate``
+#: (DFT); both give the same correlation (measured on 361 x 400: 0.3 vs 0.9 ms at 7x7).
+_DIRECT_CORRELATION_MAX_SIZE = 9
+
+_FLT_EPSILON = float(np.finfo(np.float32).eps)
+
+
+def _kernel(rows) -> np.ndarray:
+    return np.array(rows, dtype=np.float32)
+
+
+#: The spatial filters ``s_j`` (3x3 kernels, applied by correlation; the absolute value
+#: taken afterwards makes the flip of a true convolution irrelevant for these kernels):
+#:
+#: 0. ``delta``: identity, the image itself;
+#: 1. ``sobel_col``: Sobel derivative along columns (x), responds to vertical edges;
+#: 2. ``sobel_row``: Sobel derivative along rows (y), responds to horizontal edges;
+#: 3. ``laplacian``: 4-neighbour Laplacian, responds to blobs and corners;
+#: 4. ``box``: 3x3 mean, a smoothed image robust to speckle.
+#:
+#: Torralba et al. use {delta, dx, dy, Laplacian, ...}; the box blur is our addition for
+#: the noisy BA images. Borders are replicated, so a constant image filters to 0 (and the
+#: delta to itself) everywhere, including the border.
+SPATIAL_FILTERS: tuple[tuple[str, np.ndarray], ...] = (
+    ("delta", _kernel([[0, 0, 0], [0, 1, 0], [0, 0, 0]])),
+    ("sobel_col", _kernel([[-1, 0, 1], [-2, 0, 2], [-1, 0, 1]])),
+    ("sobel_row", _kernel([[-1, -2, -1], [0, 0, 0], [1, 2, 1]])),
+    ("laplacian", _kernel([[0, 1, 0], [1, -4, 1], [0, 1, 0]])),
+    ("box", np.full((3, 3), 1.0 / 9.0, dtype=np.float32)),
+)
+
+
+def _as_image(image: np.ndarray) -> np.ndarray:
+    image = np.asarray(image)
+    if image.ndim != 2:
+        raise ValueError(f"expected a 2-D image, got shape {image.shape}")
+    return np.ascontiguousarray(image, dtype=np.float32)
+
+
+def apply_filter(image: np.ndarray, index: int) -> np.ndarray:
+    """``|image * s_index|``: the image filtered by spatial filter ``index`` of
+    :data:`SPATIAL_FILTERS`, absolute value, float32, same shape ``(H, W)``.
+
+    Borders are replicated; NaN pixels in the result are set to 0.
+    """
+    if not 0 <= int(index) < len(SPATIAL_FILTERS):
+        raise ValueError(f"filter index {index} not in 0..{len(SPATIAL_FILTERS) - 1}")
+    image = _as_image(image)
+    if int(index) == 0:
+        out = np.abs(image)
+    else:
+        kernel = SPATIAL_FILTERS[int(index)][1]
+        out = np.abs(cv2.filter2D(image, cv2.CV_32F, kernel, borderType=cv2.BORDER_REPLICATE))
+    return np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class FragmentDictionary:
+    """A dictionary of ``n`` fragments.
+
+    patches : ndarray of shape (n, S, S), float32
+        Filtered fragments, fragment ``j`` in ``patches[j, :sizes[j], :sizes[j]]``, zero
+        padding elsewhere (``S`` = the largest size).
+    sizes : ndarray of shape (n,), int
+        Odd side lengths.
+    filter_index : ndarray of shape (n,), int
+        Index into :data:`SPATIAL_FILTERS`.
+    offset : ndarray of shape (n, 2), int
+        (row, col) of the fragment's centre pixel minus the window's centre pixel, in the
+        normalised (28 x 56) window.
+    source_class : ndarray of shape (n,), int
+        Class of the object the fragment was cut from.
+    """
+
+    patches: np.ndarray
+    sizes: np.ndarray
+    filter_index: np.ndarray
+    offset: np.ndarray
+    source_class: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.sizes)
+        if self.patches.ndim != 3 or self.patches.shape[0] != n:
+            raise ValueError(f"patches must be (n, S, S) with n = {n}, got {self.patches.shape}")
+        if self.offset.shape != (n, 2):
+            raise ValueError(f"offset must be ({n}, 2), got {self.offset.shape}")
+        if self.filter_index.shape != (n,) or self.source_class.shape != (n,):
+            raise ValueError("filter_index and source_class must have one entry per fragment")
+        if n and (
+            np.any(self.sizes % 2 == 0)
+            or np.any(self.sizes < 1)
+            or np.any(self.sizes > min(self.patches.shape[1:]))
+        ):
+            raise ValueError("fragment sizes must be odd and fit the patch array")
+        if n and not np.all((0 <= self.filter_index) & (self.filter_index < len(SPATIAL_FILTERS))):
+            raise ValueError("filter_index out of range")
+
+    def __len__(self) -> int:
+        return len(self.sizes)
+
+    def patch(self, j: int) -> np.ndarray:
+        """Fragment ``j`` as a ``(size, size)`` float32 array."""
+        size = int(self.sizes[j])
+        return self.patches[j, :size, :size]
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Plain arrays for ``np.savez`` (no pickle needed to load them back)."""
+        return {
+            "patches": self.patches,
+            "sizes": self.sizes,
+            "filter_index": self.filter_index,
+            "offset": self.offset,
+            "source_class": self.source_class,
+        }
+
+    @classmethod
+    def from_arrays(cls, arrays) -> FragmentDictionary:
+        """Inverse of :meth:`to_arrays`; ``arrays`` is any mapping (e.g. an ``NpzFile``)."""
+        missing = [key for key in cls.__dataclass_fields__ if key not in arrays]
+        if missing:
+            raise ValueError(f"fragment dictionary arrays lack {missing}")
+        return cls(
+            patches=np.asarray(arrays["patches"], dtype=np.float32),
+            sizes=np.asarray(arrays["sizes"], dtype=np.int64),
+            filter_index=np.asarray(arrays["filter_index"], dtype=np.int64),
+            offset=np.asarray(arrays["offset"], dtype=np.int64).reshape(-1, 2),
+            source_class=np.asarray(arrays["source_class"], dtype=np.int64),
+        )
+
+    def subset(self, indices) -> FragmentDictionary:
+        """The fragments ``indices`` (in that order) as a new dictionary."""
+        indices = np.asarray(indices, dtype=np.int64)
+        return FragmentDictionary(
+            self.patches[indices],
+            self.sizes[indices],
+            self.filter_index[indices],
+            self.offset[indices],
+            self.source_class[indices],
+        )
+
+
+def centre_pixel(box) -> tuple[int, int]:
+    """(row, col) of the pixel containing the centre of box ``[x0, y0, x1, y1]``."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    return int(np.floor((y0 + y1) / 2.0)), int(np.floor((x0 + x1) / 2.0))
+
+
+def sample_fragments(
+    object_windows,
+    classes,
+    n_fragments: int,
+    rng: np.random.Generator,
+    sizes: tuple[int, int] = FRAGMENT_SIZES,
+    max_tries: int = 50,
+) -> FragmentDictionary:
+    """Cut ``n_fragments`` random square fragments from normalised object windows.
+
+    object_windows : sequence of 2-D float arrays
+        Object crops already scaled with ``scale_to_fit(crop, 28, 56)`` (BA radians or
+        [0, 1] floats, holes filled).
+    classes : sequence of int, one per window
+        Recorded as ``source_class``.
+    sizes : (smallest, largest) odd side length, inclusive.
+
+    Each fragment: a random odd size, a window drawn uniformly among those at least that
+    large (sizes no window can hold are never drawn), a random position fully inside
+    it, a random filter. The fragment is cut from the *filtered* window. Flat fragments
+    (standard deviation below :data:`FLAT_WINDOW_STD`, e.g. a derivative of a constant
+    region) carry no information and are redrawn up to ``max_tries`` times.
+    """
+    windows = [_as_image(window) for window in object_windows]
+    classes = np.asarray(classes, dtype=np.int64)
+    if len(windows) != len(classes):
+        raise ValueError(f"{len(windows)} windows but {len(classes)} classes")
+    smallest, largest = int(sizes[0]), int(sizes[1])
+    if smallest % 2 == 0 or largest % 2 == 0 or not 1 <= smallest <= largest:
+        raise ValueError(f"sizes must be odd (smallest, largest), got {sizes}")
+    fits = np.array([min(w.shape) for w in windows], dtype=np.int64)
+    candidate_sizes = np.arange(smallest, largest + 1, 2)
+    candidate_sizes = candidate_sizes[candidate_sizes <= (fits.max() if len(fits) else 0)]
+    if len(candidate_sizes) == 0:
+        raise ValueError(f"no object window is at least {smallest} x {smallest} pixels")
+
+    filtered_cache: dict[tuple[int, int], np.ndarray] = {}
+    patches = np.zeros((n_fragments, largest, largest), dtype=np.float32)
+    out_sizes = np.zeros(n_fragments, dtype=np.int64)
+    filters = np.zeros(n_fragments, dtype=np.int64)
+    offsets = np.zeros((n_fragments, 2), dtype=np.int64)
+    sources = np.zeros(n_fragments, dtype=np.int64)
+    for j in range(n_fragments):
+        for _ in range(max_tries):
+            size = int(rng.choice(candidate_sizes))
+            w = int(rng.choice(np.flatnonzero(fits >= size)))
+            f = int(rng.integers(len(SPATIAL_FILTERS)))
+            if (w, f) not in filtered_cache:
+                filtered_cache[(w, f)] = apply_filter(windows[w], f)
+            filtered = filtered_cache[(w, f)]
+            n_rows, n_cols = filtered.shape
+            r0 = int(rng.integers(n_rows - size + 1))
+            c0 = int(rng.integers(n_cols - size + 1))
+            patch = filtered[r0 : r0 + size, c0 : c0 + size]
+            if patch.std() >= FLAT_WINDOW_STD:
+                break
+        else:
+            raise ValueError(f"could not cut a non-flat fragment in {max_tries} tries")
+        half = size // 2
+        patches[j, :size, :size] = patch
+        out_sizes[j], filters[j], sources[j] = size, f, classes[w]
+        offsets[j] = (r0 + half - n_rows // 2, c0 + half - n_cols // 2)
+    return FragmentDictionary(patches, out_sizes, filters, offsets, sources)
+
+
+def _power(ncc: np.ndarray) -> np.ndarray:
+    """``ncc ** EXPONENT``; an odd exponent keeps the sign (anti-correlation stays
+    negative). Three multiplications are ~5x faster than ``np.power`` here."""
+    return ncc * ncc * ncc if EXPONENT == 3 else np.power(ncc, EXPONENT)
+
+
+def _place_shifted(source: np.ndarray, shape, row_shift: int, col_shift: int) -> np.ndarray:
+    """An array of ``shape`` with ``out[r, c] = source[r + row_shift, c + col_shift]``
+    where that index exists, 0 elsewhere."""
+    out = np.zeros(shape, dtype=np.float32)
+    rows = (max(0, -row_shift), min(shape[0], source.shape[0] - row_shift))
+    cols = (max(0, -col_shift), min(shape[1], source.shape[1] - col_shift))
+    if rows[0] < rows[1] and cols[0] < cols[1]:
+        out[rows[0] : rows[1], cols[0] : cols[1]] = source[
+            rows[0] + row_shift : rows[1] + row_shift, cols[0] + col_shift : cols[1] + col_shift
+        ]
+    return out
+
+
+def _is_flat(deviation2: np.ndarray, sum2: np.ndarray, n: int) -> np.ndarray:
+    """Windows of ``n`` pixels whose squared deviations sum to ``deviation2`` (and squares
+    to ``sum2``) are flat: std below :data:`FLAT_WINDOW_STD`, or OpenCV's relative test."""
+    return (deviation2 <= n * FLAT_WINDOW_STD**2) | (deviation2 <= 10 * _FLT_EPSILON * sum2)
+
+
+class _FilteredImage:
+    """One filtered image with what every fragment correlated against it shares: a
+    mean-removed float32 copy (better float32 precision in the correlation, NCC does not
+    change) and per-size reciprocal window norms from float64 integral images."""
+
+    def __init__(self, filtered: np.ndarray) -> None:
+        self.shape = filtered.shape
+        self.centred = filtered - np.float32(filtered.mean(dtype=np.float64))
+        self._sum, self._sum2 = cv2.integral2(filtered.astype(np.float64), sdepth=cv2.CV_64F)
+        self._inverse_norm: dict[int, np.ndarray] = {}
+
+    def inverse_norm(self, size: int) -> np.ndarray:
+        """``1 / ||window - mean(window)||`` for every valid window (0 if flat), float32
+        ``(H - size + 1, W - size + 1)``, top-left indexed."""
+        if size not in self._inverse_norm:
+            k = size
+
+            def window(table):
+                return table[k:, k:] - table[:-k, k:] - table[k:, :-k] + table[:-k, :-k]
+
+            n = k * k
+            window_sum, window_sum2 = window(self._sum), window(self._sum2)
+            deviation2 = np.maximum(window_sum2 - window_sum * window_sum / n, 0.0)
+            flat = _is_flat(deviation2, window_sum2, n)
+            inverse = np.sqrt(deviation2, dtype=np.float32)
+            np.divide(1.0, inverse, out=inverse, where=~flat)
+            inverse[flat] = 0.0
+            self._inverse_norm[size] = inverse
+        return self._inverse_norm[size]
+
+
+def _ncc_valid(image: _FilteredImage, fragment: np.ndarray) -> np.ndarray | None:
+    """NCC of the fragment at every position where it fits, float32
+    ``(H - size + 1, W - size + 1)`` indexed by the fragment's top-left pixel; 0 on flat
+    windows; None for a flat fragment or an image smaller than the fragment.
+
+    Equal to ``cv2.matchTemplate(..., TM_CCOEFF_NORMED)``: the zero-mean, unit-norm
+    fragment is correlated (``TM_CCORR``) and divided by the window norms, which are
+    shared by all fragments of one size.
+    """
+    size = fragment.shape[0]
+    half = size // 2
+    n_rows, n_cols = image.shape
+    template = fragment.astype(np.float64)
+    template -= template.mean()
+    if n_rows < size or n_cols < size or template.std() < FLAT_WINDOW_STD:
+        return None
+    template = (template / np.linalg.norm(template)).astype(np.float32)
+    if size <= _DIRECT_CORRELATION_MAX_SIZE:
+        # filter2D correlates centred on each pixel; its valid region is matchTemplate's.
+        same = cv2.filter2D(image.centred, cv2.CV_32F, template, borderType=cv2.BORDER_CONSTANT)
+        valid = same[half : n_rows - half, half : n_cols - half]
+    else:
+        valid = cv2.matchTemplate(image.centred, template, cv2.TM_CCORR)
+    valid *= image.inverse_norm(size)
+    return np.clip(valid, -1.0, 1.0, out=valid)
+
+
+def _response(image: _FilteredImage, dictionary: FragmentDictionary, j: int) -> np.ndarray:
+    """Eq. (6) map of fragment ``j``: ``out[r, c] = ncc_same[r + dr, c + dc] ** 3``, where
+    ``ncc_same[r', c'] = valid[r' - half, c' - half]`` is the NCC of the fragment centred
+    at ``(r', c')``; the 'same'-size map and the shift are one placement."""
+    valid = _ncc_valid(image, dictionary.patch(j))
+    if valid is None:
+        return np.zeros(image.shape, dtype=np.float32)
+    cubed = _power(valid)
+    half = int(dictionary.sizes[j]) // 2
+    dr, dc = (int(v) for v in dictionary.offset[j])
+    return _place_shifted(cubed, image.shape, dr - half, dc - half)
+
+
+def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
+    """Eq. (6) for fragment ``j`` over the whole image: float32 ``(H, W)``.
+
+    ``out[r, c]`` is the cubed NCC of fragment ``j`` centred at ``(r + offset_r,
+    c + offset_c)``, i.e. the vote of that match for an object centred at ``(r, c)``.
+    """
+    filtered = apply_filter(image, int(dictionary.filter_index[j]))
+    return _response(_FilteredImage(filtered), dictionary, j)
+
+
+def _selection(dictionary: FragmentDictionary, indices) -> np.ndarray:
+    if indices is None:
+        return np.arange(len(dictionary))
+    indices = np.asarray(indices, dtype=np.int64).reshape(-1)
+    if len(indices) and (indices.min() < -len(dictionary) or indices.max() >= len(dictionary)):
+        raise IndexError(f"fragment indices out of range for {len(dictionary)} fragments")
+    return indices % max(len(dictionary), 1)
+
+
+def iter_feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None):
+    """Yield ``(k, map)`` for the fragments ``indices`` (default all), ``map`` the float32
+    ``(H, W)`` Eq. (6) map of fragment ``indices[k]``, in filter order (not ``k`` order).
+
+    Lets a voter accumulate maps one at a time instead of holding all of them (150 maps
+    of a 361 x 400 image are 87 MB). Each filtered image is computed once.
+    """
+    image = _as_image(image)
+    selected = _selection(dictionary, indices)
+    for f in np.unique(dictionary.filter_index[selected]):
+        filtered = _FilteredImage(apply_filter(image, int(f)))
+        for k in np.flatnonzero(dictionary.filter_index[selected] == f):
+            yield int(k), _response(filtered, dictionary, int(selected[k]))
+
+
+def feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None) -> np.ndarray:
+    """Eq. (6) maps of the fragments ``indices`` (default all), float32
+    ``(n_selected, H, W)``, row ``k`` for fragment ``indices[k]``.
+
+    Each filtered image is computed once per filter used.
+    """
+    image = _as_image(image)
+    selected = _selection(dictionary, indices)
+    out = np.empty((len(selected),) + image.shape, dtype=np.float32)
+    for k, response in iter_feature_maps(image, dictionary, selected):
+        out[k] = response
+    return out
+
+
+def features_at(
+    image: np.ndarray, dictionary: FragmentDictionary, points, indices=None
+) -> np.ndarray:
+    """Eq. (6) sampled at ``points`` (``(n_points, 2)`` integer (row, col) inside the
+    image): float32 ``(n_points, n_selected)``, equal to
+    ``feature_maps(image, dictionary, indices)[:, rows, cols].T``.
+
+    Only the patches ``point + offset_j`` are correlated: fragments are grouped by
+    (filter, size), the patches gathered from a sliding-window view, and the NCC is one
+    batched dot product per group (float64), so 2400 fragments cost a few milliseconds
+    per point instead of 2400 full-image correlations.
+    """
+    image = _as_image(image)
+    points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
+    n_rows, n_cols = image.shape
+    if len(points) and (
+        points.min() < 0 or points[:, 0].max() >= n_rows or points[:, 1].max() >= n_cols
+    ):
+        raise ValueError(f"points must lie inside the {n_rows} x {n_cols} image")
+    selected = _selection(dictionary, indices)
+    out = np.zeros((len(points), len(selected)), dtype=np.float32)
+    if len(points) == 0 or len(selected) == 0:
+        return out
+    sel_filter = dictionary.filter_index[selected]
+    sel_size = dictionary.sizes[selected]
+    for f in np.unique(sel_filter):
+        filtered = apply_filter(image, int(f))
+        filtered64 = filtered.astype(np.float64)
+        for size in np.unique(sel_size[sel_filter == f]):
+            size = int(size)
+            if n_rows < size or n_cols < size:
+                continue
+            group = np.flatnonzero((sel_filter == f) & (sel_size == size))
+            frag_ids = selected[group]
+            templates = dictionary.patches[frag_ids, :size, :size].reshape(len(group), -1)
+            templates = templates.astype(np.float64)
+            templates -= templates.mean(axis=1, keepdims=True)
+            norms = np.linalg.norm(templates, axis=1)
+            informative = templates.std(axis=1) >= FLAT_WINDOW_STD
+            templates[informative] /= norms[informative, None]
+            # Top-left corner of the patch each (point, fragment) pair looks at.
+            half = size // 2
+            top = points[:, None, :] + dictionary.offset[frag_ids][None, :, :] - half
+            inside = (
+                (top[..., 0] >= 0)
+                & (top[..., 0] <= n_rows - size)
+                & (top[..., 1] >= 0)
+                & (top[..., 1] <= n_cols - size)
+                & informative[None, :]
+            )
+            p_idx, g_idx = np.nonzero(inside)
+            if len(p_idx) == 0:
+                continue
+            windows = sliding_window_view(filtered64, (size, size))
+            patches = windows[top[p_idx, g_idx, 0], top[p_idx, g_idx, 1]].reshape(len(p_idx), -1)
+            n = size * size
+            patch_sum = patches.sum(axis=1)
+            patch_sum2 = np.einsum("ij,ij->i", patches, patches)
+            deviation2 = np.maximum(patch_sum2 - patch_sum * patch_sum / n, 0.0)
+            numerator = np.einsum("ij,ij->i", patches, templates[g_idx])
+            flat = _is_flat(deviation2, patch_sum2, n)
+            ncc = np.where(flat, 0.0, numerator / np.sqrt(np.where(flat, 1.0, deviation2)))
+            ncc = np.clip(ncc, -1.0, 1.0)
+            out[p_idx, group[g_idx]] = _power(ncc)
+    return out
+
+
+def _scaled_for_object(image: np.ndarray, box) -> tuple[np.ndarray, PixelTransform]:
+    """The whole image scaled by ``scale_to_fit``'s factor for this object:
+    ``min(28 / h, 56 / w)`` with ``h``, ``w`` the box's height and width."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    factor = min(OBJECT_WINDOW[0] / (y1 - y0), OBJECT_WINDOW[1] / (x1 - x0))
+    n_rows, n_cols = image.shape
+    height = max(1, round(n_rows * factor))
+    width = max(1, round(n_cols * factor))
+    return crop_and_scale(image, None, height, width)
+
+
+def _outside_boxes(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Mask of (row, col) pixels whose centre lies in none of the boxes."""
+    rows = points[:, 0:1] + 0.5
+    cols = points[:, 1:2] + 0.5
+    inside = (
+        (cols >= boxes[None, :, 0])
+        & (cols < boxes[None, :, 2])
+        & (rows >= boxes[None, :, 1])
+        & (rows < boxes[None, :, 3])
+    )
+    return ~inside.any(axis=1)
+
+
+def _negative_points(
+    shape,
+    boxes: np.ndarray,
+    target_box: np.ndarray,
+    n_negatives: int,
+    rng: np.random.Generator,
+    max_rounds: int = 20,
+) -> np.ndarray:
+    """``n_negatives`` background pixels (fewer if the background is too small): half
+    uniform over the image, half "hard" ones within one object size of ``target_box``
+    (its box grown by its own width and height on each side), none inside any box."""
+    n_rows, n_cols = shape
+    x0, y0, x1, y1 = target_box
+    w, h = x1 - x0, y1 - y0
+    near = (
+        int(max(0, np.floor(y0 - h))),
+        int(min(n_rows, np.ceil(y1 + h))),
+        int(max(0, np.floor(x0 - w))),
+        int(min(n_cols, np.ceil(x1 + w))),
+    )
+    chosen = np.zeros((0, 2), dtype=np.int64)
+    # Near ones first; whatever the near region cannot supply is drawn uniformly.
+    for region, count in ((near, n_negatives // 2), ((0, n_rows, 0, n_cols), n_negatives)):
+        r0, r1, c0, c1 = region
+        want = min(count, n_negatives - len(chosen))
+        got = np.zeros((0, 2), dtype=np.int64)
+        for _ in range(max_rounds):
+            if len(got) >= want or want == 0:
+                break
+            draw = np.stack(
+                [rng.integers(r0, r1, 4 * want), rng.integers(c0, c1, 4 * want)], axis=1
+            )
+            draw = draw[_outside_boxes(draw, boxes)]
+            # Drop pixels already chosen so no example appears twice.
+            draw = draw[~(draw[:, None, :] == chosen[None, :, :]).all(-1).any(1)]
+            got = np.unique(np.concatenate([got, draw]), axis=0)
+        chosen = np.concatenate([chosen, got[rng.permutation(len(got))[:want]]])
+    return chosen
+
+
+def training_examples(
+    images,
+    boxes_per_image,
+    labels_per_image,
+    dictionary: FragmentDictionary,
+    n_negatives: int = 30,
+    rng: np.random.Generator | None = None,
+    indices=None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
+    object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).
+
+    images : sequence of 2-D float arrays (BA images, holes filled)
+    boxes_per_image : sequence of ``(n_objects, 4)`` ``[x0, y0, x1, y1]`` pixel-edge boxes
+    labels_per_image : sequence of ``(n_objects,)`` class indices, >= 1 (0 = background)
+
+    For each object the *whole* image is scaled by ``scale_to_fit``'s factor
+    ``min(28 / h, 56 / w)`` so that this object fits 28 x 56 (the scale fragments were
+    cut at); the positive is the object's centre pixel in that scaled image. Negatives
+    are pixels of the same scaled image whose centre lies in no object box: half drawn
+    uniformly, half "hard" ones near the object (within one object width/height of its
+    box), where the background looks most like the object's context.
+
+    Returns ``X`` float32 ``(n_examples, n_selected)`` and ``y`` int64 ``(n_examples,)``.
+    """
+    rng = np.random.default_rng() if rng is None else rng
+    n_selected = len(dictionary) if indices is None else len(np.asarray(indices).reshape(-1))
+    rows_x: list[np.ndarray] = []
+    rows_y: list[np.ndarray] = []
+    for image, boxes, labels in zip(images, boxes_per_image, labels_per_image, strict=True):
+        image = _as_image(image)
+        boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+        labels = np.asarray(labels, dtype=np.int64).reshape(-1)
+        if len(boxes) != len(labels):
+            raise ValueError(f"{len(boxes)} boxes but {len(labels)} labels")
+        if len(labels) and labels.min() < 1:
+            raise ValueError("object labels must be >= 1 (0 is the background)")
+        for k, label in enumerate(labels):
+            scaled, transform = _scaled_for_object(image, boxes[k])
+            scaled_boxes = transform.to_target(boxes)
+            target = scaled_boxes[k]
+            centre = np.clip(centre_pixel(target), 0, np.array(scaled.shape) - 1)
+            negatives = _negative_points(scaled.shape, scaled_boxes, target, n_negatives, rng)
+            points = np.concatenate([centre[None, :], negatives])
+            rows_x.append(features_at(scaled, dictionary, points, indices))
+            y = np.zeros(len(points), dtype=np.int64)
+            y[0] = label
+            rows_y.append(y)
+    if not rows_x:
+        return np.zeros((0, n_selected), dtype=np.float32), np.zeros(0, dtype=np.int64)
+    return np.concatenate(rows_x), np.concatenate(rows_y)

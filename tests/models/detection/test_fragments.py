@@ -1,0 +1,235 @@
+"""Fragment features, Eq. (6) of paper 000: checked against an independent computation
+(scipy filter + cv2.matchTemplate + cube + shift), and for self-consistency."""
+
+from __future__ import annotations
+
+import io
+
+import cv2
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from models.detection.fragments import (
+    SPATIAL_FILTERS,
+    FragmentDictionary,
+    apply_filter,
+    centre_pixel,
+    feature_maps,
+    features_at,
+    fragment_response,
+    iter_feature_maps,
+    sample_fragments,
+    training_examples,
+)
+from models.scan.resample import scale_to_fit
+
+
+def textured(rng: np.random.Generator, n_rows: int, n_cols: int) -> np.ndarray:
+    """Smooth random texture in about [0, pi], like a BA image."""
+    noise = rng.random((n_rows, n_cols)).astype(np.float32)
+    smooth = cv2.GaussianBlur(noise, (0, 0), 1.5)
+    smooth = (smooth - smooth.min()) / (smooth.max() - smooth.min())
+    return (smooth * np.pi).astype(np.float32)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20070)
+
+
+@pytest.fixture
+def dictionary(rng) -> FragmentDictionary:
+    windows = [
+        textured(rng, int(rng.integers(12, 29)), int(rng.integers(20, 57))) for _ in range(12)
+    ]
+    return sample_fragments(windows, rng.integers(1, 5, len(windows)), 120, rng)
+
+
+def reference_response(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
+    """Eq. (6) written out independently of the module."""
+    kernel = SPATIAL_FILTERS[int(dictionary.filter_index[j])][1].astype(np.float64)
+    filtered = np.abs(ndimage.correlate(image.astype(np.float64), kernel, mode="nearest"))
+    size = int(dictionary.sizes[j])
+    fragment = dictionary.patches[j, :size, :size]
+    valid = cv2.matchTemplate(filtered.astype(np.float32), fragment, cv2.TM_CCOEFF_NORMED)
+    half = size // 2
+    ncc = np.zeros(image.shape)
+    ncc[half : half + valid.shape[0], half : half + valid.shape[1]] = valid
+    cubed = ncc**3
+    out = np.zeros(image.shape)
+    dr, dc = dictionary.offset[j]
+    for r in range(image.shape[0]):
+        for c in range(image.shape[1]):
+            if 0 <= r + dr < image.shape[0] and 0 <= c + dc < image.shape[1]:
+                out[r, c] = cubed[r + dr, c + dc]
+    return out
+
+
+def direct_ncc(filtered: np.ndarray, fragment: np.ndarray, row: int, col: int) -> float:
+    """Textbook NCC of the fragment centred at (row, col)."""
+    half = fragment.shape[0] // 2
+    patch = filtered[row - half : row + half + 1, col - half : col + half + 1].astype(np.float64)
+    a = patch - patch.mean()
+    b = fragment.astype(np.float64) - fragment.mean()
+    return float((a * b).sum() / np.sqrt((a * a).sum() * (b * b).sum()))
+
+
+def test_delta_filter_leaves_the_image(rng):
+    image = textured(rng, 20, 30)
+    np.testing.assert_array_equal(apply_filter(image, 0), image)
+    np.testing.assert_array_equal(apply_filter(-image, 0), image)  # absolute value
+
+
+@pytest.mark.parametrize("index", range(1, len(SPATIAL_FILTERS)))
+def test_filters_of_a_constant(index):
+    constant = np.full((9, 11), 2.5, dtype=np.float32)
+    out = apply_filter(constant, index)
+    assert out.dtype == np.float32 and out.shape == constant.shape
+    expected = 2.5 if SPATIAL_FILTERS[index][0] == "box" else 0.0
+    np.testing.assert_allclose(out, expected, atol=1e-6)
+
+
+def test_derivative_filters_see_their_edges():
+    ramp_cols = np.tile(np.arange(10, dtype=np.float32), (8, 1))  # changes along columns
+    names = [name for name, _ in SPATIAL_FILTERS]
+    assert np.all(apply_filter(ramp_cols, names.index("sobel_col"))[1:-1, 1:-1] == 8)
+    assert np.all(apply_filter(ramp_cols, names.index("sobel_row")) == 0)
+    assert np.all(apply_filter(ramp_cols, names.index("laplacian"))[:, 1:-1] == 0)
+    with pytest.raises(ValueError):
+        apply_filter(ramp_cols, len(SPATIAL_FILTERS))
+
+
+def test_fragment_response_matches_independent_computation(rng, dictionary):
+    image = textured(rng, 40, 52)
+    for j in rng.choice(len(dictionary), 15, replace=False):
+        ours = fragment_response(image, dictionary, int(j))
+        assert ours.shape == image.shape and ours.dtype == np.float32
+        np.testing.assert_allclose(ours, reference_response(image, dictionary, int(j)), atol=2e-5)
+
+
+def test_ncc_is_the_textbook_formula(rng, dictionary):
+    image = textured(rng, 50, 60)
+    for j in rng.choice(len(dictionary), 10, replace=False):
+        j = int(j)
+        filtered = apply_filter(image, int(dictionary.filter_index[j]))
+        maps = fragment_response(image, dictionary, j)
+        half = int(dictionary.sizes[j]) // 2
+        dr, dc = (int(v) for v in dictionary.offset[j])
+        for _ in range(20):
+            row, col = int(rng.integers(50)), int(rng.integers(60))
+            r, c = row + dr, col + dc
+            inside = half <= r < 50 - half and half <= c < 60 - half
+            expected = direct_ncc(filtered, dictionary.patch(j), r, c) ** 3 if inside else 0.0
+            assert maps[row, col] == pytest.approx(expected, abs=2e-5)
+
+
+def test_features_at_equals_sampled_maps(rng, dictionary):
+    image = textured(rng, 47, 61)
+    points = np.stack([rng.integers(0, 47, 60), rng.integers(0, 61, 60)], axis=1)
+    points[:4] = [[0, 0], [46, 60], [0, 60], [46, 0]]  # corners: mostly zeros
+    maps = feature_maps(image, dictionary)
+    at = features_at(image, dictionary, points)
+    assert at.shape == (60, len(dictionary)) and at.dtype == np.float32
+    np.testing.assert_allclose(at, maps[:, points[:, 0], points[:, 1]].T, atol=2e-5)
+    assert np.count_nonzero(at) > at.size // 4
+
+
+def test_selected_indices_are_rows_of_the_full_computation(rng, dictionary):
+    image = textured(rng, 36, 44)
+    full = feature_maps(image, dictionary)
+    indices = np.array([17, 3, 3, 99, 0, 58])
+    np.testing.assert_array_equal(feature_maps(image, dictionary, indices), full[indices])
+    points = np.array([[18, 22], [5, 30], [30, 4]])
+    np.testing.assert_array_equal(
+        features_at(image, dictionary, points, indices),
+        features_at(image, dictionary, points)[:, indices],
+    )
+    streamed = dict(iter_feature_maps(image, dictionary, indices))
+    assert sorted(streamed) == list(range(len(indices)))
+    for k, index in enumerate(indices):
+        np.testing.assert_array_equal(streamed[k], full[index])
+
+
+def test_fragment_votes_for_the_centre_of_its_object(rng):
+    image = textured(rng, 90, 110)
+    box = (31, 20, 81, 45)  # x0, y0, x1, y1: 25 rows x 50 cols, fits 28 x 56 already
+    window = image[box[1] : box[3], box[0] : box[2]]
+    fragments = sample_fragments([window], [1], 25, rng)
+    centre = centre_pixel(box)
+    for j in range(len(fragments)):
+        votes = fragment_response(image, fragments, j)
+        assert np.unravel_index(np.argmax(votes), votes.shape) == centre
+        if fragments.filter_index[j] == 0:
+            assert votes[centre] == pytest.approx(1.0, abs=1e-4)
+        else:  # the window was filtered with replicated borders, the image with neighbours
+            assert votes[centre] > 0.8
+
+
+def test_sample_fragments_cuts_from_the_filtered_window(rng):
+    window = textured(rng, 28, 45)
+    tiny = textured(rng, 5, 40)  # smaller than any fragment: never used
+    fragments = sample_fragments([window, tiny], [2, 7], 200, rng)
+    assert np.all(fragments.source_class == 2)
+    assert np.all(fragments.sizes % 2 == 1)
+    assert fragments.sizes.min() >= 7 and fragments.sizes.max() <= 21
+    assert len(np.unique(fragments.sizes)) > 4 and len(np.unique(fragments.filter_index)) > 3
+    for j in range(len(fragments)):
+        half = int(fragments.sizes[j]) // 2
+        row = 28 // 2 + int(fragments.offset[j, 0])
+        col = 45 // 2 + int(fragments.offset[j, 1])
+        filtered = apply_filter(window, int(fragments.filter_index[j]))
+        cut = filtered[row - half : row + half + 1, col - half : col + half + 1]
+        np.testing.assert_array_equal(cut, fragments.patch(j))
+    with pytest.raises(ValueError):
+        sample_fragments([tiny], [1], 3, rng)
+
+
+def test_dictionary_round_trip_without_pickle(dictionary):
+    buffer = io.BytesIO()
+    np.savez(buffer, **dictionary.to_arrays())
+    buffer.seek(0)
+    with np.load(buffer, allow_pickle=False) as arrays:
+        loaded = FragmentDictionary.from_arrays(arrays)
+    for key, value in dictionary.to_arrays().items():
+        np.testing.assert_array_equal(loaded.to_arrays()[key], value)
+    with pytest.raises(ValueError):
+        FragmentDictionary.from_arrays({"patches": dictionary.patches})
+
+
+def test_flat_images_give_zero_features_without_nan(dictionary):
+    flat = np.full((40, 40), 1.3, dtype=np.float32)
+    holes = flat.copy()
+    holes[10:12, 5:30] = np.nan
+    for image in (flat, holes):
+        maps = feature_maps(image, dictionary)
+        assert np.isfinite(maps).all()
+    assert not feature_maps(flat, dictionary).any()
+    assert not features_at(flat, dictionary, [[20, 20], [0, 39]]).any()
+    with pytest.raises(ValueError):
+        features_at(flat, dictionary, [[40, 0]])
+
+
+def test_training_examples_positives_at_scaled_object_centres(rng):
+    # The object is twice the normalised size, so the image is scaled by one half.
+    image = textured(rng, 150, 200)
+    boxes = np.array([[40, 30, 140, 86]])  # 56 rows x 100 cols -> factor min(0.5, 0.56)
+    window, _ = scale_to_fit(image[30:86, 40:140], 28, 56)
+    fragments = sample_fragments([window], [3], 60, rng)
+    X, y = training_examples([image], [boxes], [[3]], fragments, n_negatives=30, rng=rng)
+    assert X.shape == (31, 60) and y.tolist() == [3] + [0] * 30
+    scaled = cv2.resize(image, (100, 75), interpolation=cv2.INTER_AREA)
+    np.testing.assert_allclose(X[0], features_at(scaled, fragments, [[29, 45]])[0], atol=1e-6)
+    # The object's own fragments recognise it at its centre, not in the background.
+    assert np.median(X[0]) > 0.5
+    assert np.median(X[0]) > np.quantile(np.median(X[1:], axis=1), 0.9)
+
+
+def test_training_examples_negatives_avoid_every_box(rng, dictionary):
+    image = textured(rng, 120, 160)
+    boxes = np.array([[10, 10, 60, 40], [80, 50, 150, 100]])
+    X, y = training_examples(
+        [image, image], [boxes, boxes[:1]], [[1, 2], [4]], dictionary, n_negatives=12, rng=rng
+    )
+    assert X.shape == (3 * 13, len(dictionary))
+    assert sorted(y[y > 0].tolist()) == [1, 2, 4] and np.sum(y == 0) == 36
