@@ -278,7 +278,7 @@ def build_parser() -> argparse.ArgumentParser:
     experiment = verbs.add_parser(
         "experiment", help="reproduce a table or figure; results and plots into --out"
     )
-    experiment.add_argument("name", help="realism")
+    experiment.add_argument("name", help="realism, fig4b")
     experiment.add_argument("--out", required=True, help="folder for NAME.json and plots")
     experiment.add_argument(
         "--reduced", action="store_true", help="a smaller, faster run (also SCANDET_CI_REDUCED=1)"

@@ -14,4 +14,10 @@ def _realism(out_dir: Path, reduced: bool) -> dict:
     return run(out_dir, reduced)
 
 
-EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {"realism": _realism}
+def _fig4b(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.fig4b import run
+
+    return run(out_dir, reduced)
+
+
+EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {"realism": _realism, "fig4b": _fig4b}
