@@ -193,9 +193,7 @@ def _split(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Boxes, scores (0 for truths) and difficult flags of the items of one label/view."""
     chosen = [
-        it
-        for it in items
-        if it.get("label") == label and (view is None or _view(it) == view)
+        it for it in items if it.get("label") == label and (view is None or _view(it) == view)
     ]
     boxes = np.asarray([it["box"] for it in chosen], dtype=np.float64).reshape(-1, 4)
     scores = np.asarray([float(it.get("score", 0.0)) for it in chosen], dtype=np.float64)
