@@ -1,0 +1,215 @@
+"""Generalized Hough voting detection with a JointBoost fragment model (paper 000,
+Section III-C; Torralba, Murphy and Freeman, PAMI 2007).
+
+Every Eq. (6) map of :mod:`models.detection.fragments` is already shifted by its
+fragment's offset, so ``map_f[r, c]`` is the vote of fragment ``f`` for an object centred
+at ``(r, c)``. Each boosting round (a shared regression stump on one fragment feature)
+turns that vote into a score, and their sum is the strong classifier ``F(x, c)`` at
+every pixel: the score map. Consistent hypotheses are local maxima of the score map.
+
+Objects were normalised to fit 28 x 56 for training, so the model detects them only at
+that normalised scale; other sizes are found by running the single-scale detector on an
+image pyramid and mapping the boxes back to full-image pixels with the exact
+:class:`~models.scan.resample.PixelTransform` of each pyramid level.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from models.detection.fragments import FragmentDictionary, iter_feature_maps
+from models.detection.jointboost import JointBoostClassifier
+from models.evaluation.boxes import nms
+from models.scan.resample import PixelTransform, crop_and_scale
+
+#: The pyramid scales of :func:`detect` by default (each level 0.8 of the previous).
+DEFAULT_SCALES = (1.0, 0.8, 0.64)
+
+
+def score_maps(
+    image: np.ndarray, dictionary: FragmentDictionary, model: JointBoostClassifier
+) -> np.ndarray:
+    """``F(x, c)`` at every pixel: float32 ``(C, H, W)``, ``[c - 1]`` scoring class ``c``.
+
+    Only the model's selected fragments are computed, streamed one map at a time with
+    :func:`~models.detection.fragments.iter_feature_maps` (``model.features_`` index the
+    dictionary). Round ``r`` (feature ``f``, threshold ``t``, ``a``, ``b``, subset ``S``,
+    constants ``k``) adds ``a if map_f > t else b`` to the classes in ``S`` and ``k[c]``
+    to the others, exactly as ``model.decision_function`` does on ``features_at`` rows;
+    the sum is accumulated in float64 (as there) and returned as float32.
+    """
+    image = np.asarray(image)
+    if image.ndim != 2:
+        raise ValueError(f"expected a 2-D image, got shape {image.shape}")
+    features = np.asarray(model.features_, dtype=np.int64)
+    n_classes = int(model.n_classes_)
+    if len(features) and (features.min() < 0 or features.max() >= len(dictionary)):
+        raise ValueError(
+            f"model features {features.min()}..{features.max()} do not index the "
+            f"{len(dictionary)}-fragment dictionary"
+        )
+    subsets = np.asarray(model.subsets_, dtype=bool).reshape(len(features), n_classes)
+    ks = np.asarray(model.k_, dtype=np.float64).reshape(len(features), n_classes)
+    thresholds = np.asarray(model.thresholds_, dtype=np.float64)
+    a_s = np.asarray(model.a_, dtype=np.float64)
+    b_s = np.asarray(model.b_, dtype=np.float64)
+
+    scores = np.zeros((n_classes,) + image.shape, dtype=np.float64)
+    # The classes outside a round's subset get a constant: summed once, added at the end.
+    constant = np.where(subsets, 0.0, ks).sum(axis=0)
+    selected = np.unique(features)
+    shared = np.empty(image.shape, dtype=np.float64)
+    for k, response in iter_feature_maps(image, dictionary, selected):
+        for r in np.flatnonzero(features == selected[k]):
+            # float32 map vs float64 threshold: the comparison decision_function makes.
+            np.copyto(shared, b_s[r])
+            shared[response > thresholds[r]] = a_s[r]
+            for c in np.flatnonzero(subsets[r]):
+                scores[c] += shared
+    scores += constant[:, None, None]
+    return scores.astype(np.float32)
+
+
+@dataclass(eq=False)
+class Detection:
+    """One detected object.
+
+    label : class index ``1..C``
+    score : ``F(x, label)`` at the peak
+    box : ``[x0, y0, x1, y1]`` float64, pixel edges of the full (input) image
+    scale : the pyramid scale it was found at (input pixels times ``scale``)
+    low_confidence : the score lies in :func:`detect`'s ``low_confidence`` band (to be
+        passed to the reclassifier)
+    """
+
+    label: int
+    score: float
+    box: np.ndarray = field(repr=False)
+    scale: float
+    low_confidence: bool = False
+
+    def __repr__(self) -> str:
+        box = ", ".join(f"{v:.1f}" for v in self.box)
+        return (
+            f"Detection(label={self.label}, score={self.score:.3f}, box=[{box}], "
+            f"scale={self.scale:g}, low_confidence={self.low_confidence})"
+        )
+
+
+def local_maxima(score_map: np.ndarray, min_distance: int, threshold: float) -> np.ndarray:
+    """``(n, 2)`` (row, col) of the pixels equal to the maximum of their
+    ``(2 * min_distance + 1)`` square neighbourhood (grey dilation) and ``> threshold``.
+
+    A plateau gives all its pixels; the NMS of :func:`detect` merges them.
+    """
+    score_map = np.ascontiguousarray(score_map, dtype=np.float32)
+    side = 2 * int(min_distance) + 1
+    kernel = np.ones((side, side), dtype=np.uint8)
+    dilated = cv2.dilate(score_map, kernel, borderType=cv2.BORDER_REPLICATE)
+    peaks = (score_map == dilated) & (score_map > threshold)
+    return np.argwhere(peaks)
+
+
+def boxes_at(peaks: np.ndarray, height: float, width: float) -> np.ndarray:
+    """Boxes ``(n, 4)`` of ``height`` x ``width`` centred on the centres of the pixels
+    ``peaks`` ((row, col)); :func:`~models.detection.fragments.centre_pixel` of each box
+    is its peak."""
+    peaks = np.asarray(peaks, dtype=np.float64).reshape(-1, 2)
+    cy, cx = peaks[:, 0] + 0.5, peaks[:, 1] + 0.5
+    h, w = float(height) / 2.0, float(width) / 2.0
+    return np.stack([cx - w, cy - h, cx + w, cy + h], axis=1)
+
+
+def pyramid_level(image: np.ndarray, scale: float) -> tuple[np.ndarray, PixelTransform]:
+    """The image resized by ``scale`` (sizes rounded to whole pixels, at least 1; area
+    interpolation when shrinking) and the exact transform from input to level pixels."""
+    n_rows, n_cols = image.shape[:2]
+    height = max(1, round(n_rows * float(scale)))
+    width = max(1, round(n_cols * float(scale)))
+    return crop_and_scale(np.ascontiguousarray(image, dtype=np.float32), None, height, width)
+
+
+def detect(
+    image: np.ndarray,
+    dictionary: FragmentDictionary,
+    model: JointBoostClassifier,
+    box_sizes,
+    scales=DEFAULT_SCALES,
+    threshold: float = 0.0,
+    nms_iou: float = 0.5,
+    min_distance: int = 3,
+    low_confidence: tuple[float, float] | None = None,
+) -> list[Detection]:
+    """Multiscale generalized Hough detection.
+
+    image : 2-D float image (holes filled), in the pixels the boxes are reported in
+    box_sizes : ``(C, 2)`` (height, width) of each class's box at the *normalised* scale
+        (where objects fit 28 x 56, e.g. the mean training box after scaling); row
+        ``c - 1`` for class ``c``
+    scales : pyramid scales; level ``s`` is the image resized by ``s``, so an object
+        ``1 / s`` times its normalised size is found at level ``s``
+    threshold : a peak must score ``> threshold``
+    nms_iou : per-class greedy NMS over all levels (:func:`models.evaluation.boxes.nms`)
+    min_distance : peaks are maxima of a ``(2 * min_distance + 1)`` square
+    low_confidence : ``(low, high)``: detections with ``low <= score < high`` get
+        ``low_confidence=True``; None flags nothing
+
+    At each level: :func:`score_maps`, then per class the local maxima, a box of
+    ``box_sizes[c]`` centred on each, mapped back with ``PixelTransform.to_source``.
+    Returns the kept detections by decreasing score.
+    """
+    image = np.asarray(image)
+    if image.ndim != 2:
+        raise ValueError(f"expected a 2-D image, got shape {image.shape}")
+    n_classes = int(model.n_classes_)
+    sizes = np.asarray(box_sizes, dtype=np.float64)
+    if sizes.shape != (n_classes, 2) or np.any(sizes <= 0):
+        raise ValueError(
+            f"box_sizes must be ({n_classes}, 2) positive (height, width), got {sizes.shape}"
+        )
+    if min_distance < 0:
+        raise ValueError(f"min_distance must be >= 0, got {min_distance}")
+    if low_confidence is not None:
+        low, high = (float(v) for v in low_confidence)
+        if low > high:
+            raise ValueError(f"low_confidence band must be (low, high), got {low_confidence}")
+
+    boxes: list[np.ndarray] = []
+    scores: list[np.ndarray] = []
+    labels: list[np.ndarray] = []
+    level_scales: list[np.ndarray] = []
+    for scale in scales:
+        if not float(scale) > 0:
+            raise ValueError(f"pyramid scales must be positive, got {scale}")
+        level, transform = pyramid_level(image, float(scale))
+        maps = score_maps(level, dictionary, model)
+        for c in range(n_classes):
+            peaks = local_maxima(maps[c], min_distance, threshold)
+            if len(peaks) == 0:
+                continue
+            level_boxes = boxes_at(peaks, sizes[c, 0], sizes[c, 1])
+            boxes.append(transform.to_source(level_boxes))
+            scores.append(maps[c][peaks[:, 0], peaks[:, 1]].astype(np.float64))
+            labels.append(np.full(len(peaks), c + 1, dtype=np.int64))
+            level_scales.append(np.full(len(peaks), float(scale)))
+    if not boxes:
+        return []
+    all_boxes = np.concatenate(boxes)
+    all_scores = np.concatenate(scores)
+    all_labels = np.concatenate(labels)
+    all_scales = np.concatenate(level_scales)
+
+    detections: list[Detection] = []
+    for label in np.unique(all_labels):
+        members = np.flatnonzero(all_labels == label)
+        for i in members[nms(all_boxes[members], all_scores[members], nms_iou)]:
+            score = float(all_scores[i])
+            flagged = low_confidence is not None and low <= score < high
+            detections.append(
+                Detection(int(label), score, all_boxes[i].copy(), float(all_scales[i]), flagged)
+            )
+    detections.sort(key=lambda d: -d.score)
+    return detections
