@@ -1,0 +1,320 @@
+"""Training the fragment / JointBoost / Hough detector of paper 000 on a LabelMe dataset.
+
+A dataset folder (as written by ``models.sim.presets.generate``) holds ``NAME.npz`` scans
+and ``NAME.json`` LabelMe annotations. :func:`load_dataset` turns each pair into a
+:class:`LabelledImage`: the hole-filled bearing-angle (BA) image in radians, image layout
+(``render_scan_images``), and the boxes, class indices and views of the shapes whose
+label is one of ``classes``. :func:`fit_detector` samples fragments from the training
+objects, fits a :class:`~models.detection.jointboost.JointBoostClassifier` on Eq. (6)
+features and returns a :class:`Detector` that runs
+:func:`models.detection.hough.detect` with box sizes and pyramid scales derived from the
+training boxes.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from models.dataset.labelme import read_annotation
+from models.detection import hough
+from models.detection.fragments import (
+    OBJECT_WINDOW,
+    FragmentDictionary,
+    sample_fragments,
+    training_examples,
+)
+from models.detection.jointboost import JointBoostClassifier
+from models.scan.formats.npz import read_npz
+from models.scan.images import render_scan_images
+from models.scan.resample import scale_to_fit
+
+#: The classes of paper 000's multiclass detector (label ``k + 1`` for ``classes[k]``).
+DEFAULT_CLASSES = ("chair", "monitor", "desk", "sofa")
+
+#: Quantiles of the training objects' scale factors used as pyramid levels by default.
+DEFAULT_SCALE_QUANTILES = (0.1, 0.35, 0.65, 0.9)
+
+#: Pyramid scales are clipped to this range: enlarging a whole scan more than twice costs
+#: four times the pixels for objects that are barely resolved anyway.
+SCALE_RANGE = (0.1, 2.0)
+
+
+@dataclass(eq=False)
+class LabelledImage:
+    """One annotated scan.
+
+    name : file stem (``NAME.npz`` / ``NAME.json``)
+    image : float32 ``(n_beam, n_rot)`` BA radians, hole-filled, image layout; any NaN
+        left by the hole filling (e.g. no return at all in a region) is set to 0
+    boxes : float64 ``(n, 4)`` ``[x0, y0, x1, y1]`` pixel edges
+    labels : int64 ``(n,)`` class indices ``1..C`` (``classes[label - 1]``)
+    views : int64 ``(n,)`` the annotated view, -1 when unknown
+    skipped : label -> count of the shapes of this image whose label is not a class
+    """
+
+    name: str
+    image: np.ndarray = field(repr=False)
+    boxes: np.ndarray
+    labels: np.ndarray
+    views: np.ndarray
+    skipped: dict[str, int] = field(default_factory=dict)
+
+
+class LabelledDataset(list):
+    """A ``list[LabelledImage]`` with the dataset-wide ``skipped`` report (label -> count
+    of shapes whose label is not in ``classes``) and the ``classes`` used."""
+
+    def __init__(self, items=(), skipped=None, classes=()):
+        super().__init__(items)
+        self.skipped: dict[str, int] = dict(skipped or {})
+        self.classes: tuple[str, ...] = tuple(classes)
+
+
+def _names_in(folder: Path) -> list[str]:
+    return sorted(p.stem for p in folder.glob("*.json") if (folder / f"{p.stem}.npz").exists())
+
+
+def load_image(folder, name: str, classes: Sequence[str] = DEFAULT_CLASSES) -> LabelledImage:
+    """Load ``NAME.npz`` + ``NAME.json`` of ``folder`` (see :func:`load_dataset`)."""
+    folder = Path(folder)
+    classes = tuple(classes)
+    json_path = folder / f"{name}.json"
+    annotation = read_annotation(json_path)
+    scan = read_npz(folder / f"{name}.npz")
+    image = render_scan_images(scan).bearing_angle
+    image = np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0)
+    n_rows, n_cols = image.shape
+    if (annotation.image_height, annotation.image_width) != (n_rows, n_cols):
+        raise ValueError(
+            f"{json_path}: imageHeight x imageWidth {annotation.image_height}x"
+            f"{annotation.image_width} differs from the scan image {n_rows}x{n_cols}"
+        )
+    boxes, labels, views = [], [], []
+    skipped: Counter[str] = Counter()
+    for index, obj in enumerate(annotation.objects):
+        if obj.label not in classes:
+            skipped[obj.label] += 1
+            continue
+        x0, y0, x1, y1 = obj.box
+        if x0 < 0 or y0 < 0 or x1 > n_cols or y1 > n_rows:
+            raise ValueError(
+                f"{json_path}: shapes[{index}] ({obj.label!r}) box "
+                f"[{x0:g}, {y0:g}, {x1:g}, {y1:g}] is outside the {n_cols}x{n_rows} image"
+            )
+        boxes.append(obj.box)
+        labels.append(classes.index(obj.label) + 1)
+        views.append(-1 if obj.view is None else int(obj.view))
+    return LabelledImage(
+        name=name,
+        image=image,
+        boxes=np.asarray(boxes, dtype=np.float64).reshape(-1, 4),
+        labels=np.asarray(labels, dtype=np.int64),
+        views=np.asarray(views, dtype=np.int64),
+        skipped=dict(skipped),
+    )
+
+
+def load_dataset(
+    folder, names: Sequence[str] | None = None, classes: Sequence[str] = DEFAULT_CLASSES
+) -> LabelledDataset:
+    """The :class:`LabelledImage` of each name (default: every ``NAME.json`` with a
+    ``NAME.npz`` beside it, sorted), as a :class:`LabelledDataset`.
+
+    Shapes whose label is not in ``classes`` are not loaded; they are counted per label
+    in each image's and the dataset's ``skipped``. A box not inside the image (``x0, y0 >=
+    0``, ``x1 <= width``, ``y1 <= height``) raises ``ValueError`` naming the file and the
+    shape.
+    """
+    folder = Path(folder)
+    names = _names_in(folder) if names is None else [str(n).strip() for n in names]
+    total: Counter[str] = Counter()
+    items = []
+    for name in names:
+        item = load_image(folder, name, classes)
+        total.update(item.skipped)
+        items.append(item)
+    return LabelledDataset(items, dict(total), classes)
+
+
+def read_split(folder, split: str) -> list[str]:
+    """The names listed in ``folder/split.txt`` (e.g. ``train`` or ``test``)."""
+    text = (Path(folder) / f"{split}.txt").read_text()
+    return [line.strip() for line in text.splitlines() if line.strip()]
+
+
+def _integer_box(box, shape) -> tuple[int, int, int, int]:
+    """The smallest whole-pixel box containing ``box``, clipped to the image."""
+    n_rows, n_cols = shape
+    x0 = int(np.clip(np.floor(box[0]), 0, n_cols - 1))
+    y0 = int(np.clip(np.floor(box[1]), 0, n_rows - 1))
+    x1 = int(np.clip(np.ceil(box[2]), x0 + 1, n_cols))
+    y1 = int(np.clip(np.ceil(box[3]), y0 + 1, n_rows))
+    return x0, y0, x1, y1
+
+
+def fit_factors(boxes) -> np.ndarray:
+    """``min(28 / h, 56 / w)`` of each box: the factor ``scale_to_fit`` (and
+    ``training_examples``) scales it by to fit :data:`OBJECT_WINDOW`."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    h = boxes[:, 3] - boxes[:, 1]
+    w = boxes[:, 2] - boxes[:, 0]
+    return np.minimum(OBJECT_WINDOW[0] / h, OBJECT_WINDOW[1] / w)
+
+
+def object_windows(images: Sequence[LabelledImage]) -> tuple[list[np.ndarray], np.ndarray]:
+    """Every object's crop scaled with ``scale_to_fit`` into :data:`OBJECT_WINDOW`, and
+    its class index."""
+    windows, classes = [], []
+    for item in images:
+        for box, label in zip(item.boxes, item.labels, strict=True):
+            x0, y0, x1, y1 = _integer_box(box, item.image.shape)
+            window, _ = scale_to_fit(item.image[y0:y1, x0:x1], *OBJECT_WINDOW)
+            windows.append(window)
+            classes.append(int(label))
+    return windows, np.asarray(classes, dtype=np.int64)
+
+
+def box_sizes_for(images: Sequence[LabelledImage], n_classes: int) -> np.ndarray:
+    """``(C, 2)`` per-class median (height, width) of the training boxes after scaling
+    each by its own :func:`fit_factors` factor (so one side is 28 or 56): the box
+    :func:`~models.detection.hough.detect` draws around a peak at the normalised scale.
+    A class without training boxes gets the whole :data:`OBJECT_WINDOW`."""
+    sizes = np.tile(np.asarray(OBJECT_WINDOW, dtype=np.float64), (n_classes, 1))
+    boxes = np.concatenate([item.boxes for item in images]) if images else np.zeros((0, 4))
+    labels = np.concatenate([item.labels for item in images]) if images else np.zeros(0)
+    factors = fit_factors(boxes)
+    hw = np.stack([boxes[:, 3] - boxes[:, 1], boxes[:, 2] - boxes[:, 0]], axis=1)
+    scaled = hw * factors[:, None]
+    for c in range(1, n_classes + 1):
+        if np.any(labels == c):
+            sizes[c - 1] = np.median(scaled[labels == c], axis=0)
+    return sizes
+
+
+def pyramid_scales(
+    boxes, quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES, scale_range=SCALE_RANGE
+) -> tuple[float, ...]:
+    """Pyramid levels covering the training objects: the ``quantiles`` of their
+    :func:`fit_factors` (an object of factor ``s`` is at its normalised size in the image
+    resized by ``s``), clipped to ``scale_range``, rounded to 3 decimals, duplicates
+    removed, largest first."""
+    factors = fit_factors(boxes)
+    if len(factors) == 0:
+        return hough.DEFAULT_SCALES
+    levels = np.clip(np.quantile(factors, np.asarray(quantiles, dtype=np.float64)), *scale_range)
+    return tuple(sorted({round(float(s), 3) for s in levels}, reverse=True))
+
+
+@dataclass(eq=False)
+class Detector:
+    """A trained detector: the fragment ``dictionary``, the JointBoost ``model`` (labels
+    ``1..C`` for ``classes``), ``box_sizes`` ``(C, 2)`` (height, width) at the normalised
+    scale and the pyramid ``scales``."""
+
+    dictionary: FragmentDictionary
+    model: JointBoostClassifier
+    classes: tuple[str, ...]
+    box_sizes: np.ndarray
+    scales: tuple[float, ...]
+
+    def detect(self, image: np.ndarray, threshold: float = 0.0, **kwargs) -> list[hough.Detection]:
+        """:func:`models.detection.hough.detect` on a hole-filled BA image; ``kwargs``
+        (``nms_iou``, ``min_distance``, ``low_confidence``) are passed on."""
+        return hough.detect(
+            image,
+            self.dictionary,
+            self.model,
+            self.box_sizes,
+            scales=self.scales,
+            threshold=threshold,
+            **kwargs,
+        )
+
+    def detections_json(self, detections: Sequence[hough.Detection]) -> list[dict]:
+        """``[{"label": name, "score", "box", "view": None}]`` for
+        :func:`models.evaluation.detection_metrics.evaluate_detections`."""
+        return [
+            {
+                "label": self.classes[d.label - 1],
+                "score": float(d.score),
+                "box": [float(v) for v in d.box],
+                "view": None,
+            }
+            for d in detections
+        ]
+
+
+def truth_json(item: LabelledImage, classes: Sequence[str]) -> list[dict]:
+    """The truth items of an image for ``evaluate_detections``."""
+    return [
+        {
+            "label": classes[int(label) - 1],
+            "box": [float(v) for v in box],
+            "view": None if view < 0 else int(view),
+        }
+        for box, label, view in zip(item.boxes, item.labels, item.views, strict=True)
+    ]
+
+
+def fit_detector(
+    images: Sequence[LabelledImage],
+    classes: Sequence[str] = DEFAULT_CLASSES,
+    n_fragments: int = 600,
+    n_rounds: int = 60,
+    n_thresholds: int = 200,
+    search: str = "exhaustive",
+    n_negatives: int = 30,
+    rng: np.random.Generator | int | None = None,
+    scale_quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES,
+) -> Detector:
+    """Train a :class:`Detector` on labelled BA images.
+
+    1. Every object's crop is scaled with ``scale_to_fit`` into 28 x 56 and
+       ``n_fragments`` fragments are cut from these windows (``sample_fragments``).
+    2. ``training_examples``: per object one positive (its centre in the image scaled so
+       it fits 28 x 56) and ``n_negatives`` background pixels, Eq. (6) features of all
+       fragments.
+    3. JointBoost with ``n_rounds`` shared stumps, ``n_thresholds`` and ``search``.
+    4. ``box_sizes``: :func:`box_sizes_for` (per-class median normalised box);
+       ``scales``: :func:`pyramid_scales` over all training boxes.
+    """
+    classes = tuple(classes)
+    rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    windows, window_classes = object_windows(images)
+    if not windows:
+        raise ValueError("no training objects of the classes {classes}")
+    present = set(window_classes.tolist())
+    missing = [name for c, name in enumerate(classes, start=1) if c not in present]
+    if missing:
+        raise ValueError(f"no training objects of {missing}")
+    dictionary = sample_fragments(windows, window_classes, n_fragments, rng)
+    X, y = training_examples(
+        [item.image for item in images],
+        [item.boxes for item in images],
+        [item.labels for item in images],
+        dictionary,
+        n_negatives=n_negatives,
+        rng=rng,
+    )
+    model = JointBoostClassifier(
+        n_rounds=n_rounds,
+        n_thresholds=n_thresholds,
+        search=search,
+        random_state=int(rng.integers(2**31)),
+    )
+    model.fit(X, y)
+    if int(model.n_classes_) != len(classes):
+        raise ValueError(f"model has {model.n_classes_} classes, expected {len(classes)}")
+    all_boxes = np.concatenate([item.boxes for item in images])
+    return Detector(
+        dictionary=dictionary,
+        model=model,
+        classes=classes,
+        box_sizes=box_sizes_for(images, len(classes)),
+        scales=pyramid_scales(all_boxes, scale_quantiles),
+    )
