@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 
-from app.services.renderings import encode_png
 from models.atomic_write import write_bytes_atomic
 from models.scan.formats import read_scan
 from models.scan.formats.point_cloud import write_points
@@ -15,6 +14,7 @@ from models.scan.geometry import valid_points
 from models.scan.images import (
     bearing_angle_to_uint8,
     depth_to_uint16_mm,
+    encode_png,
     render_scan_images,
     to_uint8_linear,
 )

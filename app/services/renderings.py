@@ -9,9 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum, StrEnum
 
-import cv2
-import numpy as np
-
 from app.errors import NotFoundError
 from models.scan.bearing_angle import Direction, bearing_angle_image
 from models.scan.formats.point_cloud import points_to_bytes
@@ -20,6 +17,7 @@ from models.scan.images import (
     bearing_angle_to_uint8,
     depth_image,
     depth_to_uint16_mm,
+    encode_png,
     mask_image,
     reflectance_image,
     to_uint8_linear,
@@ -49,14 +47,6 @@ class RenderedImage:
 
     png: bytes
     hole_fill_passes: int | None
-
-
-def encode_png(image: np.ndarray) -> bytes:
-    """PNG bytes of a uint8 or uint16 image of shape (rows, columns)."""
-    ok, buffer = cv2.imencode(".png", np.ascontiguousarray(image))
-    if not ok:
-        raise RuntimeError(f"OpenCV could not encode a {image.dtype} {image.shape} PNG")
-    return buffer.tobytes()
 
 
 def render_image(

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from models.scan.bearing_angle import Direction, bearing_angle_image
@@ -95,6 +96,14 @@ def to_uint8_linear(values: np.ndarray, low: float | None = None, high: float | 
     out = np.clip(np.rint(scaled), 0, 255).astype(np.uint8)
     out[~np.isfinite(values)] = 0
     return out
+
+
+def encode_png(image: np.ndarray) -> bytes:
+    """PNG bytes of a uint8 or uint16 image of shape (rows, columns[, channels])."""
+    ok, buffer = cv2.imencode(".png", np.ascontiguousarray(image))
+    if not ok:
+        raise RuntimeError(f"OpenCV could not encode a {image.dtype} {image.shape} PNG")
+    return buffer.tobytes()
 
 
 @dataclass(frozen=True)

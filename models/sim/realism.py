@@ -100,13 +100,3 @@ def binned_median(x: np.ndarray, y: np.ndarray, edges: np.ndarray, min_count: in
         if chosen.size >= min_count:
             out[index] = np.median(chosen)
     return out
-
-
-def depth_frame_points(depth_m: np.ndarray, intrinsics: dict) -> np.ndarray:
-    """Back-project a depth image (rows, cols) in metres (0 = invalid) to an organized
-    cloud in the camera frame (x right, y down, z forward), NaN where invalid."""
-    rows, cols = np.indices(depth_m.shape)
-    z = np.where(depth_m > 0, depth_m, np.nan)
-    x = (cols - intrinsics["cx"]) / intrinsics["fx"] * z
-    y = (rows - intrinsics["cy"]) / intrinsics["fy"] * z
-    return np.stack([x, y, z], axis=-1)

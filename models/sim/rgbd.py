@@ -210,6 +210,17 @@ class CameraPose(RigidPose):
         }
 
 
+def back_project(depth_m: np.ndarray, intrinsics: dict) -> np.ndarray:
+    """A depth image (rows, cols), metres along the optical axis (0 = invalid), to an
+    organized cloud (rows, cols, 3) in the camera frame (x right, y down, z forward),
+    NaN where invalid; ``intrinsics`` holds fx, fy, cx, cy in pixels."""
+    rows, cols = np.indices(depth_m.shape)
+    z = np.where(depth_m > 0, depth_m, np.nan).astype(np.float64)
+    x = (cols - intrinsics["cx"]) / intrinsics["fx"] * z
+    y = (rows - intrinsics["cy"]) / intrinsics["fy"] * z
+    return np.stack([x, y, z], axis=-1)
+
+
 def depth_to_millimetres(depth_m: np.ndarray) -> np.ndarray:
     """DESIGN.md's 16-bit PNG depth: uint16 millimetres (rounded), 0 = invalid."""
     depth = np.asarray(depth_m, np.float64)
@@ -244,13 +255,7 @@ class RGBDCapture:
     def points_camera(self, depth_m: np.ndarray | None = None) -> np.ndarray:
         """Back-projected depth (default the measured one), (H, W, 3) camera frame,
         metres, NaN where invalid."""
-        depth = self.depth_m if depth_m is None else depth_m
-        rows, cols = np.indices(depth.shape)
-        z = np.where(depth > 0, depth, np.nan).astype(np.float64)
-        k = self.intrinsics
-        x = (cols - k["cx"]) / k["fx"] * z
-        y = (rows - k["cy"]) / k["fy"] * z
-        return np.stack([x, y, z], axis=-1)
+        return back_project(self.depth_m if depth_m is None else depth_m, self.intrinsics)
 
     def points_world(self, depth_m: np.ndarray | None = None) -> np.ndarray:
         """:meth:`points_camera` in the world frame, (H, W, 3), metres."""

@@ -28,6 +28,7 @@ import json
 import cv2
 import numpy as np
 
+from models.scan.images import encode_png
 from models.sim.ground_truth import class_image, instance_boxes, labelme_document, surface_points
 from models.sim.laser_dataset import Sample, sample_rng
 from models.sim.objects import make_object
@@ -200,13 +201,6 @@ def _truncation(points_world: np.ndarray, pose: CameraPose, config: CameraConfig
     return float(1.0 - inside.mean())
 
 
-def _png(image: np.ndarray) -> bytes:
-    ok, buffer = cv2.imencode(".png", image)
-    if not ok:
-        raise RuntimeError("OpenCV could not encode a PNG")
-    return buffer.tobytes()
-
-
 def fusion_sample(seed: int, index: int, frames_per_view: int = DEFAULT_FRAMES_PER_VIEW) -> Sample:
     """Sample ``index`` = object ``index // 6`` seen at view ``index % 6``."""
     object_id, view = divmod(index, N_FUSION_VIEWS)
@@ -265,8 +259,8 @@ def fusion_sample(seed: int, index: int, frames_per_view: int = DEFAULT_FRAMES_P
         }
         files.update(
             {
-                f"{name}.color.png": _png(cv2.cvtColor(capture.color, cv2.COLOR_RGB2BGR)),
-                f"{name}.depth.png": _png(capture.depth_mm()),
+                f"{name}.color.png": encode_png(cv2.cvtColor(capture.color, cv2.COLOR_RGB2BGR)),
+                f"{name}.depth.png": encode_png(capture.depth_mm()),
                 f"{name}.intrinsics.json": json.dumps(capture.intrinsics).encode(),
                 f"{name}.pose.json": json.dumps(pose.pose_json()).encode(),
                 f"{name}.json": json.dumps(

@@ -28,12 +28,11 @@ from models.sim.laser import LaserConfig, simulate_laser
 from models.sim.laser_dataset import furnished_room_and_pose, sample_rng
 from models.sim.realism import (
     binned_median,
-    depth_frame_points,
     floor_and_wall_masks,
     histogram,
     planar_patch_noise,
 )
-from models.sim.rgbd import CameraConfig, CameraPose, simulate_rgbd
+from models.sim.rgbd import CameraConfig, CameraPose, back_project, simulate_rgbd
 
 REAL_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "real"
 RANGE_BINS_M = np.array([0.5, 1, 2, 4, 8, 16])
@@ -77,7 +76,7 @@ def depth_statistics(frames) -> dict:
     """Planar-patch depth noise against depth for (depth_m, intrinsics) frames."""
     depths, rms, invalid = [], [], []
     for depth_m, intrinsics in frames:
-        points = depth_frame_points(depth_m, intrinsics)
+        points = back_project(depth_m, intrinsics)
         patch_range, patch_rms = planar_patch_noise(points, window=9, stride=6)
         depths.append(patch_range)
         rms.append(patch_rms)

@@ -2,11 +2,11 @@ import numpy as np
 
 from models.sim.realism import (
     binned_median,
-    depth_frame_points,
     floor_and_wall_masks,
     histogram,
     planar_patch_noise,
 )
+from models.sim.rgbd import back_project
 
 
 def test_planar_patch_noise_recovers_the_noise_of_a_plane(rng):
@@ -48,6 +48,6 @@ def test_helpers():
     np.testing.assert_allclose(med, [2.0, 5.0])
     depth = np.zeros((3, 4))
     depth[1, 2] = 2.0
-    points = depth_frame_points(depth, {"fx": 1.0, "fy": 1.0, "cx": 1.0, "cy": 1.0})
+    points = back_project(depth, {"fx": 1.0, "fy": 1.0, "cx": 1.0, "cy": 1.0})
     np.testing.assert_allclose(points[1, 2], [2.0, 0.0, 2.0])
     assert np.isnan(points[0, 0]).all()
