@@ -1,0 +1,51 @@
+"""Simulated datasets shared by the experiments and benchmarks, generated once and cached.
+
+A preset is generated into ``$SCANDET_CACHE_DIR/datasets/PRESET-seedS-nN`` (default
+``~/.cache/scandet``) the first time an experiment asks for it; later runs reuse the
+folder when its ``dataset.json`` says it is complete and was made from the same preset,
+seed and size. Generation goes to a temporary sibling folder renamed into place at the
+end, so an interrupted run never leaves a half dataset that looks finished.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+
+from models.sim.presets import PRESETS, generate
+
+
+def cache_dir() -> Path:
+    """``$SCANDET_CACHE_DIR`` or ``~/.cache/scandet``."""
+    return Path(os.environ.get("SCANDET_CACHE_DIR", Path.home() / ".cache" / "scandet"))
+
+
+def _complete(folder: Path, preset: str, seed: int, count: int) -> bool:
+    try:
+        manifest = json.loads((folder / "dataset.json").read_text())
+    except (OSError, ValueError):
+        return False
+    return (
+        manifest.get("preset") == preset
+        and manifest.get("seed") == seed
+        and manifest.get("samples") == count
+    )
+
+
+def ensure_preset(preset: str, seed: int = 0, n_scenes: int | None = None, workers: int = 2):
+    """The folder of ``preset`` generated with ``seed`` and ``n_scenes`` samples (default:
+    the preset's size), generating it first when it is not cached."""
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
+    count = PRESETS[preset].default_scenes if n_scenes is None else int(n_scenes)
+    folder = cache_dir() / "datasets" / f"{preset}-seed{seed}-n{count}"
+    if _complete(folder, preset, seed, count):
+        return folder
+    partial = folder.with_name(folder.name + ".partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    generate(preset, partial, seed, n_scenes=count, workers=workers)
+    shutil.rmtree(folder, ignore_errors=True)
+    partial.rename(folder)
+    return folder
