@@ -132,6 +132,59 @@ def pyramid_level(image: np.ndarray, scale: float) -> tuple[np.ndarray, PixelTra
     return crop_and_scale(np.ascontiguousarray(image, dtype=np.float32), None, height, width)
 
 
+@dataclass(eq=False)
+class LevelCandidates:
+    """The peaks of one pyramid level before NMS.
+
+    scale : the level's scale
+    peaks : int64 ``(n, 2)`` (row, col) in the level image
+    labels : int64 ``(n,)`` class ``1..C`` of each peak
+    scores : float64 ``(n,)`` ``F(x, label)`` at the peak
+    boxes : float64 ``(n, 4)`` the class's box around the peak, in input-image pixels
+    level : the level image (float32) the peaks index
+    """
+
+    scale: float
+    peaks: np.ndarray
+    labels: np.ndarray
+    scores: np.ndarray
+    boxes: np.ndarray
+    level: np.ndarray = field(repr=False)
+
+
+def level_candidates(
+    image: np.ndarray,
+    scale: float,
+    dictionary: FragmentDictionary,
+    model: JointBoostClassifier,
+    box_sizes: np.ndarray,
+    min_distance: int,
+    threshold: float,
+) -> LevelCandidates:
+    """:func:`score_maps` of the image resized by ``scale``, then per class the
+    :func:`local_maxima` above ``threshold`` and a ``box_sizes[c - 1]`` box on each,
+    mapped back to input pixels."""
+    if not float(scale) > 0:
+        raise ValueError(f"pyramid scales must be positive, got {scale}")
+    level, transform = pyramid_level(image, float(scale))
+    maps = score_maps(level, dictionary, model)
+    peaks, labels, scores, boxes = [], [], [], []
+    for c in range(maps.shape[0]):
+        found = local_maxima(maps[c], min_distance, threshold)
+        peaks.append(found)
+        labels.append(np.full(len(found), c + 1, dtype=np.int64))
+        scores.append(maps[c][found[:, 0], found[:, 1]].astype(np.float64))
+        boxes.append(transform.to_source(boxes_at(found, box_sizes[c, 0], box_sizes[c, 1])))
+    return LevelCandidates(
+        float(scale),
+        np.concatenate(peaks).reshape(-1, 2).astype(np.int64),
+        np.concatenate(labels),
+        np.concatenate(scores),
+        np.concatenate(boxes).reshape(-1, 4),
+        level,
+    )
+
+
 def detect(
     image: np.ndarray,
     dictionary: FragmentDictionary,
@@ -142,6 +195,7 @@ def detect(
     nms_iou: float = 0.5,
     min_distance: int = 3,
     low_confidence: tuple[float, float] | None = None,
+    groups=None,
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
@@ -152,13 +206,17 @@ def detect(
     scales : pyramid scales; level ``s`` is the image resized by ``s``, so an object
         ``1 / s`` times its normalised size is found at level ``s``
     threshold : a peak must score ``> threshold``
-    nms_iou : per-class greedy NMS over all levels (:func:`models.evaluation.boxes.nms`)
+    nms_iou : greedy NMS over all levels (:func:`models.evaluation.boxes.nms`), per
+        label or, with ``groups``, per group
+    groups : int ``(C,)`` group of each label (e.g. the class of each (class, view)
+        label of a multiview model): the labels of a group compete in one NMS, so of
+        overlapping detections only the best label survives; None = one group per label
     min_distance : peaks are maxima of a ``(2 * min_distance + 1)`` square
     low_confidence : ``(low, high)``: detections with ``low <= score < high`` get
         ``low_confidence=True``; None flags nothing
 
-    At each level: :func:`score_maps`, then per class the local maxima, a box of
-    ``box_sizes[c]`` centred on each, mapped back with ``PixelTransform.to_source``.
+    At each level :func:`level_candidates`: the score maps, per class the local maxima
+    and a box of ``box_sizes[c]`` on each, mapped back with ``PixelTransform.to_source``.
     Returns the kept detections by decreasing score.
     """
     image = np.asarray(image)
@@ -177,39 +235,32 @@ def detect(
         if low > high:
             raise ValueError(f"low_confidence band must be (low, high), got {low_confidence}")
 
-    boxes: list[np.ndarray] = []
-    scores: list[np.ndarray] = []
-    labels: list[np.ndarray] = []
-    level_scales: list[np.ndarray] = []
-    for scale in scales:
-        if not float(scale) > 0:
-            raise ValueError(f"pyramid scales must be positive, got {scale}")
-        level, transform = pyramid_level(image, float(scale))
-        maps = score_maps(level, dictionary, model)
-        for c in range(n_classes):
-            peaks = local_maxima(maps[c], min_distance, threshold)
-            if len(peaks) == 0:
-                continue
-            level_boxes = boxes_at(peaks, sizes[c, 0], sizes[c, 1])
-            boxes.append(transform.to_source(level_boxes))
-            scores.append(maps[c][peaks[:, 0], peaks[:, 1]].astype(np.float64))
-            labels.append(np.full(len(peaks), c + 1, dtype=np.int64))
-            level_scales.append(np.full(len(peaks), float(scale)))
-    if not boxes:
+    found = [
+        level_candidates(image, float(scale), dictionary, model, sizes, min_distance, threshold)
+        for scale in scales
+    ]
+    found = [c for c in found if len(c.scores)]
+    if not found:
         return []
-    all_boxes = np.concatenate(boxes)
-    all_scores = np.concatenate(scores)
-    all_labels = np.concatenate(labels)
-    all_scales = np.concatenate(level_scales)
+    all_boxes = np.concatenate([c.boxes for c in found])
+    all_scores = np.concatenate([c.scores for c in found])
+    all_labels = np.concatenate([c.labels for c in found])
+    all_scales = np.concatenate([np.full(len(c.scores), c.scale) for c in found])
 
+    group_of = np.arange(1, n_classes + 1) if groups is None else np.asarray(groups).reshape(-1)
+    if len(group_of) != n_classes:
+        raise ValueError(f"groups must give one group per label ({n_classes}), got {len(group_of)}")
+    all_groups = group_of[all_labels - 1]
     detections: list[Detection] = []
-    for label in np.unique(all_labels):
-        members = np.flatnonzero(all_labels == label)
+    for group in np.unique(all_groups):
+        members = np.flatnonzero(all_groups == group)
         for i in members[nms(all_boxes[members], all_scores[members], nms_iou)]:
             score = float(all_scores[i])
             flagged = low_confidence is not None and low <= score < high
             detections.append(
-                Detection(int(label), score, all_boxes[i].copy(), float(all_scales[i]), flagged)
+                Detection(
+                    int(all_labels[i]), score, all_boxes[i].copy(), float(all_scales[i]), flagged
+                )
             )
     detections.sort(key=lambda d: -d.score)
     return detections

@@ -15,20 +15,27 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from models.dataset.labelme import read_annotation
 from models.detection import hough
+from models.detection.detector import (
+    DEFAULT_SOURCE_VIEWS,
+    DetectionSettings,
+    Detector,
+    view_group,
+)
 from models.detection.fragments import (
     OBJECT_WINDOW,
-    FragmentDictionary,
+    features_at,
     sample_fragments,
     training_examples,
 )
 from models.detection.jointboost import JointBoostClassifier
+from models.evaluation.boxes import iou_matrix
 from models.scan.formats.npz import read_npz
 from models.scan.images import render_scan_images
 from models.scan.resample import scale_to_fit
@@ -210,55 +217,93 @@ def pyramid_scales(
     return tuple(sorted({round(float(s), 3) for s in levels}, reverse=True))
 
 
-@dataclass(eq=False)
-class Detector:
-    """A trained detector: the fragment ``dictionary``, the JointBoost ``model`` (labels
-    ``1..C`` for ``classes``), ``box_sizes`` ``(C, 2)`` (height, width) at the normalised
-    scale and the pyramid ``scales``."""
-
-    dictionary: FragmentDictionary
-    model: JointBoostClassifier
-    classes: tuple[str, ...]
-    box_sizes: np.ndarray
-    scales: tuple[float, ...]
-
-    def detect(self, image: np.ndarray, threshold: float = 0.0, **kwargs) -> list[hough.Detection]:
-        """:func:`models.detection.hough.detect` on a hole-filled BA image; ``kwargs``
-        (``nms_iou``, ``min_distance``, ``low_confidence``) are passed on."""
-        return hough.detect(
-            image,
-            self.dictionary,
-            self.model,
-            self.box_sizes,
-            scales=self.scales,
-            threshold=threshold,
-            **kwargs,
-        )
-
-    def detections_json(self, detections: Sequence[hough.Detection]) -> list[dict]:
-        """``[{"label": name, "score", "box", "view": None}]`` for
-        :func:`models.evaluation.detection_metrics.evaluate_detections`."""
-        return [
-            {
-                "label": self.classes[d.label - 1],
-                "score": float(d.score),
-                "box": [float(v) for v in d.box],
-                "view": None,
-            }
-            for d in detections
-        ]
-
-
-def truth_json(item: LabelledImage, classes: Sequence[str]) -> list[dict]:
-    """The truth items of an image for ``evaluate_detections``."""
+def truth_json(item: LabelledImage, classes: Sequence[str], views=None) -> list[dict]:
+    """The truth items of an image for ``evaluate_detections``; ``views`` replaces the
+    annotated views (e.g. their :func:`~models.detection.detector.view_group`)."""
+    views = item.views if views is None else np.asarray(views)
     return [
         {
             "label": classes[int(label) - 1],
             "box": [float(v) for v in box],
             "view": None if view < 0 else int(view),
         }
-        for box, label, view in zip(item.boxes, item.labels, item.views, strict=True)
+        for box, label, view in zip(item.boxes, item.labels, views, strict=True)
     ]
+
+
+def hard_negatives(
+    detector: Detector,
+    images: Sequence[LabelledImage],
+    per_image: int,
+    max_iou: float = 0.3,
+    min_distance: int = 3,
+) -> np.ndarray:
+    """Bootstrapping (hard-negative mining): the Eq. (6) features, all fragments of the
+    dictionary, of each image's ``per_image`` highest-scoring false peaks.
+
+    A peak of any class at any pyramid level is false when its box overlaps every
+    annotated object (of any class) by IoU < ``max_iou``; peaks that partly overlap an
+    object are left out, as they are neither clean negatives nor positives. Returns
+    float32 ``(n, len(dictionary))`` rows to be added as background examples.
+    """
+    rows = []
+    for item in images:
+        levels = [
+            hough.level_candidates(
+                item.image,
+                s,
+                detector.dictionary,
+                detector.model,
+                detector.box_sizes,
+                min_distance,
+                -np.inf,
+            )
+            for s in detector.scales
+        ]
+        scores, level_of, index = [], [], []
+        for k, found in enumerate(levels):
+            false = np.ones(len(found.scores), dtype=bool)
+            if len(item.boxes) and len(found.scores):
+                false = iou_matrix(found.boxes, item.boxes).max(axis=1) < max_iou
+            keep = np.flatnonzero(false)
+            scores.append(found.scores[keep])
+            level_of.append(np.full(len(keep), k))
+            index.append(keep)
+        scores, level_of, index = (np.concatenate(v) for v in (scores, level_of, index))
+        top = np.argsort(-scores, kind="stable")[:per_image]
+        for k in np.unique(level_of[top]):
+            chosen = index[top[level_of[top] == k]]
+            rows.append(features_at(levels[k].level, detector.dictionary, levels[k].peaks[chosen]))
+    if not rows:
+        return np.zeros((0, len(detector.dictionary)), dtype=np.float32)
+    return np.concatenate(rows)
+
+
+def view_labelled(
+    images: Sequence[LabelledImage], n_classes: int, n_views: int | None, source_views: int
+) -> tuple[list[LabelledImage], np.ndarray, np.ndarray]:
+    """The images with model labels, and ``label_classes`` / ``label_views``.
+
+    Single view (``n_views`` None): labels are the classes. Multiview: object of class
+    ``c`` in view group ``g`` (:func:`~models.detection.detector.view_group`) gets label
+    ``(c - 1) * n_views + g + 1``; an object without a view annotation is an error (it
+    could be given no label).
+    """
+    if n_views is None:
+        labels = np.arange(1, n_classes + 1, dtype=np.int64)
+        return list(images), labels, np.full(n_classes, -1, dtype=np.int64)
+    relabelled = []
+    for item in images:
+        if np.any(item.views < 0):
+            raise ValueError(
+                f"{item.name}: {int(np.sum(item.views < 0))} objects have no view=K "
+                f"annotation; a {n_views}-view detector needs every object's view"
+            )
+        groups = view_group(item.views, source_views, n_views)
+        relabelled.append(replace(item, labels=(item.labels - 1) * n_views + groups + 1))
+    label_classes = np.repeat(np.arange(1, n_classes + 1, dtype=np.int64), n_views)
+    label_views = np.tile(np.arange(n_views, dtype=np.int64), n_classes)
+    return relabelled, label_classes, label_views
 
 
 def fit_detector(
@@ -271,25 +316,58 @@ def fit_detector(
     n_negatives: int = 30,
     rng: np.random.Generator | int | None = None,
     scale_quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES,
+    bootstrap_rounds: int = 0,
+    mined_per_image: int = 100,
+    n_views: int | None = None,
+    source_views: int = DEFAULT_SOURCE_VIEWS,
+    settings: DetectionSettings | None = None,
 ) -> Detector:
-    """Train a :class:`Detector` on labelled BA images.
+    """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
 
+    0. Multiview (``n_views``): every (class, view group) pair becomes a label of its
+       own (:func:`view_labelled`); the rest treats labels as classes.
     1. Every object's crop is scaled with ``scale_to_fit`` into 28 x 56 and
        ``n_fragments`` fragments are cut from these windows (``sample_fragments``).
     2. ``training_examples``: per object one positive (its centre in the image scaled so
        it fits 28 x 56) and ``n_negatives`` background pixels, Eq. (6) features of all
        fragments.
     3. JointBoost with ``n_rounds`` shared stumps, ``n_thresholds`` and ``search``.
-    4. ``box_sizes``: :func:`box_sizes_for` (per-class median normalised box);
+    4. ``box_sizes``: :func:`box_sizes_for` (per-label median normalised box);
        ``scales``: :func:`pyramid_scales` over all training boxes.
+    5. ``bootstrap_rounds`` times: :func:`hard_negatives` (``mined_per_image`` false
+       peaks per training image) are added to the background examples and JointBoost is
+       refitted from scratch on the grown set.
+
+    The returned detector is :meth:`~models.detection.detector.Detector.compacted` (only
+    the fragments its stumps use) and records the settings in ``training``.
     """
     classes = tuple(classes)
+    config = {
+        "classes": list(classes),
+        "n_fragments": n_fragments,
+        "n_rounds": n_rounds,
+        "n_thresholds": n_thresholds,
+        "search": search,
+        "n_negatives": n_negatives,
+        "scale_quantiles": list(scale_quantiles),
+        "bootstrap_rounds": bootstrap_rounds,
+        "mined_per_image": mined_per_image,
+        "n_views": n_views,
+        "source_views": source_views,
+        "images": len(images),
+    }
     rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    images, label_classes, label_views = view_labelled(images, len(classes), n_views, source_views)
+    n_labels = len(label_classes)
     windows, window_classes = object_windows(images)
     if not windows:
-        raise ValueError("no training objects of the classes {classes}")
+        raise ValueError(f"no training objects of the classes {classes}")
     present = set(window_classes.tolist())
-    missing = [name for c, name in enumerate(classes, start=1) if c not in present]
+    missing = [
+        _label_name(k, classes, label_classes, label_views)
+        for k in range(1, n_labels + 1)
+        if k not in present
+    ]
     if missing:
         raise ValueError(f"no training objects of {missing}")
     dictionary = sample_fragments(windows, window_classes, n_fragments, rng)
@@ -301,20 +379,42 @@ def fit_detector(
         n_negatives=n_negatives,
         rng=rng,
     )
-    model = JointBoostClassifier(
-        n_rounds=n_rounds,
-        n_thresholds=n_thresholds,
-        search=search,
-        random_state=int(rng.integers(2**31)),
-    )
-    model.fit(X, y)
-    if int(model.n_classes_) != len(classes):
-        raise ValueError(f"model has {model.n_classes_} classes, expected {len(classes)}")
+
+    def boost(X, y) -> JointBoostClassifier:
+        model = JointBoostClassifier(
+            n_rounds=n_rounds,
+            n_thresholds=n_thresholds,
+            search=search,
+            random_state=int(rng.integers(2**31)),
+        )
+        return model.fit(X, y)
+
     all_boxes = np.concatenate([item.boxes for item in images])
-    return Detector(
+    detector = Detector(
         dictionary=dictionary,
-        model=model,
+        model=boost(X, y),
         classes=classes,
-        box_sizes=box_sizes_for(images, len(classes)),
+        label_classes=label_classes,
+        label_views=label_views,
+        box_sizes=box_sizes_for(images, n_labels),
         scales=pyramid_scales(all_boxes, scale_quantiles),
+        n_views=n_views,
+        source_views=source_views,
+        settings=settings or DetectionSettings(),
+        training=config,
     )
+    if int(detector.model.n_classes_) != n_labels:
+        raise ValueError(f"model has {detector.model.n_classes_} labels, expected {n_labels}")
+    for _ in range(bootstrap_rounds):
+        mined = hard_negatives(detector, images, mined_per_image)
+        X = np.concatenate([X, mined])
+        y = np.concatenate([y, np.zeros(len(mined), dtype=y.dtype)])
+        detector.model = boost(X, y)
+    config["examples"] = {"positives": int(np.sum(y > 0)), "negatives": int(np.sum(y == 0))}
+    return detector.compacted()
+
+
+def _label_name(label: int, classes, label_classes, label_views) -> str:
+    name = classes[int(label_classes[label - 1]) - 1]
+    view = int(label_views[label - 1])
+    return name if view < 0 else f"{name} view {view}"

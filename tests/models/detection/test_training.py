@@ -9,9 +9,10 @@ import shutil
 import numpy as np
 import pytest
 
+from models.detection.artifact import ArtifactError, sidecar_path
+from models.detection.detector import Detector, view_group
 from models.detection.fragments import OBJECT_WINDOW
 from models.detection.training import (
-    Detector,
     LabelledImage,
     fit_detector,
     fit_factors,
@@ -166,3 +167,132 @@ def test_detector_finds_objects_better_than_random_boxes(trained):
     assert n_tp_random < 0.5 * n_tp, (n_tp_random, n_tp)
     # Ranking: the detector's scores put true objects well above random placements.
     assert report["map"] > max(0.01, 5 * baseline["map"]), (report["map"], baseline["map"])
+
+
+def _same_detections(a, b):
+    assert [(d.label, d.score, d.scale, d.low_confidence) for d in a] == [
+        (d.label, d.score, d.scale, d.low_confidence) for d in b
+    ]
+    for x, y in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x.box, y.box)
+
+
+def test_detector_keeps_only_the_fragments_it_uses(trained):
+    detector, _ = trained
+    assert len(detector.dictionary) == len(np.unique(detector.model.features_))
+    assert detector.model.n_features_in_ == len(detector.dictionary)
+    assert detector.training["n_fragments"] == 600 and detector.training["images"] == 32
+
+
+def test_artifact_round_trips_bit_for_bit(trained, tmp_path):
+    detector, test = trained
+    digest = detector.save(tmp_path / "model.npz")
+    data = (tmp_path / "model.npz").read_bytes()
+    sidecar = json.loads(sidecar_path(tmp_path / "model.npz").read_text())
+    assert sidecar["npz_sha256"] == digest
+    assert sidecar["classes"] == list(CLASSES) and sidecar["n_views"] is None
+    loaded = Detector.load(tmp_path / "model.npz")
+    # Saving the loaded detector reproduces the archive byte for byte.
+    assert loaded.save(tmp_path / "again.npz") == digest
+    assert (tmp_path / "again.npz").read_bytes() == data
+    for key, value in detector.model.to_arrays().items():
+        np.testing.assert_array_equal(loaded.model.to_arrays()[key], value)
+    np.testing.assert_array_equal(loaded.dictionary.patches, detector.dictionary.patches)
+    assert loaded.scales == detector.scales and loaded.training == detector.training
+    _same_detections(loaded.detect(test[0].image), detector.detect(test[0].image))
+
+
+def test_artifact_refuses_a_changed_or_foreign_file(trained, tmp_path):
+    detector, _ = trained
+    path = tmp_path / "model.npz"
+    detector.save(path)
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+    with pytest.raises(ArtifactError, match="SHA-256 .* does not match model.json"):
+        Detector.load(path)
+    sidecar_path(path).unlink()
+    with pytest.raises(ArtifactError, match="model.npz: not a detector archive"):
+        Detector.load(path)
+    np.savez(tmp_path / "other.npz", x=np.zeros(3))
+    with pytest.raises(ArtifactError, match="no metadata"):
+        Detector.load(tmp_path / "other.npz")
+    with pytest.raises(ArtifactError, match="cannot read detector"):
+        Detector.load(tmp_path / "missing.npz")
+
+
+def test_view_groups_are_the_papers_label_sets():
+    views = np.arange(12)
+    # Paper 000, Section III-D: (1,1,2,2,...,6,6), (1,1,1,2,2,2,...), two halves; 0-based.
+    assert view_group(views, 12, 6).tolist() == [0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5]
+    assert view_group(views, 12, 4).tolist() == [0, 0, 0, 1, 1, 1, 2, 2, 2, 3, 3, 3]
+    assert view_group(views, 12, 2).tolist() == [0] * 6 + [1] * 6
+    assert view_group(views, 12, 12).tolist() == views.tolist()
+    assert view_group([-1, 5], 12, 4).tolist() == [-1, 1]
+    with pytest.raises(ValueError, match="5 views must divide the 12"):
+        view_group(views, 12, 5)
+    with pytest.raises(ValueError, match="views must be -1 or in 0..11"):
+        view_group([12], 12, 4)
+
+
+@pytest.fixture(scope="module")
+def multiview(dataset_dir):
+    dataset = load_dataset(dataset_dir, classes=("chair",))
+    train, test = dataset[:-N_TEST], dataset[-N_TEST:]
+    detector = fit_detector(
+        train,
+        ("chair",),
+        n_fragments=300,
+        n_rounds=30,
+        n_thresholds=64,
+        search="best_first",
+        n_negatives=20,
+        rng=np.random.default_rng(SEED),
+        n_views=4,
+    )
+    return detector, test
+
+
+def test_multiview_trains_one_label_per_view(multiview, tmp_path):
+    detector, test = multiview
+    assert detector.model.n_classes_ == 4
+    assert detector.label_classes.tolist() == [1, 1, 1, 1]
+    assert detector.label_views.tolist() == [0, 1, 2, 3]
+    assert detector.box_sizes.shape == (4, 2)
+    detector.save(tmp_path / "mv.npz")
+    loaded = Detector.load(tmp_path / "mv.npz")
+    assert loaded.n_views == 4 and loaded.label_views.tolist() == [0, 1, 2, 3]
+    _same_detections(loaded.detect(test[0].image), detector.detect(test[0].image))
+
+
+def test_multiview_merges_views_and_keeps_the_best(multiview):
+    detector, test = multiview
+    from models.evaluation.boxes import iou_matrix
+
+    for item in test[:3]:
+        detections = detector.detect(item.image)
+        items = detector.detections_json(detections)
+        assert {d["view"] for d in items} <= {0, 1, 2, 3}
+        assert all(d["label"] == "chair" for d in items)
+        # One NMS over all views: no two kept chairs overlap by more than the NMS IoU.
+        boxes = np.array([d["box"] for d in items]).reshape(-1, 4)
+        overlap = iou_matrix(boxes, boxes)
+        np.fill_diagonal(overlap, 0)
+        assert overlap.max(initial=0) <= detector.settings.nms_iou
+        # The view kept is the argmax over views of the score maps at the peak.
+        per_view = detector.detect(item.image, groups=None)
+        for d in detections[:5]:
+            rivals = [
+                r
+                for r in per_view
+                if iou_matrix(r.box[None], d.box[None])[0, 0] > detector.settings.nms_iou
+            ]
+            assert d.score >= max(r.score for r in rivals)
+
+
+def test_multiview_needs_views(dataset_dir):
+    dataset = load_dataset(dataset_dir, names=["scan0000"], classes=("chair",))
+    item = dataset[0]
+    item.views[:] = -1
+    with pytest.raises(ValueError, match="scan0000: .* objects have no view=K annotation"):
+        fit_detector([item], ("chair",), n_views=4)

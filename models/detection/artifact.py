@@ -1,0 +1,143 @@
+"""A trained detector on disk: ``MODEL.npz`` (every array) + ``MODEL.json`` (metadata).
+
+The archive holds the fragment dictionary (``fragments/*``), the JointBoost stumps
+(``jointboost/*``), the per-label box sizes, class and view maps, the pyramid scales and
+a ``metadata`` JSON document (classes, views, detection defaults, training
+configuration, the training dataset's SHA-256). The sidecar ``MODEL.json`` repeats the
+metadata for people and services that should not open the archive, plus the archive's
+own SHA-256, which :func:`load_detector` checks. Nothing is pickled: arrays are plain
+numeric/boolean/unicode ``.npy`` members read with ``allow_pickle=False``.
+
+The archive is written deterministically (fixed member order and timestamps), so the
+same detector always gives the same bytes and the same SHA-256.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import zipfile
+from pathlib import Path
+
+import numpy as np
+
+from models.atomic_write import write_bytes_atomic
+
+#: ``metadata["format"]`` of a detector archive, and the version this code writes/reads.
+FORMAT = "scandet.detector"
+FORMAT_VERSION = 1
+
+#: Zip timestamps are fixed so that equal detectors give equal bytes.
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+
+class ArtifactError(ValueError):
+    """A detector file that cannot be loaded, with the reason."""
+
+
+def sidecar_path(path) -> Path:
+    """``MODEL.json`` beside ``MODEL.npz``."""
+    return Path(path).with_suffix(".json")
+
+
+def sha256_bytes(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """A deflated ``.npz`` of ``arrays`` (sorted names, fixed timestamps, no pickle)."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(buffer, "w", compression=zipfile.ZIP_DEFLATED) as archive:
+        for name in sorted(arrays):
+            array = np.asarray(arrays[name])
+            if array.dtype.hasobject:
+                raise TypeError(f"array {name!r} has dtype object; it would need pickle")
+            member = io.BytesIO()
+            np.lib.format.write_array(member, array, allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            archive.writestr(info, member.getvalue())
+    return buffer.getvalue()
+
+
+def write_artifact(path, arrays: dict[str, np.ndarray], metadata: dict) -> str:
+    """Write ``path`` (.npz: ``arrays`` + ``metadata`` as JSON) and its sidecar JSON
+    (``metadata`` + ``npz_sha256``), each atomically; returns the archive's SHA-256."""
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ValueError(f"a detector file must end in .npz, got {path.name!r}")
+    metadata = {"format": FORMAT, "format_version": FORMAT_VERSION, **metadata}
+    document = json.dumps(metadata, sort_keys=True)
+    data = npz_bytes({**arrays, "metadata": np.array(document)})
+    digest = sha256_bytes(data)
+    write_bytes_atomic(path, data)
+    sidecar = {**metadata, "npz_sha256": digest}
+    write_bytes_atomic(sidecar_path(path), (json.dumps(sidecar, indent=1) + "\n").encode())
+    return digest
+
+
+def read_artifact(path) -> tuple[dict[str, np.ndarray], dict]:
+    """The arrays and metadata of a detector archive written by :func:`write_artifact`.
+
+    When the sidecar JSON exists its ``npz_sha256`` must match the archive's bytes (a
+    model file replaced or damaged after training is refused). Raises
+    :class:`ArtifactError` naming the file and the problem.
+    """
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as error:
+        raise ArtifactError(f"{path}: cannot read detector: {error.strerror or error}") from None
+    sidecar = sidecar_path(path)
+    if sidecar.exists():
+        try:
+            expected = json.loads(sidecar.read_text()).get("npz_sha256")
+        except (OSError, ValueError) as error:
+            raise ArtifactError(f"{sidecar}: not a detector sidecar JSON ({error})") from None
+        if expected != sha256_bytes(data):
+            raise ArtifactError(
+                f"{path}: SHA-256 {sha256_bytes(data)[:12]}... does not match "
+                f"{sidecar.name} ({str(expected)[:12]}...): the archive was changed"
+            )
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            arrays = {name: archive[name] for name in archive.files}
+    except (ValueError, OSError, zipfile.BadZipFile, EOFError) as error:
+        raise ArtifactError(f"{path}: not a detector archive ({error})") from None
+    if "metadata" not in arrays:
+        raise ArtifactError(f"{path}: not a detector archive (no metadata)")
+    try:
+        metadata = json.loads(str(arrays.pop("metadata")))
+    except ValueError as error:
+        raise ArtifactError(f"{path}: metadata is not JSON ({error})") from None
+    if metadata.get("format") != FORMAT:
+        raise ArtifactError(f"{path}: format {metadata.get('format')!r}, expected {FORMAT!r}")
+    if metadata.get("format_version") != FORMAT_VERSION:
+        raise ArtifactError(
+            f"{path}: detector format version {metadata.get('format_version')!r}; this "
+            f"scandet reads version {FORMAT_VERSION}"
+        )
+    return arrays, metadata
+
+
+def prefixed(arrays: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
+    """``{prefix/name: array}``."""
+    return {f"{prefix}/{name}": value for name, value in arrays.items()}
+
+
+def unprefixed(arrays: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
+    """The members ``prefix/name`` as ``{name: array}``."""
+    start = f"{prefix}/"
+    return {name[len(start) :]: value for name, value in arrays.items() if name.startswith(start)}
+
+
+def dataset_digest(files) -> str:
+    """SHA-256 over the training files' names and contents, in the given order: the
+    ``dataset.sha256`` of a detector, which changes when any image or annotation does."""
+    digest = hashlib.sha256()
+    for file in files:
+        file = Path(file)
+        digest.update(file.name.encode() + b"\0")
+        digest.update(hashlib.sha256(file.read_bytes()).digest())
+    return digest.hexdigest()

@@ -1,0 +1,204 @@
+"""A trained multiclass / multiview detector: what it detects, how, and its file.
+
+The JointBoost model knows only labels ``1..L``. In a single-view detector label ``k``
+is class ``k``; in a multiview detector (paper 000, Section III-D) every (class, view)
+pair is a label of its own, ``label_classes[k - 1]`` and ``label_views[k - 1]`` say which,
+and the |V| view classifiers of a class are trained jointly with all the others. At
+detection time all labels vote; detections of one class overlapping by more than the
+NMS IoU (0.5) are merged whatever their view, and the highest-scoring one is kept, so
+the reported view is ``argmax_v F(x, v | c)``.
+
+Views: annotations carry the view index ``K`` of ``source_views`` views evenly spaced
+over 360 degrees (12 in DUT-3-D, 30 degrees apart). :func:`view_group` merges
+neighbouring source views into ``n_views`` groups, as the paper's label maps (1,1,2,2,...)
+for 6, (1,1,1,2,2,2,...) for 4 and (1 x 6, 2 x 6) for 2 views.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from models.detection import artifact, hough
+from models.detection.fragments import FragmentDictionary
+from models.detection.jointboost import JointBoostClassifier
+
+#: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
+DEFAULT_SOURCE_VIEWS = 12
+
+
+def view_group(views, source_views: int, n_views: int) -> np.ndarray:
+    """The group ``0..n_views-1`` of each source view ``0..source_views-1``:
+    ``view * n_views // source_views``, i.e. runs of ``source_views / n_views``
+    neighbouring views (``n_views`` must divide ``source_views``). -1 stays -1."""
+    if source_views < 1 or n_views < 1 or source_views % n_views:
+        raise ValueError(f"{n_views} views must divide the {source_views} annotated views")
+    views = np.asarray(views, dtype=np.int64)
+    if np.any((views < -1) | (views >= source_views)):
+        raise ValueError(f"views must be -1 or in 0..{source_views - 1}, got {views.tolist()}")
+    return np.where(views < 0, -1, views * n_views // source_views)
+
+
+@dataclass
+class DetectionSettings:
+    """Defaults of :meth:`Detector.detect`: peak ``threshold``, per-class ``nms_iou``,
+    peak ``min_distance`` (px) and the ``low_confidence`` band ``(low, high)`` (or None)
+    whose detections are flagged for the reclassifier."""
+
+    threshold: float = 0.0
+    nms_iou: float = 0.5
+    min_distance: int = 3
+    low_confidence: tuple[float, float] | None = None
+
+
+@dataclass(eq=False)
+class Detector:
+    """A trained detector.
+
+    dictionary : the fragments the model uses (and only those)
+    model : JointBoost with labels ``1..L``
+    classes : the class names, ``classes[c - 1]`` for class ``c``
+    label_classes : int64 ``(L,)`` class ``1..C`` of each model label
+    label_views : int64 ``(L,)`` view group of each label, -1 in a single-view detector
+    n_views : view groups per class (None: single view)
+    source_views : views of the annotations the groups were made from
+    box_sizes : float64 ``(L, 2)`` (height, width) box of each label at the normalised
+        scale (objects fit 28 x 56)
+    scales : pyramid scales
+    settings : detection defaults
+    training : JSON-able description of how it was trained (config, dataset hash, ...)
+    """
+
+    dictionary: FragmentDictionary
+    model: JointBoostClassifier
+    classes: tuple[str, ...]
+    label_classes: np.ndarray
+    label_views: np.ndarray
+    box_sizes: np.ndarray
+    scales: tuple[float, ...]
+    n_views: int | None = None
+    source_views: int = DEFAULT_SOURCE_VIEWS
+    settings: DetectionSettings = field(default_factory=DetectionSettings)
+    training: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.classes = tuple(self.classes)
+        self.label_classes = np.asarray(self.label_classes, dtype=np.int64).reshape(-1)
+        self.label_views = np.asarray(self.label_views, dtype=np.int64).reshape(-1)
+        self.box_sizes = np.asarray(self.box_sizes, dtype=np.float64).reshape(-1, 2)
+        self.scales = tuple(float(s) for s in self.scales)
+        n_labels = len(self.label_classes)
+        if not (len(self.label_views) == len(self.box_sizes) == n_labels):
+            raise ValueError("label_classes, label_views and box_sizes differ in length")
+        if n_labels and (
+            self.label_classes.min() < 1 or self.label_classes.max() > len(self.classes)
+        ):
+            raise ValueError(f"label_classes must lie in 1..{len(self.classes)}")
+
+    @property
+    def n_labels(self) -> int:
+        return len(self.label_classes)
+
+    def detect(self, image: np.ndarray, **overrides) -> list[hough.Detection]:
+        """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
+        with :attr:`settings`, any of which ``overrides`` replaces; NMS merges the labels
+        (views) of one class. ``Detection.label`` is the model label: see
+        :meth:`detections_json` for class and view."""
+        options = {"scales": self.scales, "groups": self.label_classes}
+        options.update(vars(self.settings), **overrides)
+        return hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
+
+    def detections_json(self, detections: Sequence[hough.Detection]) -> list[dict]:
+        """The detection JSON items (DESIGN.md): ``label`` (class name), ``view`` (group
+        or None), ``score``, ``box``, ``stage`` ("vote"), ``low_confidence``."""
+        out = []
+        for d in detections:
+            view = int(self.label_views[d.label - 1])
+            out.append(
+                {
+                    "label": self.classes[int(self.label_classes[d.label - 1]) - 1],
+                    "view": None if view < 0 else view,
+                    "score": float(d.score),
+                    "box": [float(v) for v in d.box],
+                    "stage": "vote",
+                    "low_confidence": bool(d.low_confidence),
+                }
+            )
+        return out
+
+    def compacted(self) -> Detector:
+        """The same detector keeping only the fragments the model uses (the model's
+        feature indices renumbered): what is saved and deployed."""
+        used = np.unique(self.model.features_)
+        model = JointBoostClassifier.from_arrays(self.model.to_arrays())
+        model.features_ = np.searchsorted(used, self.model.features_).astype(np.int64)
+        model.n_features_in_ = len(used)
+        return Detector(
+            **{**vars(self), "dictionary": self.dictionary.subset(used), "model": model}
+        )
+
+    # -- files ---------------------------------------------------------------------------
+
+    def metadata(self) -> dict:
+        """The JSON half of the artifact."""
+        return {
+            "classes": list(self.classes),
+            "n_views": self.n_views,
+            "source_views": self.source_views,
+            "labels": [
+                {"class": self.classes[int(c) - 1], "view": None if v < 0 else int(v)}
+                for c, v in zip(self.label_classes, self.label_views, strict=True)
+            ],
+            "scales": list(self.scales),
+            "n_fragments": len(self.dictionary),
+            "n_rounds": len(self.model.features_),
+            "detection": {
+                **vars(self.settings),
+                "low_confidence": None
+                if self.settings.low_confidence is None
+                else list(self.settings.low_confidence),
+            },
+            "training": self.training,
+        }
+
+    def save(self, path) -> str:
+        """Write ``MODEL.npz`` + ``MODEL.json`` (:mod:`models.detection.artifact`);
+        returns the archive's SHA-256."""
+        arrays = {
+            **artifact.prefixed(self.dictionary.to_arrays(), "fragments"),
+            **artifact.prefixed(self.model.to_arrays(), "jointboost"),
+            "label_classes": self.label_classes,
+            "label_views": self.label_views,
+            "box_sizes": self.box_sizes,
+            "scales": np.asarray(self.scales, dtype=np.float64),
+        }
+        return artifact.write_artifact(path, arrays, self.metadata())
+
+    @classmethod
+    def load(cls, path) -> Detector:
+        """The detector saved at ``path`` (SHA-256 checked against ``MODEL.json``)."""
+        arrays, meta = artifact.read_artifact(path)
+        try:
+            band = meta["detection"]["low_confidence"]
+            detection = {
+                **meta["detection"],
+                "low_confidence": None if band is None else tuple(band),
+            }
+            return cls(
+                dictionary=FragmentDictionary.from_arrays(artifact.unprefixed(arrays, "fragments")),
+                model=JointBoostClassifier.from_arrays(artifact.unprefixed(arrays, "jointboost")),
+                classes=tuple(meta["classes"]),
+                label_classes=arrays["label_classes"],
+                label_views=arrays["label_views"],
+                box_sizes=arrays["box_sizes"],
+                scales=tuple(arrays["scales"].tolist()),
+                n_views=meta["n_views"],
+                source_views=int(meta["source_views"]),
+                settings=DetectionSettings(**detection),
+                training=meta.get("training", {}),
+            )
+        except (KeyError, TypeError, ValueError) as error:
+            raise artifact.ArtifactError(f"{Path(path)}: incomplete detector ({error!r})") from None
