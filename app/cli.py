@@ -173,6 +173,100 @@ def _experiment(args: argparse.Namespace) -> int:
     return 0
 
 
+def _views(text: str) -> int:
+    value = _positive(int)(text)
+    if value < 2:
+        raise argparse.ArgumentTypeError("a multiview detector needs at least 2 views")
+    return value
+
+
+def _band(text: str) -> tuple[float, float]:
+    try:
+        low, high = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected LOW,HIGH scores, got {text!r}") from None
+    if low > high:
+        raise argparse.ArgumentTypeError(f"LOW must not exceed HIGH, got {text!r}")
+    return (low, high)
+
+
+def _train(args: argparse.Namespace) -> int:
+    from app.detection import train_detector
+    from models.detection.detector import DetectionSettings
+
+    options = {
+        key: getattr(args, key)
+        for key in ("n_fragments", "n_rounds", "n_thresholds", "search", "bootstrap_rounds")
+        if getattr(args, key) is not None
+    }
+    settings = DetectionSettings(threshold=args.threshold, low_confidence=args.low_confidence)
+    summary = train_detector(
+        Path(args.dataset),
+        Path(args.out),
+        split=args.split,
+        classes=tuple(args.classes.split(",")),
+        n_views=args.views,
+        image_kind=args.image,
+        seed=args.seed,
+        settings=settings,
+        **options,
+    )
+    if args.json:
+        print(json.dumps(summary))
+    elif not args.quiet:
+        training = summary["training"]
+        print(
+            f"{args.out}: {len(summary['labels'])} labels ({', '.join(summary['classes'])}"
+            f"{f', {args.views} views' if args.views else ''}), {summary['n_rounds']} rounds "
+            f"on {summary['n_fragments']} fragments, {training['dataset']['names']} scans "
+            f"({training['dataset']['split']}), {training['seconds']} s"
+        )
+    return 0
+
+
+def _detect(args: argparse.Namespace) -> int:
+    from app.detection import detect_files
+
+    overrides = {"threshold": args.threshold} if args.threshold is not None else {}
+    for result in detect_files(Path(args.model), [Path(s) for s in args.scans], **overrides):
+        if args.json:
+            print(json.dumps(result))
+            continue
+        print(f"{result['scan']}: {len(result['detections'])} detections")
+        for d in result["detections"]:
+            box = " ".join(f"{v:.0f}" for v in d["box"])
+            view = "" if d["view"] is None else f" view {d['view']}"
+            print(f"  {d['label']:<8} {d['score']:8.3f}  [{box}]{view}")
+    return 0
+
+
+def _ap(value) -> str:
+    return "-" if value is None else f"{value:.3f}"
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from app.detection import evaluate_detector
+
+    overrides = {"threshold": args.threshold} if args.threshold is not None else {}
+    with tqdm(unit="scan", disable=args.quiet or None, desc="evaluate") as bar:
+        report = evaluate_detector(
+            Path(args.model),
+            Path(args.dataset),
+            Path(args.out),
+            args.split,
+            bar.update,
+            **overrides,
+        )
+    if not args.quiet:
+        aps = ", ".join(f"{name} {_ap(c['ap'])}" for name, c in report["classes"].items())
+        print(
+            f"mAP {_ap(report['map'])} ({aps}) on {report['dataset']['images']} scans -> {args.out}"
+        )
+    return 0
+
+
 def _openapi(args: argparse.Namespace) -> int:
     from app.openapi_export import render_openapi_yaml
 
@@ -185,6 +279,7 @@ def _openapi(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from models.detection.training import DEFAULT_CLASSES
     from models.scan.bearing_angle import Direction
 
     parser = argparse.ArgumentParser(
@@ -278,13 +373,81 @@ def build_parser() -> argparse.ArgumentParser:
     experiment = verbs.add_parser(
         "experiment", help="reproduce a table or figure; results and plots into --out"
     )
-    experiment.add_argument("name", help="realism, fig4b")
+    experiment.add_argument("name", help="an experiment of docs/EXPERIMENTS.md, e.g. fig4b")
     experiment.add_argument("--out", required=True, help="folder for NAME.json and plots")
     experiment.add_argument(
         "--reduced", action="store_true", help="a smaller, faster run (also SCANDET_CI_REDUCED=1)"
     )
     experiment.add_argument("--quiet", action="store_true", help="no summary on stdout")
     experiment.set_defaults(handler=_experiment)
+
+    train = verbs.add_parser(
+        "train",
+        help="train a detector on a dataset folder; writes MODEL.npz + MODEL.json",
+        description="Fragments + JointBoost (paper 000) on the BA images of a dataset "
+        "folder (NAME.npz + LabelMe NAME.json). Defaults are the paper's: 2400 "
+        "fragments, 150 rounds, 400 thresholds, exhaustive subset search.",
+    )
+    train.add_argument("dataset", help="dataset folder")
+    train.add_argument("--out", required=True, help="MODEL.npz to write (+ MODEL.json)")
+    train.add_argument(
+        "--split", default=None, help="SPLIT.txt of names (default train if present; all)"
+    )
+    train.add_argument(
+        "--classes", default=",".join(DEFAULT_CLASSES), help="comma-separated labels to learn"
+    )
+    train.add_argument(
+        "--search",
+        choices=["exhaustive", "best_first", "naive_best_first", "pair_best_first", "none"],
+        default=None,
+        help="shared-stump subset search (none = no sharing; default exhaustive)",
+    )
+    train.add_argument("--rounds", dest="n_rounds", type=_positive(int), default=None)
+    train.add_argument("--thresholds", dest="n_thresholds", type=_positive(int), default=None)
+    train.add_argument("--fragments", dest="n_fragments", type=_positive(int), default=None)
+    train.add_argument(
+        "--bootstrap",
+        dest="bootstrap_rounds",
+        type=int,
+        default=None,
+        help="hard-negative mining rounds (default 1)",
+    )
+    train.add_argument(
+        "--views", type=_views, default=None, help="multiview: view groups per class (12, 6, 4, 2)"
+    )
+    train.add_argument("--image", choices=["bearing_angle", "depth"], default="bearing_angle")
+    train.add_argument("--threshold", type=float, default=0.0, help="detection score threshold")
+    train.add_argument(
+        "--low-confidence",
+        type=_band,
+        default=None,
+        metavar="LOW,HIGH",
+        help="scores flagged for reclassification",
+    )
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--json", action="store_true", help="print the summary as JSON")
+    train.add_argument("--quiet", action="store_true")
+    train.set_defaults(handler=_train)
+
+    detect = verbs.add_parser("detect", help="run a detector on scans")
+    detect.add_argument("model", help="MODEL.npz written by scandet train")
+    detect.add_argument("scans", nargs="+", metavar="SCAN", help=".npz, .3d, .ply or .pcd")
+    detect.add_argument("--threshold", type=float, default=None, help="override the model's")
+    detect.add_argument("--json", action="store_true", help="one JSON result per scan per line")
+    detect.set_defaults(handler=_detect)
+
+    evaluate = verbs.add_parser(
+        "evaluate", help="precision-recall / AP of a detector on a dataset folder"
+    )
+    evaluate.add_argument("model", help="MODEL.npz written by scandet train")
+    evaluate.add_argument("dataset", help="dataset folder")
+    evaluate.add_argument("--out", required=True, help="folder for report.json and pr.png")
+    evaluate.add_argument(
+        "--split", default=None, help="SPLIT.txt of names (default test if present; all)"
+    )
+    evaluate.add_argument("--threshold", type=float, default=None, help="override the model's")
+    evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")
+    evaluate.set_defaults(handler=_evaluate)
 
     openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
     openapi.add_argument("--out", default="-", help="file to write (default stdout)")

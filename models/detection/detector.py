@@ -68,6 +68,8 @@ class Detector:
     box_sizes : float64 ``(L, 2)`` (height, width) box of each label at the normalised
         scale (objects fit 28 x 56)
     scales : pyramid scales
+    image_kind : the image it detects on, ``"bearing_angle"`` or ``"depth"``
+        (:func:`models.detection.training.detection_image`)
     settings : detection defaults
     training : JSON-able description of how it was trained (config, dataset hash, ...)
     """
@@ -81,6 +83,7 @@ class Detector:
     scales: tuple[float, ...]
     n_views: int | None = None
     source_views: int = DEFAULT_SOURCE_VIEWS
+    image_kind: str = "bearing_angle"
     settings: DetectionSettings = field(default_factory=DetectionSettings)
     training: dict = field(default_factory=dict)
 
@@ -148,6 +151,7 @@ class Detector:
             "classes": list(self.classes),
             "n_views": self.n_views,
             "source_views": self.source_views,
+            "image_kind": self.image_kind,
             "labels": [
                 {"class": self.classes[int(c) - 1], "view": None if v < 0 else int(v)}
                 for c, v in zip(self.label_classes, self.label_views, strict=True)
@@ -197,6 +201,7 @@ class Detector:
                 scales=tuple(arrays["scales"].tolist()),
                 n_views=meta["n_views"],
                 source_views=int(meta["source_views"]),
+                image_kind=str(meta["image_kind"]),
                 settings=DetectionSettings(**detection),
                 training=meta.get("training", {}),
             )

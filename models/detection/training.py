@@ -86,15 +86,30 @@ def _names_in(folder: Path) -> list[str]:
     return sorted(p.stem for p in folder.glob("*.json") if (folder / f"{p.stem}.npz").exists())
 
 
-def load_image(folder, name: str, classes: Sequence[str] = DEFAULT_CLASSES) -> LabelledImage:
+#: The images a detector can be trained on (paper 000's Fig. 13 compares the two).
+IMAGE_KINDS = ("bearing_angle", "depth")
+
+
+def detection_image(scan, kind: str = "bearing_angle") -> np.ndarray:
+    """The float32 image a detector sees, in image layout, holes filled
+    (``render_scan_images``): BA radians, or depth metres; NaN left (no return in a
+    whole region) becomes 0."""
+    if kind not in IMAGE_KINDS:
+        raise ValueError(f"unknown image kind {kind!r}; expected one of {IMAGE_KINDS}")
+    images = render_scan_images(scan)
+    image = images.bearing_angle if kind == "bearing_angle" else images.depth.metres
+    return np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0)
+
+
+def load_image(
+    folder, name: str, classes: Sequence[str] = DEFAULT_CLASSES, image_kind: str = "bearing_angle"
+) -> LabelledImage:
     """Load ``NAME.npz`` + ``NAME.json`` of ``folder`` (see :func:`load_dataset`)."""
     folder = Path(folder)
     classes = tuple(classes)
     json_path = folder / f"{name}.json"
     annotation = read_annotation(json_path)
-    scan = read_npz(folder / f"{name}.npz")
-    image = render_scan_images(scan).bearing_angle
-    image = np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0)
+    image = detection_image(read_npz(folder / f"{name}.npz"), image_kind)
     n_rows, n_cols = image.shape
     if (annotation.image_height, annotation.image_width) != (n_rows, n_cols):
         raise ValueError(
@@ -127,10 +142,14 @@ def load_image(folder, name: str, classes: Sequence[str] = DEFAULT_CLASSES) -> L
 
 
 def load_dataset(
-    folder, names: Sequence[str] | None = None, classes: Sequence[str] = DEFAULT_CLASSES
+    folder,
+    names: Sequence[str] | None = None,
+    classes: Sequence[str] = DEFAULT_CLASSES,
+    image_kind: str = "bearing_angle",
 ) -> LabelledDataset:
     """The :class:`LabelledImage` of each name (default: every ``NAME.json`` with a
-    ``NAME.npz`` beside it, sorted), as a :class:`LabelledDataset`.
+    ``NAME.npz`` beside it, sorted), as a :class:`LabelledDataset`; ``image_kind``
+    chooses the image (:func:`detection_image`).
 
     Shapes whose label is not in ``classes`` are not loaded; they are counted per label
     in each image's and the dataset's ``skipped``. A box not inside the image (``x0, y0 >=
@@ -142,7 +161,7 @@ def load_dataset(
     total: Counter[str] = Counter()
     items = []
     for name in names:
-        item = load_image(folder, name, classes)
+        item = load_image(folder, name, classes, image_kind)
         total.update(item.skipped)
         items.append(item)
     return LabelledDataset(items, dict(total), classes)
@@ -321,6 +340,7 @@ def fit_detector(
     n_views: int | None = None,
     source_views: int = DEFAULT_SOURCE_VIEWS,
     settings: DetectionSettings | None = None,
+    image_kind: str = "bearing_angle",
 ) -> Detector:
     """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
 
@@ -338,8 +358,10 @@ def fit_detector(
        peaks per training image) are added to the background examples and JointBoost is
        refitted from scratch on the grown set.
 
-    The returned detector is :meth:`~models.detection.detector.Detector.compacted` (only
-    the fragments its stumps use) and records the settings in ``training``.
+    ``image_kind`` names the images given (:func:`detection_image`), recorded so the
+    detector is run on the same kind. The returned detector is
+    :meth:`~models.detection.detector.Detector.compacted` (only the fragments its stumps
+    use) and records the settings in ``training``.
     """
     classes = tuple(classes)
     config = {
@@ -355,6 +377,7 @@ def fit_detector(
         "n_views": n_views,
         "source_views": source_views,
         "images": len(images),
+        "image_kind": image_kind,
     }
     rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
     images, label_classes, label_views = view_labelled(images, len(classes), n_views, source_views)
@@ -400,6 +423,7 @@ def fit_detector(
         scales=pyramid_scales(all_boxes, scale_quantiles),
         n_views=n_views,
         source_views=source_views,
+        image_kind=image_kind,
         settings=settings or DetectionSettings(),
         training=config,
     )

@@ -1,0 +1,203 @@
+"""Training, running and evaluating detectors on files: what ``scandet train``,
+``detect`` and ``evaluate`` do (and what the service's jobs will call).
+
+A dataset is a folder of DESIGN.md: ``NAME.npz`` + ``NAME.json`` (LabelMe) pairs, an
+optional ``dataset.json`` (its ``n_views`` is the number of annotated views) and
+optional split files ``SPLIT.txt`` listing names. Training uses the ``train`` split
+when there is one and every pair otherwise; evaluation likewise uses ``test``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from models.detection.artifact import dataset_digest, sha256_bytes
+from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector, view_group
+from models.detection.training import (
+    DEFAULT_CLASSES,
+    detection_image,
+    fit_detector,
+    load_dataset,
+    read_split,
+    truth_json,
+)
+from models.evaluation.detection_metrics import evaluate_detections
+from models.evaluation.plots import plot_pr_curves
+from models.scan.formats import read_scan
+
+#: ``scandet train``'s defaults: the paper's settings (Section III-C) plus one round of
+#: hard-negative bootstrapping.
+TRAINING_DEFAULTS = {
+    "n_fragments": 2400,
+    "n_rounds": 150,
+    "n_thresholds": 400,
+    "search": "exhaustive",
+    "n_negatives": 30,
+    "bootstrap_rounds": 1,
+    "mined_per_image": 100,
+}
+
+
+def split_names(folder: Path, split: str | None, default: str) -> tuple[str, list[str] | None]:
+    """The split used and its names: ``split`` (``SPLIT.txt``, or ``"all"`` for every
+    pair), else ``default`` when ``default.txt`` exists, else all (None)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"{folder}: no such dataset folder")
+    chosen = split or (default if (folder / f"{default}.txt").exists() else "all")
+    if chosen == "all":
+        return chosen, None
+    if not (folder / f"{chosen}.txt").exists():
+        raise ValueError(f"{folder}: no split file {chosen}.txt (use --split all for every scan)")
+    return chosen, read_split(folder, chosen)
+
+
+def annotated_views(folder: Path) -> int:
+    """``n_views`` of the dataset's ``dataset.json``, else DUT-3-D's 12."""
+    try:
+        return int(json.loads((Path(folder) / "dataset.json").read_text())["n_views"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return DEFAULT_SOURCE_VIEWS
+
+
+def train_detector(
+    dataset: Path,
+    out: Path,
+    split: str | None = None,
+    classes: Sequence[str] = DEFAULT_CLASSES,
+    n_views: int | None = None,
+    image_kind: str = "bearing_angle",
+    seed: int = 0,
+    settings: DetectionSettings | None = None,
+    **options,
+) -> dict:
+    """Fit a detector on ``dataset`` and save it to ``out`` (.npz + .json); ``options``
+    override :data:`TRAINING_DEFAULTS`. Returns a summary (also in the sidecar)."""
+    dataset, out = Path(dataset), Path(out)
+    if out.suffix != ".npz":
+        raise ValueError(f"--out {out}: a detector file must end in .npz")
+    split, names = split_names(dataset, split, "train")
+    start = time.perf_counter()
+    images = load_dataset(dataset, names, classes, image_kind)
+    if not images:
+        raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
+    config = {**TRAINING_DEFAULTS, **options}
+    detector = fit_detector(
+        images,
+        classes,
+        rng=seed,
+        n_views=n_views,
+        source_views=annotated_views(dataset),
+        image_kind=image_kind,
+        settings=settings,
+        **config,
+    )
+    used = [item.name for item in images]
+    detector.training.update(
+        {
+            "seed": seed,
+            "seconds": round(time.perf_counter() - start, 1),
+            "dataset": {
+                "path": str(dataset.resolve()),
+                "split": split,
+                "names": len(used),
+                "sha256": dataset_digest(
+                    dataset / f"{name}{suffix}" for name in used for suffix in (".npz", ".json")
+                ),
+                "skipped_labels": images.skipped,
+            },
+        }
+    )
+    digest = detector.save(out)
+    return {"model": str(out), "npz_sha256": digest, **detector.metadata()}
+
+
+def detector_name(path: Path, detector_sha: str) -> str:
+    """``"STEM:SHA12"``: the ``detector`` field of detection results."""
+    return f"{Path(path).stem}:{detector_sha[:12]}"
+
+
+def detect_files(model: Path, scans: Sequence[Path], **overrides) -> list[dict]:
+    """Run the detector saved at ``model`` on each scan file (any format ``read_scan``
+    takes); one detection result (DESIGN.md) per scan, ``overrides`` replacing the
+    detector's detection settings."""
+    model = Path(model)
+    detector = Detector.load(model)
+    name = detector_name(model, sha256_bytes(model.read_bytes()))
+    results = []
+    for path in scans:
+        start = time.perf_counter()
+        image = detection_image(read_scan(path), detector.image_kind)
+        loaded = time.perf_counter()
+        detections = detector.detect(image, **overrides)
+        done = time.perf_counter()
+        results.append(
+            {
+                "scan": str(path),
+                "image_size": list(image.shape[::-1]),
+                "detections": detector.detections_json(detections),
+                "detector": name,
+                "timings_ms": {
+                    "image": round((loaded - start) * 1e3, 1),
+                    "detect": round((done - loaded) * 1e3, 1),
+                },
+            }
+        )
+    return results
+
+
+def evaluate_detector(
+    model: Path,
+    dataset: Path,
+    out_dir: Path,
+    split: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    **overrides,
+) -> dict:
+    """Detect on every scan of the ``dataset`` split (default ``test``), compare with its
+    annotations by the paper's rule (:func:`evaluate_detections`) and write
+    ``out_dir/report.json`` and ``out_dir/pr.png`` (per class; ``pr_views.png`` as well
+    for a multiview detector). Returns the report."""
+    model, dataset, out_dir = Path(model), Path(dataset), Path(out_dir)
+    detector = Detector.load(model)
+    split, names = split_names(dataset, split, "test")
+    images = load_dataset(dataset, names, detector.classes, detector.image_kind)
+    if not images:
+        raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
+    evaluated, seconds = [], []
+    for item in images:
+        start = time.perf_counter()
+        detections = detector.detect(item.image, **overrides)
+        seconds.append(time.perf_counter() - start)
+        views = None
+        if detector.n_views is not None:
+            views = view_group(item.views, annotated_views(dataset), detector.n_views)
+        evaluated.append(
+            {
+                "detections": detector.detections_json(detections),
+                "truth": truth_json(item, detector.classes, views),
+            }
+        )
+        if progress is not None:
+            progress(1)
+    report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
+    report.update(
+        {
+            "detector": detector_name(model, sha256_bytes(model.read_bytes())),
+            "dataset": {"path": str(dataset.resolve()), "split": split, "images": len(images)},
+            "skipped_labels": images.skipped,
+            "detections_per_image": float(np.mean([len(e["detections"]) for e in evaluated])),
+            "detect_ms_median": round(float(np.median(seconds)) * 1e3, 1),
+        }
+    )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "report.json").write_text(json.dumps(report, indent=1) + "\n")
+    plot_pr_curves(report, out_dir / "pr.png", title=f"{model.stem} on {dataset.name} ({split})")
+    if detector.n_views is not None:
+        plot_pr_curves(report, out_dir / "pr_views.png", views=True)
+    return report

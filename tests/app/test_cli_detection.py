@@ -1,0 +1,99 @@
+"""``scandet train / detect / evaluate`` on a small simulated dataset folder."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from app.cli import main
+from models.detection.artifact import dataset_digest, sha256_bytes
+from models.sim.presets import generate
+
+SMALL = ["--fragments", "200", "--rounds", "20", "--thresholds", "32", "--bootstrap", "0"]
+
+
+@pytest.fixture(scope="module")
+def dataset(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("dut3d")
+    generate("dut3d", folder, seed=4, n_scenes=12, workers=1)
+    (folder / "train.txt").write_text("".join(f"scan{i:04d}\n" for i in range(9)))
+    (folder / "test.txt").write_text("".join(f"scan{i:04d}\n" for i in range(9, 12)))
+    return folder
+
+
+@pytest.fixture(scope="module")
+def model(dataset, tmp_path_factory):
+    path = tmp_path_factory.mktemp("model") / "model.npz"
+    assert main(["train", str(dataset), "--out", str(path), "--quiet", *SMALL]) == 0
+    return path
+
+
+def test_train_writes_archive_and_sidecar(dataset, model):
+    sidecar = json.loads(model.with_suffix(".json").read_text())
+    assert sidecar["npz_sha256"] == sha256_bytes(model.read_bytes())
+    assert sidecar["classes"] == ["chair", "monitor", "desk", "sofa"]
+    assert sidecar["n_rounds"] == 20 and sidecar["image_kind"] == "bearing_angle"
+    data = sidecar["training"]["dataset"]
+    assert data["split"] == "train" and data["names"] == 9
+    files = [dataset / f"scan{i:04d}{s}" for i in range(9) for s in (".npz", ".json")]
+    assert data["sha256"] == dataset_digest(files)
+    assert sidecar["training"]["n_thresholds"] == 32
+
+
+def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
+    scans = [str(dataset / "scan0009.npz"), str(dataset / "scan0010.npz")]
+    assert main(["detect", str(model), *scans, "--json", "--threshold", "0.5"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == 2
+    for line, scan in zip(lines, scans, strict=True):
+        result = json.loads(line)
+        assert result["scan"] == scan
+        assert result["detector"].startswith("model:")
+        assert set(result["timings_ms"]) == {"image", "detect"}
+        for d in result["detections"]:
+            assert d["label"] in ("chair", "monitor", "desk", "sofa")
+            assert d["score"] > 0.5 and d["stage"] == "vote" and len(d["box"]) == 4
+
+
+def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
+    out = tmp_path / "report"
+    assert main(["evaluate", str(model), str(dataset), "--out", str(out), "--quiet"]) == 0
+    report = json.loads((out / "report.json").read_text())
+    assert report["dataset"]["split"] == "test" and report["dataset"]["images"] == 3
+    assert set(report["classes"]) == {"chair", "monitor", "desk", "sofa"}
+    for entry in report["classes"].values():
+        assert entry["ap"] is None or 0.0 <= entry["ap"] <= 1.0
+    assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
+    copy = tmp_path / "model.npz"
+    shutil.copy(model, copy)
+    shutil.copy(model.with_suffix(".json"), copy.with_suffix(".json"))
+    data = bytearray(copy.read_bytes())
+    data[100] ^= 0x01
+    copy.write_bytes(bytes(data))
+    assert main(["detect", str(copy), str(dataset / "scan0009.npz")]) == 2
+    assert "does not match model.json" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["train", "{missing}", "--out", "{tmp}/m.npz"], "no such dataset folder"),
+        (["train", "{dataset}", "--out", "{tmp}/m.bin"], "must end in .npz"),
+        (["train", "{dataset}", "--out", "{tmp}/m.npz", "--split", "val"], "no split file val.txt"),
+        (
+            ["train", "{dataset}", "--out", "{tmp}/m.npz", "--classes", "lamp"],
+            "no training objects",
+        ),
+        (["detect", "{tmp}/none.npz", "{dataset}/scan0000.npz"], "cannot read detector"),
+    ],
+)
+def test_bad_input_exits_2_naming_the_problem(dataset, tmp_path, capsys, argv, message):
+    argv = [a.format(missing=tmp_path / "nope", tmp=tmp_path, dataset=dataset) for a in argv]
+    assert main([*argv, *SMALL] if argv[0] == "train" else argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1
