@@ -68,6 +68,8 @@ class Detector:
     box_sizes : float64 ``(L, 2)`` (height, width) box of each label at the normalised
         scale (objects fit 28 x 56)
     scales : pyramid scales
+    label_levels : bool ``(L, len(scales))``, where each label is looked for (the levels
+        its training objects' sizes reach); None = every label at every level
     image_kind : the image it detects on, ``"bearing_angle"`` or ``"depth"``
         (:func:`models.detection.training.detection_image`)
     settings : detection defaults
@@ -81,6 +83,7 @@ class Detector:
     label_views: np.ndarray
     box_sizes: np.ndarray
     scales: tuple[float, ...]
+    label_levels: np.ndarray | None = None
     n_views: int | None = None
     source_views: int = DEFAULT_SOURCE_VIEWS
     image_kind: str = "bearing_angle"
@@ -94,6 +97,11 @@ class Detector:
         self.box_sizes = np.asarray(self.box_sizes, dtype=np.float64).reshape(-1, 2)
         self.scales = tuple(float(s) for s in self.scales)
         n_labels = len(self.label_classes)
+        if self.label_levels is None:
+            self.label_levels = np.ones((n_labels, len(self.scales)), dtype=bool)
+        self.label_levels = np.asarray(self.label_levels, dtype=bool)
+        if self.label_levels.shape != (n_labels, len(self.scales)):
+            raise ValueError(f"label_levels must be ({n_labels}, {len(self.scales)})")
         if not (len(self.label_views) == len(self.box_sizes) == n_labels):
             raise ValueError("label_classes, label_views and box_sizes differ in length")
         if n_labels and (
@@ -111,6 +119,8 @@ class Detector:
         (views) of one class. ``Detection.label`` is the model label: see
         :meth:`detections_json` for class and view."""
         options = {"scales": self.scales, "groups": self.label_classes}
+        # Other scales than the trained ones: every label at every level.
+        options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
         return hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
 
@@ -178,6 +188,7 @@ class Detector:
             "label_views": self.label_views,
             "box_sizes": self.box_sizes,
             "scales": np.asarray(self.scales, dtype=np.float64),
+            "label_levels": self.label_levels,
         }
         return artifact.write_artifact(path, arrays, self.metadata())
 
@@ -199,6 +210,7 @@ class Detector:
                 label_views=arrays["label_views"],
                 box_sizes=arrays["box_sizes"],
                 scales=tuple(arrays["scales"].tolist()),
+                label_levels=arrays["label_levels"],
                 n_views=meta["n_views"],
                 source_views=int(meta["source_views"]),
                 image_kind=str(meta["image_kind"]),

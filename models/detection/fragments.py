@@ -555,6 +555,7 @@ def training_examples(
     n_negatives: int = 30,
     rng: np.random.Generator | None = None,
     indices=None,
+    jitter: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
     object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).
@@ -569,6 +570,10 @@ def training_examples(
     are pixels of the same scaled image whose centre lies in no object box: half drawn
     uniformly, half "hard" ones near the object (within one object width/height of its
     box), where the background looks most like the object's context.
+
+    ``jitter`` > 0 adds positives at every pixel within ``jitter`` (Chebyshev distance)
+    of the centre, ``(2 jitter + 1)^2`` per object, so that the voting peak tolerates
+    the centre being off by a pixel or two at detection time.
 
     Returns ``X`` float32 ``(n_examples, n_selected)`` and ``y`` int64 ``(n_examples,)``.
     """
@@ -590,10 +595,15 @@ def training_examples(
             target = scaled_boxes[k]
             centre = np.clip(centre_pixel(target), 0, np.array(scaled.shape) - 1)
             negatives = _negative_points(scaled.shape, scaled_boxes, target, n_negatives, rng)
-            points = np.concatenate([centre[None, :], negatives])
+            steps = np.arange(-jitter, jitter + 1)
+            shifts = np.stack(np.meshgrid(steps, steps, indexing="ij"), axis=-1).reshape(-1, 2)
+            positives = np.unique(
+                np.clip(centre[None, :] + shifts, 0, np.array(scaled.shape) - 1), axis=0
+            )
+            points = np.concatenate([positives, negatives])
             rows_x.append(features_at(scaled, dictionary, points, indices))
             y = np.zeros(len(points), dtype=np.int64)
-            y[0] = label
+            y[: len(positives)] = label
             rows_y.append(y)
     if not rows_x:
         return np.zeros((0, n_selected), dtype=np.float32), np.zeros(0, dtype=np.int64)

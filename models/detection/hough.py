@@ -30,7 +30,10 @@ DEFAULT_SCALES = (1.0, 0.8, 0.64)
 
 
 def score_maps(
-    image: np.ndarray, dictionary: FragmentDictionary, model: JointBoostClassifier
+    image: np.ndarray,
+    dictionary: FragmentDictionary,
+    model: JointBoostClassifier,
+    labels=None,
 ) -> np.ndarray:
     """``F(x, c)`` at every pixel: float32 ``(C, H, W)``, ``[c - 1]`` scoring class ``c``.
 
@@ -38,8 +41,12 @@ def score_maps(
     :func:`~models.detection.fragments.iter_feature_maps` (``model.features_`` index the
     dictionary). Round ``r`` (feature ``f``, threshold ``t``, ``a``, ``b``, subset ``S``,
     constants ``k``) adds ``a if map_f > t else b`` to the classes in ``S`` and ``k[c]``
-    to the others, exactly as ``model.decision_function`` does on ``features_at`` rows;
-    the sum is accumulated in float64 (as there) and returned as float32.
+    to the others, as ``model.decision_function`` does on ``features_at`` rows. Written
+    as ``constant[c] + sum_r (a_r - b_r) [map_f > t_r]``: one comparison per round, the
+    rest folded into a per-class constant; float32 sums (differences ~1e-5 of float64).
+
+    labels : optional class indices ``1..C`` to score; the other maps stay 0 and rounds
+        that touch none of them are skipped (with their fragments).
     """
     image = np.asarray(image)
     if image.ndim != 2:
@@ -56,21 +63,27 @@ def score_maps(
     thresholds = np.asarray(model.thresholds_, dtype=np.float64)
     a_s = np.asarray(model.a_, dtype=np.float64)
     b_s = np.asarray(model.b_, dtype=np.float64)
+    wanted = np.ones(n_classes, dtype=bool)
+    if labels is not None:
+        wanted[:] = False
+        wanted[np.asarray(labels, dtype=np.int64).reshape(-1) - 1] = True
 
-    scores = np.zeros((n_classes,) + image.shape, dtype=np.float64)
-    # The classes outside a round's subset get a constant: summed once, added at the end.
-    constant = np.where(subsets, 0.0, ks).sum(axis=0)
-    selected = np.unique(features)
-    shared = np.empty(image.shape, dtype=np.float64)
+    scores = np.zeros((n_classes,) + image.shape, dtype=np.float32)
+    constant = np.where(subsets, b_s[:, None], ks).sum(axis=0)
+    rounds = np.flatnonzero((subsets & wanted[None, :]).any(axis=1))
+    selected = np.unique(features[rounds])
+    step = np.empty(image.shape, dtype=np.float32)
+    above = np.empty(image.shape, dtype=bool)
     for k, response in iter_feature_maps(image, dictionary, selected):
-        for r in np.flatnonzero(features == selected[k]):
+        for r in rounds[features[rounds] == selected[k]]:
             # float32 map vs float64 threshold: the comparison decision_function makes.
-            np.copyto(shared, b_s[r])
-            shared[response > thresholds[r]] = a_s[r]
-            for c in np.flatnonzero(subsets[r]):
-                scores[c] += shared
-    scores += constant[:, None, None]
-    return scores.astype(np.float32)
+            np.greater(response, thresholds[r], out=above)
+            np.multiply(above, np.float32(a_s[r] - b_s[r]), out=step)
+            for c in np.flatnonzero(subsets[r] & wanted):
+                scores[c] += step
+    for c in np.flatnonzero(wanted):
+        scores[c] += np.float32(constant[c])
+    return scores
 
 
 @dataclass(eq=False)
@@ -160,16 +173,19 @@ def level_candidates(
     box_sizes: np.ndarray,
     min_distance: int,
     threshold: float,
+    labels=None,
 ) -> LevelCandidates:
     """:func:`score_maps` of the image resized by ``scale``, then per class the
     :func:`local_maxima` above ``threshold`` and a ``box_sizes[c - 1]`` box on each,
-    mapped back to input pixels."""
+    mapped back to input pixels; ``labels`` (default all) restricts the classes."""
     if not float(scale) > 0:
         raise ValueError(f"pyramid scales must be positive, got {scale}")
     level, transform = pyramid_level(image, float(scale))
-    maps = score_maps(level, dictionary, model)
+    n_classes = int(model.n_classes_)
+    wanted = np.arange(1, n_classes + 1) if labels is None else np.asarray(labels).reshape(-1)
+    maps = score_maps(level, dictionary, model, wanted)
     peaks, labels, scores, boxes = [], [], [], []
-    for c in range(maps.shape[0]):
+    for c in wanted - 1:
         found = local_maxima(maps[c], min_distance, threshold)
         peaks.append(found)
         labels.append(np.full(len(found), c + 1, dtype=np.int64))
@@ -196,6 +212,7 @@ def detect(
     min_distance: int = 3,
     low_confidence: tuple[float, float] | None = None,
     groups=None,
+    active=None,
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
@@ -211,6 +228,9 @@ def detect(
     groups : int ``(C,)`` group of each label (e.g. the class of each (class, view)
         label of a multiview model): the labels of a group compete in one NMS, so of
         overlapping detections only the best label survives; None = one group per label
+    active : bool ``(C, len(scales))``: label ``c`` is looked for at level ``s`` only
+        where ``active[c - 1, s]`` (objects of a class occur at a range of sizes; the
+        other levels cost time and give only false peaks); None = everywhere
     min_distance : peaks are maxima of a ``(2 * min_distance + 1)`` square
     low_confidence : ``(low, high)``: detections with ``low <= score < high`` get
         ``low_confidence=True``; None flags nothing
@@ -235,9 +255,24 @@ def detect(
         if low > high:
             raise ValueError(f"low_confidence band must be (low, high), got {low_confidence}")
 
+    scales = tuple(scales)
+    active = np.ones((n_classes, len(scales)), dtype=bool) if active is None else active
+    active = np.asarray(active, dtype=bool)
+    if active.shape != (n_classes, len(scales)):
+        raise ValueError(f"active must be ({n_classes}, {len(scales)}), got {active.shape}")
     found = [
-        level_candidates(image, float(scale), dictionary, model, sizes, min_distance, threshold)
-        for scale in scales
+        level_candidates(
+            image,
+            float(scale),
+            dictionary,
+            model,
+            sizes,
+            min_distance,
+            threshold,
+            np.flatnonzero(active[:, i]) + 1,
+        )
+        for i, scale in enumerate(scales)
+        if active[:, i].any()
     ]
     found = [c for c in found if len(c.scores)]
     if not found:

@@ -223,16 +223,28 @@ def box_sizes_for(images: Sequence[LabelledImage], n_classes: int) -> np.ndarray
 
 
 def pyramid_scales(
-    boxes, quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES, scale_range=SCALE_RANGE
+    boxes,
+    quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES,
+    scale_range=SCALE_RANGE,
+    step: float | None = None,
 ) -> tuple[float, ...]:
-    """Pyramid levels covering the training objects: the ``quantiles`` of their
-    :func:`fit_factors` (an object of factor ``s`` is at its normalised size in the image
-    resized by ``s``), clipped to ``scale_range``, rounded to 3 decimals, duplicates
-    removed, largest first."""
+    """Pyramid levels covering the training objects (an object of :func:`fit_factors`
+    factor ``s`` is at its normalised size in the image resized by ``s``).
+
+    Without ``step``: the ``quantiles`` of the factors. With ``step`` (> 1): a geometric
+    ladder ``hi, hi / step, hi / step^2, ...`` from the largest to the smallest quantile,
+    so no object is more than ``sqrt(step)`` off a level. Clipped to ``scale_range``,
+    rounded to 3 decimals, duplicates removed, largest first."""
     factors = fit_factors(boxes)
     if len(factors) == 0:
         return hough.DEFAULT_SCALES
     levels = np.clip(np.quantile(factors, np.asarray(quantiles, dtype=np.float64)), *scale_range)
+    if step is not None:
+        if not step > 1:
+            raise ValueError(f"the pyramid step must exceed 1, got {step}")
+        lo, hi = float(levels.min()), float(levels.max())
+        count = int(np.floor(np.log(hi / lo) / np.log(step) + 0.5)) + 1
+        levels = hi / step ** np.arange(count)
     return tuple(sorted({round(float(s), 3) for s in levels}, reverse=True))
 
 
@@ -250,20 +262,47 @@ def truth_json(item: LabelledImage, classes: Sequence[str], views=None) -> list[
     ]
 
 
+def active_levels(
+    boxes, labels, n_labels: int, scales: Sequence[float], quantiles=(0.02, 0.98)
+) -> np.ndarray:
+    """bool ``(n_labels, len(scales))``: label ``k`` is active at a level when the
+    ``quantiles`` range of its objects' :func:`fit_factors` meets the level's share of
+    the (log) scale axis, the half-way points to its neighbours (the end levels reach
+    as far again outwards)."""
+    logs = np.log(np.asarray(scales, dtype=np.float64))
+    order = np.argsort(-logs)
+    sorted_logs = logs[order]
+    gaps = np.abs(np.diff(sorted_logs)) / 2 if len(logs) > 1 else np.array([np.inf])
+    upper = sorted_logs + np.r_[gaps[0], gaps]
+    lower = sorted_logs - np.r_[gaps, gaps[-1]]
+    factors = np.log(fit_factors(boxes))
+    labels = np.asarray(labels).reshape(-1)
+    active = np.ones((n_labels, len(logs)), dtype=bool)
+    for k in range(1, n_labels + 1):
+        mine = factors[labels == k]
+        if len(mine) == 0:
+            continue
+        lo, hi = np.quantile(mine, quantiles)
+        active[k - 1, order] = (upper >= lo) & (lower <= hi)
+    return active
+
+
 def hard_negatives(
     detector: Detector,
     images: Sequence[LabelledImage],
     per_image: int,
-    max_iou: float = 0.3,
+    max_iou: float = 0.4,
     min_distance: int = 3,
 ) -> np.ndarray:
     """Bootstrapping (hard-negative mining): the Eq. (6) features, all fragments of the
     dictionary, of each image's ``per_image`` highest-scoring false peaks.
 
-    A peak of any class at any pyramid level is false when its box overlaps every
-    annotated object (of any class) by IoU < ``max_iou``; peaks that partly overlap an
-    object are left out, as they are neither clean negatives nor positives. Returns
-    float32 ``(n, len(dictionary))`` rows to be added as background examples.
+    A peak of label ``k`` at any pyramid level is false when its box overlaps every
+    annotated object of label ``k`` by IoU < ``max_iou`` - this includes peaks on an
+    object's parts and on objects of other labels, the confusions the voting stage
+    makes - unless it sits almost exactly (IoU > 0.7) on an object of another label,
+    where the pixel may be that label's positive. Returns float32
+    ``(n, len(dictionary))`` rows to be added as background examples.
     """
     rows = []
     for item in images:
@@ -276,14 +315,19 @@ def hard_negatives(
                 detector.box_sizes,
                 min_distance,
                 -np.inf,
+                np.flatnonzero(detector.label_levels[:, i]) + 1,
             )
-            for s in detector.scales
+            for i, s in enumerate(detector.scales)
         ]
         scores, level_of, index = [], [], []
         for k, found in enumerate(levels):
             false = np.ones(len(found.scores), dtype=bool)
             if len(item.boxes) and len(found.scores):
-                false = iou_matrix(found.boxes, item.boxes).max(axis=1) < max_iou
+                overlap = iou_matrix(found.boxes, item.boxes)
+                same = found.labels[:, None] == item.labels[None, :]
+                false = (np.where(same, overlap, 0.0).max(axis=1) < max_iou) & (
+                    np.where(same, 0.0, overlap).max(axis=1) <= 0.7
+                )
             keep = np.flatnonzero(false)
             scores.append(found.scores[keep])
             level_of.append(np.full(len(keep), k))
@@ -337,6 +381,8 @@ def fit_detector(
     scale_quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES,
     bootstrap_rounds: int = 0,
     mined_per_image: int = 100,
+    jitter: int = 0,
+    scale_step: float | None = None,
     n_views: int | None = None,
     source_views: int = DEFAULT_SOURCE_VIEWS,
     settings: DetectionSettings | None = None,
@@ -374,6 +420,8 @@ def fit_detector(
         "scale_quantiles": list(scale_quantiles),
         "bootstrap_rounds": bootstrap_rounds,
         "mined_per_image": mined_per_image,
+        "jitter": jitter,
+        "scale_step": scale_step,
         "n_views": n_views,
         "source_views": source_views,
         "images": len(images),
@@ -401,6 +449,7 @@ def fit_detector(
         dictionary,
         n_negatives=n_negatives,
         rng=rng,
+        jitter=jitter,
     )
 
     def boost(X, y) -> JointBoostClassifier:
@@ -413,6 +462,8 @@ def fit_detector(
         return model.fit(X, y)
 
     all_boxes = np.concatenate([item.boxes for item in images])
+    all_labels = np.concatenate([item.labels for item in images])
+    scales = pyramid_scales(all_boxes, scale_quantiles, step=scale_step)
     detector = Detector(
         dictionary=dictionary,
         model=boost(X, y),
@@ -420,7 +471,8 @@ def fit_detector(
         label_classes=label_classes,
         label_views=label_views,
         box_sizes=box_sizes_for(images, n_labels),
-        scales=pyramid_scales(all_boxes, scale_quantiles),
+        scales=scales,
+        label_levels=active_levels(all_boxes, all_labels, n_labels, scales),
         n_views=n_views,
         source_views=source_views,
         image_kind=image_kind,

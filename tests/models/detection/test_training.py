@@ -14,6 +14,7 @@ from models.detection.detector import Detector, view_group
 from models.detection.fragments import OBJECT_WINDOW
 from models.detection.training import (
     LabelledImage,
+    active_levels,
     fit_detector,
     fit_factors,
     load_dataset,
@@ -296,3 +297,43 @@ def test_multiview_needs_views(dataset_dir):
     item.views[:] = -1
     with pytest.raises(ValueError, match="scan0000: .* objects have no view=K annotation"):
         fit_detector([item], ("chair",), n_views=4)
+
+
+def _boxes_with_factors(factors):
+    """Boxes 56 wide whose fit factor (28 / h when h >= 14) is each of ``factors``."""
+    return np.array([[0.0, 0.0, 28.0, 28.0 / f] for f in factors])
+
+
+def test_geometric_pyramid_spans_the_objects():
+    boxes = _boxes_with_factors([0.5, 0.7, 1.3, 2.0])
+    assert pyramid_scales(boxes, quantiles=(0.0, 1.0), step=2.0) == (2.0, 1.0, 0.5)
+    # No object is more than sqrt(step) from a level.
+    levels = np.array(pyramid_scales(boxes, quantiles=(0.0, 1.0), step=1.19))
+    factors = fit_factors(boxes)
+    nearest = np.abs(np.log(factors[:, None]) - np.log(levels[None, :])).min(axis=1)
+    assert nearest.max() <= np.log(1.19) / 2 + 1e-3
+    with pytest.raises(ValueError, match="step must exceed 1"):
+        pyramid_scales(boxes, step=1.0)
+
+
+def test_active_levels_follow_each_labels_sizes():
+    scales = (2.0, 1.0, 0.5)
+    # Label 1 only near 2; label 2 from 0.5 to 0.9; label 3 everywhere.
+    boxes = _boxes_with_factors([2.0, 1.9, 0.5, 0.6, 0.9, 0.4, 3.0])
+    labels = np.array([1, 1, 2, 2, 2, 3, 3])
+    active = active_levels(boxes, labels, 3, scales, quantiles=(0.0, 1.0))
+    # Level shares on the log axis: 2 covers [1.41, 2.83], 1 [0.71, 1.41], 0.5 [0.35, 0.71].
+    assert active.tolist() == [
+        [True, False, False],
+        [False, True, True],
+        [True, True, True],
+    ]
+
+
+def test_detections_come_only_from_active_levels(trained):
+    detector, test = trained
+    assert detector.label_levels.shape == (4, len(detector.scales))
+    assert detector.label_levels.any(axis=1).all()
+    for item in test[:2]:
+        for d in detector.detect(item.image, threshold=-np.inf):
+            assert detector.label_levels[d.label - 1, detector.scales.index(d.scale)]
