@@ -20,7 +20,7 @@ from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector, view_group
 from models.detection.training import (
     DEFAULT_CLASSES,
-    detection_image,
+    detection_images,
     fit_detector,
     load_dataset,
     read_split,
@@ -132,9 +132,9 @@ def detect_files(model: Path, scans: Sequence[Path], **overrides) -> list[dict]:
     results = []
     for path in scans:
         start = time.perf_counter()
-        image = detection_image(read_scan(path), detector.image_kind)
+        image, depth = detection_images(read_scan(path), detector.image_kind)
         loaded = time.perf_counter()
-        detections = detector.detect(image, **overrides)
+        detections = detector.detect(image, depth, **overrides)
         done = time.perf_counter()
         results.append(
             {
@@ -172,7 +172,7 @@ def evaluate_detector(
     evaluated, seconds = [], []
     for item in images:
         start = time.perf_counter()
-        detections = detector.detect(item.image, **overrides)
+        detections = detector.detect(item.image, item.depth, **overrides)
         seconds.append(time.perf_counter() - start)
         views = None
         if detector.n_views is not None:

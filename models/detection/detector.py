@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.detection import artifact, hough
+from models.detection import artifact, hough, range_gate
 from models.detection.fragments import FragmentDictionary
 from models.detection.jointboost import JointBoostClassifier
 
@@ -70,8 +70,10 @@ class Detector:
     scales : pyramid scales
     label_levels : bool ``(L, len(scales))``, where each label is looked for (the levels
         its training objects' sizes reach); None = every label at every level
+    range_gates : float64 ``(L, 2)`` low/high of scale factor over range (1/m) per
+        label (:mod:`models.detection.range_gate`); None = no range gate
     image_kind : the image it detects on, ``"bearing_angle"`` or ``"depth"``
-        (:func:`models.detection.training.detection_image`)
+        (:func:`models.detection.training.detection_images`)
     settings : detection defaults
     training : JSON-able description of how it was trained (config, dataset hash, ...)
     """
@@ -84,6 +86,7 @@ class Detector:
     box_sizes: np.ndarray
     scales: tuple[float, ...]
     label_levels: np.ndarray | None = None
+    range_gates: np.ndarray | None = None
     n_views: int | None = None
     source_views: int = DEFAULT_SOURCE_VIEWS
     image_kind: str = "bearing_angle"
@@ -104,6 +107,8 @@ class Detector:
             raise ValueError(f"label_levels must be ({n_labels}, {len(self.scales)})")
         if not (len(self.label_views) == len(self.box_sizes) == n_labels):
             raise ValueError("label_classes, label_views and box_sizes differ in length")
+        if self.range_gates is not None:
+            self.range_gates = np.asarray(self.range_gates, dtype=np.float64).reshape(n_labels, 2)
         if n_labels and (
             self.label_classes.min() < 1 or self.label_classes.max() > len(self.classes)
         ):
@@ -113,12 +118,22 @@ class Detector:
     def n_labels(self) -> int:
         return len(self.label_classes)
 
-    def detect(self, image: np.ndarray, **overrides) -> list[hough.Detection]:
+    def range_keep(self, depth: np.ndarray | None):
+        """The range gate's ``keep`` for a scan's depth (metres), None without one."""
+        if depth is None or self.range_gates is None:
+            return None
+        return range_gate.gate(self.range_gates, depth, range_gate.pyramid_margin(self.scales))
+
+    def detect(
+        self, image: np.ndarray, depth: np.ndarray | None = None, **overrides
+    ) -> list[hough.Detection]:
         """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
         with :attr:`settings`, any of which ``overrides`` replaces; NMS merges the labels
-        (views) of one class. ``Detection.label`` is the model label: see
+        (views) of one class. With the scan's ``depth`` (metres, same layout) the range
+        gate applies. ``Detection.label`` is the model label: see
         :meth:`detections_json` for class and view."""
         options = {"scales": self.scales, "groups": self.label_classes}
+        options["keep"] = self.range_keep(depth)
         # Other scales than the trained ones: every label at every level.
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
@@ -189,6 +204,7 @@ class Detector:
             "box_sizes": self.box_sizes,
             "scales": np.asarray(self.scales, dtype=np.float64),
             "label_levels": self.label_levels,
+            "range_gates": np.zeros((0, 2)) if self.range_gates is None else self.range_gates,
         }
         return artifact.write_artifact(path, arrays, self.metadata())
 
@@ -211,6 +227,7 @@ class Detector:
                 box_sizes=arrays["box_sizes"],
                 scales=tuple(arrays["scales"].tolist()),
                 label_levels=arrays["label_levels"],
+                range_gates=arrays["range_gates"] if len(arrays["range_gates"]) else None,
                 n_views=meta["n_views"],
                 source_views=int(meta["source_views"]),
                 image_kind=str(meta["image_kind"]),

@@ -164,6 +164,17 @@ class LevelCandidates:
     boxes: np.ndarray
     level: np.ndarray = field(repr=False)
 
+    def subset(self, mask: np.ndarray) -> LevelCandidates:
+        """The candidates where ``mask``."""
+        return LevelCandidates(
+            self.scale,
+            self.peaks[mask],
+            self.labels[mask],
+            self.scores[mask],
+            self.boxes[mask],
+            self.level,
+        )
+
 
 def level_candidates(
     image: np.ndarray,
@@ -213,6 +224,7 @@ def detect(
     low_confidence: tuple[float, float] | None = None,
     groups=None,
     active=None,
+    keep=None,
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
@@ -231,6 +243,8 @@ def detect(
     active : bool ``(C, len(scales))``: label ``c`` is looked for at level ``s`` only
         where ``active[c - 1, s]`` (objects of a class occur at a range of sizes; the
         other levels cost time and give only false peaks); None = everywhere
+    keep : optional ``keep(candidates: LevelCandidates) -> bool (n,)``: which peaks of a
+        level survive before NMS (e.g. a range gate on the box sizes)
     min_distance : peaks are maxima of a ``(2 * min_distance + 1)`` square
     low_confidence : ``(low, high)``: detections with ``low <= score < high`` get
         ``low_confidence=True``; None flags nothing
@@ -274,6 +288,8 @@ def detect(
         for i, scale in enumerate(scales)
         if active[:, i].any()
     ]
+    if keep is not None:
+        found = [c.subset(np.asarray(keep(c), dtype=bool)) for c in found]
     found = [c for c in found if len(c.scores)]
     if not found:
         return []

@@ -35,6 +35,7 @@ from models.detection.fragments import (
     training_examples,
 )
 from models.detection.jointboost import JointBoostClassifier
+from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
 from models.scan.formats.npz import read_npz
 from models.scan.images import render_scan_images
@@ -62,6 +63,8 @@ class LabelledImage:
     labels : int64 ``(n,)`` class indices ``1..C`` (``classes[label - 1]``)
     views : int64 ``(n,)`` the annotated view, -1 when unknown
     skipped : label -> count of the shapes of this image whose label is not a class
+    depth : float32 ``(n_beam, n_rot)`` hole-filled range in metres (NaN: no return), for
+        the range gate (:mod:`models.detection.range_gate`)
     """
 
     name: str
@@ -70,6 +73,7 @@ class LabelledImage:
     labels: np.ndarray
     views: np.ndarray
     skipped: dict[str, int] = field(default_factory=dict)
+    depth: np.ndarray | None = field(default=None, repr=False)
 
 
 class LabelledDataset(list):
@@ -90,15 +94,16 @@ def _names_in(folder: Path) -> list[str]:
 IMAGE_KINDS = ("bearing_angle", "depth")
 
 
-def detection_image(scan, kind: str = "bearing_angle") -> np.ndarray:
+def detection_images(scan, kind: str = "bearing_angle") -> tuple[np.ndarray, np.ndarray]:
     """The float32 image a detector sees, in image layout, holes filled
-    (``render_scan_images``): BA radians, or depth metres; NaN left (no return in a
-    whole region) becomes 0."""
+    (``render_scan_images``): BA radians, or depth metres, with NaN left (no return in a
+    whole region) set to 0; and the hole-filled depth in metres (NaN kept)."""
     if kind not in IMAGE_KINDS:
         raise ValueError(f"unknown image kind {kind!r}; expected one of {IMAGE_KINDS}")
     images = render_scan_images(scan)
-    image = images.bearing_angle if kind == "bearing_angle" else images.depth.metres
-    return np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0)
+    depth = np.asarray(images.depth.metres, dtype=np.float32)
+    image = images.bearing_angle if kind == "bearing_angle" else depth
+    return np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0), depth
 
 
 def load_image(
@@ -109,7 +114,7 @@ def load_image(
     classes = tuple(classes)
     json_path = folder / f"{name}.json"
     annotation = read_annotation(json_path)
-    image = detection_image(read_npz(folder / f"{name}.npz"), image_kind)
+    image, depth = detection_images(read_npz(folder / f"{name}.npz"), image_kind)
     n_rows, n_cols = image.shape
     if (annotation.image_height, annotation.image_width) != (n_rows, n_cols):
         raise ValueError(
@@ -138,6 +143,7 @@ def load_image(
         labels=np.asarray(labels, dtype=np.int64),
         views=np.asarray(views, dtype=np.int64),
         skipped=dict(skipped),
+        depth=depth,
     )
 
 
@@ -149,7 +155,7 @@ def load_dataset(
 ) -> LabelledDataset:
     """The :class:`LabelledImage` of each name (default: every ``NAME.json`` with a
     ``NAME.npz`` beside it, sorted), as a :class:`LabelledDataset`; ``image_kind``
-    chooses the image (:func:`detection_image`).
+    chooses the image (:func:`detection_images`).
 
     Shapes whose label is not in ``classes`` are not loaded; they are counted per label
     in each image's and the dataset's ``skipped``. A box not inside the image (``x0, y0 >=
@@ -319,6 +325,9 @@ def hard_negatives(
             )
             for i, s in enumerate(detector.scales)
         ]
+        keep = detector.range_keep(item.depth)
+        if keep is not None:
+            levels = [found.subset(keep(found)) for found in levels]
         scores, level_of, index = [], [], []
         for k, found in enumerate(levels):
             false = np.ones(len(found.scores), dtype=bool)
@@ -383,6 +392,7 @@ def fit_detector(
     mined_per_image: int = 100,
     jitter: int = 0,
     scale_step: float | None = None,
+    use_range: bool = True,
     n_views: int | None = None,
     source_views: int = DEFAULT_SOURCE_VIEWS,
     settings: DetectionSettings | None = None,
@@ -403,8 +413,10 @@ def fit_detector(
     5. ``bootstrap_rounds`` times: :func:`hard_negatives` (``mined_per_image`` false
        peaks per training image) are added to the background examples and JointBoost is
        refitted from scratch on the grown set.
+    6. ``use_range``: the range gate (:mod:`models.detection.range_gate`) is fitted on
+       the training boxes and applied when the detector is given the scan's depth.
 
-    ``image_kind`` names the images given (:func:`detection_image`), recorded so the
+    ``image_kind`` names the images given (:func:`detection_images`), recorded so the
     detector is run on the same kind. The returned detector is
     :meth:`~models.detection.detector.Detector.compacted` (only the fragments its stumps
     use) and records the settings in ``training``.
@@ -422,6 +434,7 @@ def fit_detector(
         "mined_per_image": mined_per_image,
         "jitter": jitter,
         "scale_step": scale_step,
+        "use_range": use_range,
         "n_views": n_views,
         "source_views": source_views,
         "images": len(images),
@@ -473,6 +486,7 @@ def fit_detector(
         box_sizes=box_sizes_for(images, n_labels),
         scales=scales,
         label_levels=active_levels(all_boxes, all_labels, n_labels, scales),
+        range_gates=_range_gates(images, n_labels) if use_range else None,
         n_views=n_views,
         source_views=source_views,
         image_kind=image_kind,
@@ -488,6 +502,15 @@ def fit_detector(
         detector.model = boost(X, y)
     config["examples"] = {"positives": int(np.sum(y > 0)), "negatives": int(np.sum(y == 0))}
     return detector.compacted()
+
+
+def _range_gates(images: Sequence[LabelledImage], n_labels: int) -> np.ndarray | None:
+    if any(item.depth is None for item in images):
+        return None
+    factors = np.concatenate([fit_factors(item.boxes) for item in images])
+    ranges = np.concatenate([box_ranges(item.boxes, item.depth) for item in images])
+    labels = np.concatenate([item.labels for item in images])
+    return fit_gates(factors, ranges, labels, n_labels)
 
 
 def _label_name(label: int, classes, label_classes, label_views) -> str:

@@ -1,0 +1,54 @@
+"""The range gate: box ranges, per-label f / d spreads, and which peaks it keeps."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from models.detection.hough import LevelCandidates
+from models.detection.range_gate import box_ranges, fit_gates, gate, pyramid_margin
+
+
+def test_box_range_is_the_near_quartile_of_valid_returns():
+    depth = np.full((20, 20), np.nan, dtype=np.float32)
+    depth[0:10, 0:10] = np.arange(100, dtype=np.float32).reshape(10, 10) / 10 + 1
+    depth[0, 0] = 0.0  # no return
+    ranges = box_ranges([[0, 0, 10, 10], [12, 12, 20, 20], [-5, -5, 2.5, 1.2]], depth)
+    values = depth[0:10, 0:10].ravel()[1:]
+    np.testing.assert_allclose(ranges[0], np.percentile(values, 25))
+    assert np.isnan(ranges[1])
+    # Fractional edges take the whole pixels the box touches, clipped to the image.
+    np.testing.assert_allclose(ranges[2], np.percentile(depth[0:2, 0:3].ravel()[1:], 25))
+
+
+def test_gates_are_quantiles_of_factor_over_range():
+    factors = np.array([1.0, 2.0, 0.5, 0.6, 5.0])
+    ranges = np.array([2.0, 4.0, 1.0, np.nan, 1.0])
+    gates = fit_gates(factors, ranges, [1, 1, 1, 2, 3], 4)
+    # Label 1: f/d = 0.5 for all three objects (the same physical size at 3 distances).
+    np.testing.assert_allclose(gates[0], [0.5, 0.5])
+    assert gates[1].tolist() == [0.0, np.inf]  # its only object has no range
+    np.testing.assert_allclose(gates[2], [5.0, 5.0])
+    assert gates[3].tolist() == [0.0, np.inf]  # no objects
+
+
+def test_gate_keeps_sizes_that_fit_their_distance():
+    depth = np.full((50, 100), 4.0, dtype=np.float32)
+    depth[:, 50:] = 1.0
+    boxes = np.array([[10, 10, 20, 20], [60, 10, 70, 20], [60, 30, 70, 40]], float)
+    gates = np.array([[0.45, 0.55]])
+    assert pyramid_margin([2.0, 1.0, 0.5]) == np.sqrt(2.0)
+    keep = gate(gates, depth, margin=1.1)
+
+    def at(scale):
+        n = len(boxes)
+        return LevelCandidates(
+            scale, np.zeros((n, 2), int), np.ones(n, int), np.zeros(n), boxes, depth
+        )
+
+    # Level 2.0: s / d = 0.5 at 4 m (kept), 2.0 at 1 m (dropped).
+    assert keep(at(2.0)).tolist() == [True, False, False]
+    # Level 0.5: s / d = 0.125 at 4 m (dropped), 0.5 at 1 m (kept).
+    assert keep(at(0.5)).tolist() == [False, True, True]
+    # A box without any range is never dropped for it.
+    depth[:, :] = np.nan
+    assert keep(at(2.0)).tolist() == [True, True, True]
