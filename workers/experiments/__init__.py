@@ -20,4 +20,21 @@ def _fig4b(out_dir: Path, reduced: bool) -> dict:
     return run(out_dir, reduced)
 
 
-EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {"realism": _realism, "fig4b": _fig4b}
+def _table1(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.tables import run_table1
+
+    return run_table1(out_dir, reduced)
+
+
+def _table2(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.tables import run_table2
+
+    return run_table2(out_dir, reduced)
+
+
+EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
+    "realism": _realism,
+    "fig4b": _fig4b,
+    "table1": _table1,
+    "table2": _table2,
+}
