@@ -1,0 +1,1 @@
+"""Benchmarks (run as scripts) and the peers they compare against."""

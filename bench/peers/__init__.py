@@ -1,0 +1,1 @@
+"""Peer methods the benchmarks compare our models against (not part of the product)."""
