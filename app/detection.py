@@ -20,6 +20,7 @@ from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector, view_group
 from models.detection.training import (
     DEFAULT_CLASSES,
+    TRAINING_DEFAULTS,
     detection_images,
     fit_detector,
     load_dataset,
@@ -29,18 +30,6 @@ from models.detection.training import (
 from models.evaluation.detection_metrics import evaluate_detections
 from models.evaluation.plots import plot_pr_curves
 from models.scan.formats import read_scan
-
-#: ``scandet train``'s defaults: the paper's settings (Section III-C) plus one round of
-#: hard-negative bootstrapping.
-TRAINING_DEFAULTS = {
-    "n_fragments": 2400,
-    "n_rounds": 150,
-    "n_thresholds": 400,
-    "search": "exhaustive",
-    "n_negatives": 30,
-    "bootstrap_rounds": 1,
-    "mined_per_image": 100,
-}
 
 
 def split_names(folder: Path, split: str | None, default: str) -> tuple[str, list[str] | None]:

@@ -226,7 +226,8 @@ def sample_fragments(
 
     Each fragment: a random odd size, a window drawn uniformly among those at least that
     large (sizes no window can hold are never drawn), a random position fully inside
-    it, a random filter. The fragment is cut from the *filtered* window. Flat fragments
+    it and off its 1-pixel rim, a random filter. The fragment is cut from the
+    *filtered* window. Flat fragments
     (standard deviation below :data:`FLAT_WINDOW_STD`, e.g. a derivative of a constant
     region) carry no information and are redrawn up to ``max_tries`` times.
     """
@@ -237,7 +238,9 @@ def sample_fragments(
     smallest, largest = int(sizes[0]), int(sizes[1])
     if smallest % 2 == 0 or largest % 2 == 0 or not 1 <= smallest <= largest:
         raise ValueError(f"sizes must be odd (smallest, largest), got {sizes}")
-    fits = np.array([min(w.shape) for w in windows], dtype=np.int64)
+    # A fragment stays off the window's 1-pixel rim (see below), so it is at most the
+    # window's smaller side minus 2.
+    fits = np.array([min(w.shape) - 2 for w in windows], dtype=np.int64)
     candidate_sizes = np.arange(smallest, largest + 1, 2)
     candidate_sizes = candidate_sizes[candidate_sizes <= (fits.max() if len(fits) else 0)]
     if len(candidate_sizes) == 0:
@@ -258,8 +261,10 @@ def sample_fragments(
                 filtered_cache[(w, f)] = apply_filter(windows[w], f)
             filtered = filtered_cache[(w, f)]
             n_rows, n_cols = filtered.shape
-            r0 = int(rng.integers(n_rows - size + 1))
-            c0 = int(rng.integers(n_cols - size + 1))
+            # Off the window's 1-pixel rim: there the 3x3 filter saw the same
+            # neighbours as in the whole image, so the fragment matches itself.
+            r0 = int(rng.integers(1, n_rows - size))
+            c0 = int(rng.integers(1, n_cols - size))
             patch = filtered[r0 : r0 + size, c0 : c0 + size]
             if patch.std() >= FLAT_WINDOW_STD:
                 break
@@ -483,7 +488,7 @@ def features_at(
     return out
 
 
-def _scaled_for_object(image: np.ndarray, box) -> tuple[np.ndarray, PixelTransform]:
+def scaled_for_object(image: np.ndarray, box) -> tuple[np.ndarray, PixelTransform]:
     """The whole image scaled by ``scale_to_fit``'s factor for this object:
     ``min(28 / h, 56 / w)`` with ``h``, ``w`` the box's height and width."""
     x0, y0, x1, y1 = (float(v) for v in box)
@@ -492,6 +497,27 @@ def _scaled_for_object(image: np.ndarray, box) -> tuple[np.ndarray, PixelTransfo
     height = max(1, round(n_rows * factor))
     width = max(1, round(n_cols * factor))
     return crop_and_scale(image, None, height, width)
+
+
+def object_window(image: np.ndarray, box) -> np.ndarray:
+    """The object's normalised window, cut from :func:`scaled_for_object`'s image so
+    that its centre pixel ``(h // 2, w // 2)`` *is* :func:`centre_pixel` of the scaled
+    box: a fragment's offset then points exactly at the pixel where
+    :func:`training_examples` puts the positive (a window resized on its own is off by
+    up to a pixel from it, which halves the fragment's self-match there). ``h x w`` is
+    the scaled box's size rounded, at most :data:`OBJECT_WINDOW`; pixels beyond the
+    image border repeat the edge."""
+    scaled, transform = scaled_for_object(image, box)
+    target = transform.to_target(np.asarray(box, dtype=np.float64))
+    height = int(min(OBJECT_WINDOW[0], max(1, round(target[3] - target[1]))))
+    width = int(min(OBJECT_WINDOW[1], max(1, round(target[2] - target[0]))))
+    row, col = centre_pixel(target)
+    r0, c0 = row - height // 2, col - width // 2
+    pad = max(0, -r0, -c0, r0 + height - scaled.shape[0], c0 + width - scaled.shape[1])
+    if pad:
+        scaled = np.pad(scaled, pad, mode="edge")
+        r0, c0 = r0 + pad, c0 + pad
+    return np.ascontiguousarray(scaled[r0 : r0 + height, c0 : c0 + width])
 
 
 def _outside_boxes(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
@@ -590,7 +616,7 @@ def training_examples(
         if len(labels) and labels.min() < 1:
             raise ValueError("object labels must be >= 1 (0 is the background)")
         for k, label in enumerate(labels):
-            scaled, transform = _scaled_for_object(image, boxes[k])
+            scaled, transform = scaled_for_object(image, boxes[k])
             scaled_boxes = transform.to_target(boxes)
             target = scaled_boxes[k]
             centre = np.clip(centre_pixel(target), 0, np.array(scaled.shape) - 1)

@@ -31,6 +31,7 @@ from models.detection.detector import (
 from models.detection.fragments import (
     OBJECT_WINDOW,
     features_at,
+    object_window,
     sample_fragments,
     training_examples,
 )
@@ -39,10 +40,21 @@ from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
 from models.scan.formats.npz import read_npz
 from models.scan.images import render_scan_images
-from models.scan.resample import scale_to_fit
 
 #: The classes of paper 000's multiclass detector (label ``k + 1`` for ``classes[k]``).
 DEFAULT_CLASSES = ("chair", "monitor", "desk", "sofa")
+
+#: Training defaults (``scandet train``, the experiments): the paper's settings
+#: (Section III-C) plus what detection on simulated scans needs (see fit_detector).
+TRAINING_DEFAULTS = {
+    "n_fragments": 2400,
+    "n_rounds": 150,
+    "n_thresholds": 400,
+    "search": "exhaustive",
+    "n_negatives": 30,
+    "bootstrap_rounds": 1,
+    "mined_per_image": 100,
+}
 
 #: Quantiles of the training objects' scale factors used as pyramid levels by default.
 DEFAULT_SCALE_QUANTILES = (0.1, 0.35, 0.65, 0.9)
@@ -199,14 +211,12 @@ def fit_factors(boxes) -> np.ndarray:
 
 
 def object_windows(images: Sequence[LabelledImage]) -> tuple[list[np.ndarray], np.ndarray]:
-    """Every object's crop scaled with ``scale_to_fit`` into :data:`OBJECT_WINDOW`, and
-    its class index."""
+    """Every object's normalised window (:func:`~models.detection.fragments.object_window`,
+    fitting 28 x 56) and its class index."""
     windows, classes = [], []
     for item in images:
         for box, label in zip(item.boxes, item.labels, strict=True):
-            x0, y0, x1, y1 = _integer_box(box, item.image.shape)
-            window, _ = scale_to_fit(item.image[y0:y1, x0:x1], *OBJECT_WINDOW)
-            windows.append(window)
+            windows.append(object_window(item.image, box))
             classes.append(int(label))
     return windows, np.asarray(classes, dtype=np.int64)
 

@@ -16,16 +16,23 @@ import numpy as np
 from models.atomic_write import write_bytes_atomic
 
 
-def _figure():
+def figure(ncols: int = 1, size: tuple[float, float] = (6.0, 4.5)):
+    """A figure of ``ncols`` side-by-side axes on an Agg canvas: ``(fig, [axes...])``."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(6.0, 4.5), dpi=100)
+    fig = Figure(figsize=size, dpi=100)
     FigureCanvasAgg(fig)
-    return fig, fig.add_subplot(1, 1, 1)
+    return fig, [fig.add_subplot(1, ncols, i + 1) for i in range(ncols)]
 
 
-def _save(fig, path) -> Path:
+def _figure():
+    fig, axes = figure()
+    return fig, axes[0]
+
+
+def save_png(fig, path) -> Path:
+    """Write the figure as PNG without metadata (same figure, same bytes)."""
     buf = io.BytesIO()
     fig.savefig(buf, format="png", metadata={"Software": None})
     return write_bytes_atomic(Path(path), buf.getvalue())
@@ -65,7 +72,7 @@ def plot_pr_curves(report: Mapping, path, title: str | None = None, views: bool 
     if ax.get_legend_handles_labels()[0]:
         ax.legend(loc="lower left", fontsize="small")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)
 
 
 def plot_roc_curves(
@@ -89,4 +96,4 @@ def plot_roc_curves(
     if curves:
         ax.legend(loc="lower right", fontsize="small")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_png(fig, path)

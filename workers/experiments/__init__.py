@@ -32,9 +32,21 @@ def _table2(out_dir: Path, reduced: bool) -> dict:
     return run_table2(out_dir, reduced)
 
 
+def _detection(name: str) -> Callable[[Path, bool], dict]:
+    def run(out_dir: Path, reduced: bool) -> dict:
+        from workers.experiments import detection
+
+        return getattr(detection, f"run_{name}")(out_dir, reduced)
+
+    return run
+
+
 EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "realism": _realism,
     "fig4b": _fig4b,
     "table1": _table1,
     "table2": _table2,
+    "fig6": _detection("fig6"),
+    "fig10": _detection("fig10"),
+    "fig13": _detection("fig13"),
 }

@@ -233,3 +233,40 @@ def test_training_examples_negatives_avoid_every_box(rng, dictionary):
     )
     assert X.shape == (3 * 13, len(dictionary))
     assert sorted(y[y > 0].tolist()) == [1, 2, 4] and np.sum(y == 0) == 36
+
+
+@pytest.mark.parametrize(
+    "box",
+    [
+        [30.0, 40.0, 77.0, 111.0],
+        [0.0, 5.0, 89.0, 102.0],
+        [120.5, 3.2, 139.9, 18.7],
+        [5, 60, 150, 88],
+    ],
+)
+def test_fragments_match_themselves_at_the_object_centre(box):
+    """A fragment cut from an object's window votes 1 (NCC 1, cubed) at that object's
+    centre pixel in the image scaled for the object, wherever the box lies."""
+    from models.detection.fragments import OBJECT_WINDOW, object_window, scaled_for_object
+
+    rng = np.random.default_rng(5)
+    image = cv2.GaussianBlur(rng.random((120, 160)).astype(np.float32), (0, 0), 1.5)
+    window = object_window(image, box)
+    assert window.shape[0] <= OBJECT_WINDOW[0] and window.shape[1] <= OBJECT_WINDOW[1]
+    assert OBJECT_WINDOW[0] in window.shape or OBJECT_WINDOW[1] in window.shape
+    dictionary = sample_fragments([window], [1], 30, rng, sizes=(5, 11))
+    scaled, transform = scaled_for_object(image, box)
+    centre = np.clip(
+        centre_pixel(transform.to_target(np.asarray(box))), 0, np.array(scaled.shape) - 1
+    )
+    values = features_at(scaled, dictionary, centre[None])[0]
+    inside = [
+        j
+        for j in range(len(dictionary))
+        if 0 <= centre[0] + dictionary.offset[j, 0] - dictionary.sizes[j] // 2
+        and centre[0] + dictionary.offset[j, 0] + dictionary.sizes[j] // 2 < scaled.shape[0]
+        and 0 <= centre[1] + dictionary.offset[j, 1] - dictionary.sizes[j] // 2
+        and centre[1] + dictionary.offset[j, 1] + dictionary.sizes[j] // 2 < scaled.shape[1]
+    ]
+    assert len(inside) >= 10
+    np.testing.assert_allclose(values[inside], 1.0, atol=1e-4)

@@ -1,0 +1,212 @@
+"""Detection experiments of paper 000 on the simulated DUT-3-D: ``fig6`` (sharing versus
+no sharing), ``fig10`` (multiview chairs with 12, 6, 4 and 2 views) and ``fig13`` (BA
+versus depth images for chair and monitor).
+
+Each trains detectors with :data:`~models.detection.training.TRAINING_DEFAULTS` (the
+paper's 2400 fragments, 150 rounds, 400 thresholds) on a train split and evaluates them
+with the paper's rule (IoU > 0.5, each truth once, boxes under 10 x 10 px ignored) on a
+test split, writing ``NAME.json`` (settings, per-class AP, precision/recall curves,
+timings) and ``NAME.png`` (the PR curves).
+
+Splits: ``fig6`` / ``fig13`` use the ``dut3d`` preset's Table III split (20 training
+images per class). The full run evaluates the first :data:`FULL_TEST_IMAGES` test scans
+(of 369: detection takes seconds per scan, see docs/PERFORMANCE.md). ``fig10`` uses the
+``dut3d-multiview`` preset and the paper's split: of the 10 scans of each of the 12
+views, 7 train and 3 test (84 / 36). Reduced runs (CI) use small presets and a small
+model; their numbers only show the machinery works.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from models.detection.detector import view_group
+from models.detection.training import (
+    TRAINING_DEFAULTS,
+    fit_detector,
+    load_dataset,
+    read_split,
+    truth_json,
+)
+from models.evaluation.detection_metrics import evaluate_detections
+from models.evaluation.plots import figure, save_png
+from workers.experiments.datasets import ensure_preset
+
+FULL_TEST_IMAGES = 100
+REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_rounds": 0}
+
+
+def _config(reduced: bool, **changes) -> dict:
+    return {**(REDUCED if reduced else TRAINING_DEFAULTS), **changes}
+
+
+def _dut3d(reduced: bool, classes, image_kind="bearing_angle"):
+    """(train, test) LabelledDatasets of the dut3d preset (reduced: 30 scans, 18 / 8)."""
+    if reduced:
+        folder = ensure_preset("dut3d", n_scenes=30)
+        names = sorted(p.stem for p in folder.glob("*.npz"))
+        train_names, test_names = names[:18], names[18:26]
+    else:
+        folder = ensure_preset("dut3d")
+        train_names = read_split(folder, "train")
+        test_names = read_split(folder, "test")[:FULL_TEST_IMAGES]
+    return (
+        load_dataset(folder, train_names, classes, image_kind),
+        load_dataset(folder, test_names, classes, image_kind),
+    )
+
+
+def evaluate(detector, test, n_views=None, source_views=12) -> dict:
+    """The :func:`evaluate_detections` report of ``detector`` on ``test`` (with the
+    truth's views grouped like the detector's), plus detection time per scan."""
+    images, seconds = [], []
+    for item in test:
+        start = time.perf_counter()
+        detections = detector.detect(item.image, item.depth)
+        seconds.append(time.perf_counter() - start)
+        views = None if n_views is None else view_group(item.views, source_views, n_views)
+        images.append(
+            {
+                "detections": detector.detections_json(detections),
+                "truth": truth_json(item, detector.classes, views),
+            }
+        )
+    report = evaluate_detections(images, detector.classes, n_views=n_views)
+    report["detect_s_median"] = float(np.median(seconds))
+    report["test_images"] = len(test)
+    return report
+
+
+def _summary(report: dict) -> dict:
+    return {
+        "map": report["map"],
+        "ap": {name: entry["ap"] for name, entry in report["classes"].items()},
+    }
+
+
+def plot_pr(curves: dict[str, dict], path: Path, title: str, classes) -> Path:
+    """PR curves ``{run name: report}``, one panel per class."""
+    fig, axes = figure(ncols=len(classes), size=(4.2 * len(classes), 4.0))
+    for ax, label in zip(axes, classes, strict=True):
+        for name, report in curves.items():
+            entry = report["classes"][label]
+            ap = "-" if entry["ap"] is None else f"{entry['ap']:.2f}"
+            ax.plot(
+                np.r_[0.0, entry["recall"]],
+                np.r_[1.0, entry["precision"]],
+                label=f"{name} (AP {ap})",
+            )
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1.02)
+        ax.set_xlabel("recall")
+        ax.set_ylabel("precision")
+        ax.set_title(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize="small")
+    fig.suptitle(title)
+    fig.tight_layout()
+    return save_png(fig, path)
+
+
+def _write(out_dir: Path, name: str, result: dict) -> dict:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / f"{name}.json").write_text(json.dumps(result, indent=1) + "\n")
+    return result
+
+
+def run_fig6(out_dir: Path, reduced: bool) -> dict:
+    """Fig. 6: the four-class detector trained with sharing (exhaustive search) and
+    without (``search="none"``), PR per class on the same test scans."""
+    classes = ("chair", "monitor", "desk", "sofa")
+    train, test = _dut3d(reduced, classes)
+    reports, timings = {}, {}
+    for name, search in (("sharing", "exhaustive"), ("no sharing", "none")):
+        start = time.perf_counter()
+        detector = fit_detector(train, classes, rng=0, **_config(reduced, search=search))
+        timings[name] = time.perf_counter() - start
+        reports[name] = evaluate(detector, test)
+    plot_pr(reports, Path(out_dir) / "fig6.png", "Fig. 6: sharing vs no sharing", classes)
+    return _write(
+        Path(out_dir),
+        "fig6",
+        {
+            "settings": _config(reduced),
+            "train_images": len(train),
+            "test_images": len(test),
+            "fit_seconds": timings,
+            "results": {name: _summary(r) for name, r in reports.items()},
+            "reports": reports,
+        },
+    )
+
+
+def run_fig13(out_dir: Path, reduced: bool) -> dict:
+    """Fig. 13: chair and monitor detectors trained on BA images and on depth images
+    of the same scans."""
+    classes = ("chair", "monitor")
+    reports, timings = {}, {}
+    for name, kind in (("BA", "bearing_angle"), ("depth", "depth")):
+        train, test = _dut3d(reduced, classes, kind)
+        start = time.perf_counter()
+        detector = fit_detector(train, classes, rng=0, image_kind=kind, **_config(reduced))
+        timings[name] = time.perf_counter() - start
+        reports[name] = evaluate(detector, test)
+    plot_pr(reports, Path(out_dir) / "fig13.png", "Fig. 13: BA vs depth images", classes)
+    return _write(
+        Path(out_dir),
+        "fig13",
+        {
+            "settings": _config(reduced),
+            "train_images": len(train),
+            "test_images": len(test),
+            "fit_seconds": timings,
+            "results": {name: _summary(r) for name, r in reports.items()},
+            "reports": reports,
+        },
+    )
+
+
+def _multiview_split(reduced: bool):
+    """The paper's Fig. 10 split: per view, 7 scans train and 3 test (84 / 36)."""
+    folder = ensure_preset("dut3d-multiview")
+    names = sorted(p.stem for p in folder.glob("*.npz"))
+    # Names are chair_vVV_II: view VV, index II (0-9) within the view. Reduced: 4 + 2.
+    index = {n: int(n.rsplit("_", 1)[1]) for n in names}
+    n_train, n_test = (4, 2) if reduced else (7, 3)
+    train = [n for n in names if index[n] < n_train]
+    test = [n for n in names if n_train <= index[n] < n_train + n_test]
+    return (
+        load_dataset(folder, train, ("chair",)),
+        load_dataset(folder, test, ("chair",)),
+    )
+
+
+def run_fig10(out_dir: Path, reduced: bool) -> dict:
+    """Fig. 10: view-invariant chair detectors from 12, 6, 4 and 2 view classes (the
+    paper's label maps), best-first search as in the paper's Fig. 11."""
+    train, test = _multiview_split(reduced)
+    reports, timings = {}, {}
+    for n_views in (12, 6, 4, 2):
+        start = time.perf_counter()
+        detector = fit_detector(
+            train, ("chair",), rng=0, n_views=n_views, **_config(reduced, search="best_first")
+        )
+        timings[f"{n_views} views"] = time.perf_counter() - start
+        reports[f"{n_views} views"] = evaluate(detector, test, n_views)
+    plot_pr(reports, Path(out_dir) / "fig10.png", "Fig. 10: multiview chairs", ("chair",))
+    return _write(
+        Path(out_dir),
+        "fig10",
+        {
+            "settings": _config(reduced, search="best_first"),
+            "train_images": len(train),
+            "test_images": len(test),
+            "fit_seconds": timings,
+            "results": {name: _summary(r) for name, r in reports.items()},
+            "reports": reports,
+        },
+    )
