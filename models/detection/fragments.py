@@ -533,6 +533,37 @@ def _outside_boxes(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     return ~inside.any(axis=1)
 
 
+def _part_points(shape, boxes: np.ndarray, k: int, n: int, rng: np.random.Generator):
+    """Up to ``n`` pixels on objects where no object of box ``k``'s scale is centred
+    (see :func:`training_examples`' ``part_negatives``)."""
+    n_rows, n_cols = shape
+    sizes = np.stack([boxes[:, 3] - boxes[:, 1], boxes[:, 2] - boxes[:, 0]], axis=1)
+    ratio = np.max(sizes / np.maximum(sizes[k], 1e-9), axis=1)
+    other_scale = (ratio > 1.5) | (np.max(sizes[k] / np.maximum(sizes, 1e-9), axis=1) > 1.5)
+    draw = np.stack([rng.integers(0, n_rows, 40 * n), rng.integers(0, n_cols, 40 * n)], axis=1)
+    rows, cols = draw[:, 0:1] + 0.5, draw[:, 1:2] + 0.5
+    inside = (
+        (cols >= boxes[None, :, 0])
+        & (cols < boxes[None, :, 2])
+        & (rows >= boxes[None, :, 1])
+        & (rows < boxes[None, :, 3])
+    )
+    cy, cx = (boxes[k, 1] + boxes[k, 3]) / 2, (boxes[k, 0] + boxes[k, 2]) / 2
+    off_centre = (np.abs(rows[:, 0] - cy) > sizes[k, 0] / 4) | (
+        np.abs(cols[:, 0] - cx) > sizes[k, 1] / 4
+    )
+    # No pixel near the centre of an object of a similar scale (its would-be positive).
+    similar = ~other_scale
+    near_similar = (
+        (np.abs(rows - (boxes[None, :, 1] + boxes[None, :, 3]) / 2) <= sizes[None, :, 0] / 4)
+        & (np.abs(cols - (boxes[None, :, 0] + boxes[None, :, 2]) / 2) <= sizes[None, :, 1] / 4)
+        & similar[None, :]
+    ).any(axis=1)
+    on_part = (inside[:, k] & off_centre) | (inside & other_scale[None, :]).any(axis=1)
+    chosen = np.unique(draw[on_part & ~near_similar], axis=0)
+    return chosen[rng.permutation(len(chosen))[:n]]
+
+
 def _negative_points(
     shape,
     boxes: np.ndarray,
@@ -582,6 +613,7 @@ def training_examples(
     rng: np.random.Generator | None = None,
     indices=None,
     jitter: int = 0,
+    part_negatives: int = 0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
     object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).
@@ -600,6 +632,13 @@ def training_examples(
     ``jitter`` > 0 adds positives at every pixel within ``jitter`` (Chebyshev distance)
     of the centre, ``(2 jitter + 1)^2`` per object, so that the voting peak tolerates
     the centre being off by a pixel or two at detection time.
+
+    ``part_negatives`` > 0 adds that many negatives *on* objects where no object of
+    this scale is centred: pixels of the object's own box more than a quarter of its
+    size from its centre, and pixels of any object whose own scale factor differs from
+    this one by more than 1.5x (a sofa's cushion in the image scaled for a monitor).
+    Background-only negatives never show the voting stage the parts of objects, which
+    is where it fires most.
 
     Returns ``X`` float32 ``(n_examples, n_selected)`` and ``y`` int64 ``(n_examples,)``.
     """
@@ -621,6 +660,9 @@ def training_examples(
             target = scaled_boxes[k]
             centre = np.clip(centre_pixel(target), 0, np.array(scaled.shape) - 1)
             negatives = _negative_points(scaled.shape, scaled_boxes, target, n_negatives, rng)
+            if part_negatives:
+                parts = _part_points(scaled.shape, scaled_boxes, k, part_negatives, rng)
+                negatives = np.concatenate([negatives, parts])
             steps = np.arange(-jitter, jitter + 1)
             shifts = np.stack(np.meshgrid(steps, steps, indexing="ij"), axis=-1).reshape(-1, 2)
             positives = np.unique(

@@ -401,6 +401,7 @@ def fit_detector(
     bootstrap_rounds: int = 0,
     mined_per_image: int = 100,
     jitter: int = 0,
+    part_negatives: int = 0,
     scale_step: float | None = None,
     use_range: bool = True,
     n_views: int | None = None,
@@ -443,6 +444,7 @@ def fit_detector(
         "bootstrap_rounds": bootstrap_rounds,
         "mined_per_image": mined_per_image,
         "jitter": jitter,
+        "part_negatives": part_negatives,
         "scale_step": scale_step,
         "use_range": use_range,
         "n_views": n_views,
@@ -473,6 +475,7 @@ def fit_detector(
         n_negatives=n_negatives,
         rng=rng,
         jitter=jitter,
+        part_negatives=part_negatives,
     )
 
     def boost(X, y) -> JointBoostClassifier:

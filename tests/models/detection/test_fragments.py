@@ -270,3 +270,22 @@ def test_fragments_match_themselves_at_the_object_centre(box):
     ]
     assert len(inside) >= 10
     np.testing.assert_allclose(values[inside], 1.0, atol=1e-4)
+
+
+def test_part_negatives_lie_on_objects_but_off_every_same_scale_centre():
+    from models.detection.fragments import _part_points
+
+    # Box 0 is the object being trained (30 x 30); box 1 is 3x larger (another scale);
+    # box 2 has box 0's size (a would-be positive at its centre).
+    boxes = np.array([[10, 10, 40, 40], [50, 0, 140, 90], [10, 60, 40, 90]], float)
+    points = _part_points((100, 150), boxes, 0, 200, np.random.default_rng(3))
+    assert len(points) == 200
+    rows, cols = points[:, 0] + 0.5, points[:, 1] + 0.5
+    in_box = [
+        (cols >= b[0]) & (cols < b[2]) & (rows >= b[1]) & (rows < b[3]) for b in boxes
+    ]
+    # Only on box 0 (off its centre) or on the other-scale box 1, never on box 2.
+    assert np.all(in_box[0] | in_box[1]) and not np.any(in_box[2])
+    own = in_box[0]
+    assert np.all((np.abs(rows[own] - 25) > 7.5) | (np.abs(cols[own] - 25) > 7.5))
+    assert own.any() and in_box[1].any()
