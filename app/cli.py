@@ -196,7 +196,14 @@ def _train(args: argparse.Namespace) -> int:
 
     options = {
         key: getattr(args, key)
-        for key in ("n_fragments", "n_rounds", "n_thresholds", "search", "bootstrap_rounds")
+        for key in (
+            "n_fragments",
+            "n_rounds",
+            "n_thresholds",
+            "search",
+            "bootstrap_rounds",
+            "use_range",
+        )
         if getattr(args, key) is not None
     }
     settings = DetectionSettings(threshold=args.threshold, low_confidence=args.low_confidence)
@@ -410,12 +417,19 @@ def build_parser() -> argparse.ArgumentParser:
         dest="bootstrap_rounds",
         type=int,
         default=None,
-        help="hard-negative mining rounds (default 1)",
+        help="hard-negative mining rounds (default 0: it did not help, docs/DETECTION.md)",
     )
     train.add_argument(
         "--views", type=_views, default=None, help="multiview: view groups per class (12, 6, 4, 2)"
     )
     train.add_argument("--image", choices=["bearing_angle", "depth"], default="bearing_angle")
+    train.add_argument(
+        "--no-range-gate",
+        dest="use_range",
+        action="store_false",
+        default=None,
+        help="no scale-from-range gate (docs/DETECTION.md)",
+    )
     train.add_argument("--threshold", type=float, default=0.0, help="detection score threshold")
     train.add_argument(
         "--low-confidence",

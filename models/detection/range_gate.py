@@ -25,22 +25,37 @@ RANGE_PERCENTILE = 25.0
 GATE_QUANTILES = (0.02, 0.98)
 
 
+#: Each box's range is taken over a grid of at most this many x this many pixels.
+SAMPLES_PER_SIDE = 8
+
+
 def box_ranges(boxes, depth: np.ndarray) -> np.ndarray:
     """:data:`RANGE_PERCENTILE` of the finite, positive ranges (m) inside each box
     (``[x0, y0, x1, y1]`` pixel edges, clipped to the image); NaN for a box with none.
+
+    The box is sampled on a grid of up to :data:`SAMPLES_PER_SIDE` x
+    :data:`SAMPLES_PER_SIDE` pixel centres evenly spread over it (every pixel of a box
+    that small), vectorised over all boxes: detection asks this of thousands of peaks.
 
     boxes : ``(n, 4)``; depth : ``(H, W)`` metres (NaN or 0 = no return)
     """
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     n_rows, n_cols = depth.shape
+    c0 = np.clip(np.floor(boxes[:, 0]), 0, n_cols - 1)
+    c1 = np.clip(np.ceil(boxes[:, 2]), c0 + 1, n_cols)
+    r0 = np.clip(np.floor(boxes[:, 1]), 0, n_rows - 1)
+    r1 = np.clip(np.ceil(boxes[:, 3]), r0 + 1, n_rows)
+    k = SAMPLES_PER_SIDE
+    steps = (np.arange(k) + 0.5) / k
+    # Grid rows / cols per box: (n, k) pixel indices (repeats when the box is smaller).
+    rows = np.floor(r0[:, None] + steps[None, :] * (r1 - r0)[:, None]).astype(np.int64)
+    cols = np.floor(c0[:, None] + steps[None, :] * (c1 - c0)[:, None]).astype(np.int64)
+    values = depth[rows[:, :, None], cols[:, None, :]].reshape(len(boxes), -1).astype(float)
+    values[~(np.isfinite(values) & (values > 0))] = np.nan
     out = np.full(len(boxes), np.nan)
-    for i, (x0, y0, x1, y1) in enumerate(boxes):
-        c0, c1 = int(max(0, np.floor(x0))), int(min(n_cols, np.ceil(x1)))
-        r0, r1 = int(max(0, np.floor(y0))), int(min(n_rows, np.ceil(y1)))
-        values = depth[r0:r1, c0:c1]
-        values = values[np.isfinite(values) & (values > 0)]
-        if len(values):
-            out[i] = np.percentile(values, RANGE_PERCENTILE)
+    some = ~np.all(np.isnan(values), axis=1)
+    if some.any():
+        out[some] = np.nanpercentile(values[some], RANGE_PERCENTILE, axis=1)
     return out
 
 

@@ -52,8 +52,12 @@ TRAINING_DEFAULTS = {
     "n_thresholds": 400,
     "search": "exhaustive",
     "n_negatives": 30,
-    "bootstrap_rounds": 1,
-    "mined_per_image": 100,
+    "jitter": 1,
+    "part_negatives": 60,
+    "scale_step": 1.19,
+    "scale_quantiles": (0.05, 0.95),
+    "use_range": True,
+    "bootstrap_rounds": 0,
 }
 
 #: Quantiles of the training objects' scale factors used as pyramid levels by default.
@@ -335,6 +339,9 @@ def hard_negatives(
             )
             for i, s in enumerate(detector.scales)
         ]
+        # Only the best few per level can be among the image's top false peaks: gating
+        # and testing those is enough (a level has tens of thousands of peaks).
+        levels = [found.subset(np.argsort(-found.scores)[: 4 * per_image]) for found in levels]
         keep = detector.range_keep(item.depth)
         if keep is not None:
             levels = [found.subset(keep(found)) for found in levels]

@@ -281,9 +281,7 @@ def test_part_negatives_lie_on_objects_but_off_every_same_scale_centre():
     points = _part_points((100, 150), boxes, 0, 200, np.random.default_rng(3))
     assert len(points) == 200
     rows, cols = points[:, 0] + 0.5, points[:, 1] + 0.5
-    in_box = [
-        (cols >= b[0]) & (cols < b[2]) & (rows >= b[1]) & (rows < b[3]) for b in boxes
-    ]
+    in_box = [(cols >= b[0]) & (cols < b[2]) & (rows >= b[1]) & (rows < b[3]) for b in boxes]
     # Only on box 0 (off its centre) or on the other-scale box 1, never on box 2.
     assert np.all(in_box[0] | in_box[1]) and not np.any(in_box[2])
     own = in_box[0]

@@ -9,15 +9,19 @@ from models.detection.range_gate import box_ranges, fit_gates, gate, pyramid_mar
 
 
 def test_box_range_is_the_near_quartile_of_valid_returns():
-    depth = np.full((20, 20), np.nan, dtype=np.float32)
-    depth[0:10, 0:10] = np.arange(100, dtype=np.float32).reshape(10, 10) / 10 + 1
+    depth = np.full((40, 40), np.nan, dtype=np.float32)
+    depth[0:8, 0:8] = np.arange(64, dtype=np.float32).reshape(8, 8) / 10 + 1
     depth[0, 0] = 0.0  # no return
-    ranges = box_ranges([[0, 0, 10, 10], [12, 12, 20, 20], [-5, -5, 2.5, 1.2]], depth)
-    values = depth[0:10, 0:10].ravel()[1:]
-    np.testing.assert_allclose(ranges[0], np.percentile(values, 25))
+    depth[16:40, 16:40] = np.arange(24, dtype=np.float32)[None, :] + 1  # a ramp in x
+    boxes = [[0, 0, 8, 8], [8, 8, 16, 16], [-5, -5, 2.5, 1.2], [16, 16, 40, 40]]
+    ranges = box_ranges(boxes, depth)
+    # A box of up to 8 x 8 pixels: every pixel counts.
+    np.testing.assert_allclose(ranges[0], np.percentile(depth[0:8, 0:8].ravel()[1:], 25))
     assert np.isnan(ranges[1])
     # Fractional edges take the whole pixels the box touches, clipped to the image.
     np.testing.assert_allclose(ranges[2], np.percentile(depth[0:2, 0:3].ravel()[1:], 25))
+    # A 24 x 24 box is sampled every 3 pixels from its middle: columns 1, 4, ..., 22.
+    np.testing.assert_allclose(ranges[3], np.percentile(np.arange(1, 24, 3) + 1.0, 25))
 
 
 def test_gates_are_quantiles_of_factor_over_range():

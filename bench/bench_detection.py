@@ -1,0 +1,150 @@
+"""Detection time per scan, on one core, with a detector trained on the dut3d preset.
+
+    .venv/bin/python bench/bench_detection.py [--quick] [--no-write]
+
+Trains once (``app.detection.TRAINING_DEFAULTS``, or a small configuration with
+``--quick``) on the preset's train split, then times ``Detector.detect`` on test scans:
+
+* the trained detector as ``scandet detect`` runs it (its own pyramid, active levels per
+  label, range gate);
+* the issue's reference case: the same model on 3 pyramid levels (1.0, 0.8, 0.64);
+* the fragment maps alone, ours (shared window norms, direct sums for small fragments)
+  next to the obvious peer: one ``cv2.matchTemplate(TM_CCOEFF_NORMED)`` per fragment,
+  cubed and shifted.
+
+Writes section "detection" of docs/PERFORMANCE.md.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import argparse  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import cv2  # noqa: E402
+import numpy as np  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from report import machine, update_section  # noqa: E402
+
+from models.detection.fragments import apply_filter, feature_maps  # noqa: E402
+from models.detection.training import (  # noqa: E402
+    TRAINING_DEFAULTS,  # noqa: E402
+    fit_detector,
+    load_dataset,
+    read_split,
+)
+from workers.experiments.datasets import ensure_preset  # noqa: E402
+
+TARGET_MS = 300.0
+REFERENCE_SCALES = (1.0, 0.8, 0.64)
+QUICK = {"n_fragments": 600, "n_rounds": 60, "n_thresholds": 100, "bootstrap_rounds": 0}
+
+
+def matchtemplate_maps(image: np.ndarray, dictionary) -> np.ndarray:
+    """The peer: Eq. (6) maps with one OpenCV normalised correlation per fragment."""
+    image = np.ascontiguousarray(image, dtype=np.float32)
+    out = np.zeros((len(dictionary),) + image.shape, dtype=np.float32)
+    filtered = {}
+    for j in range(len(dictionary)):
+        f = int(dictionary.filter_index[j])
+        if f not in filtered:
+            filtered[f] = apply_filter(image, f)
+        patch = dictionary.patch(j)
+        half = patch.shape[0] // 2
+        ncc = cv2.matchTemplate(filtered[f], patch, cv2.TM_CCOEFF_NORMED) ** 3
+        dr, dc = (int(v) for v in dictionary.offset[j])
+        # valid[r, c] is the fragment centred at (r + half, c + half); it votes at
+        # (r + half - dr, c + half - dc).
+        rows, cols = ncc.shape
+        r0, c0 = half - dr, half - dc
+        dst_r = slice(max(0, r0), min(image.shape[0], r0 + rows))
+        dst_c = slice(max(0, c0), min(image.shape[1], c0 + cols))
+        src_r = slice(dst_r.start - r0, dst_r.stop - r0)
+        src_c = slice(dst_c.start - c0, dst_c.stop - c0)
+        if dst_r.start < dst_r.stop and dst_c.start < dst_c.stop:
+            out[j, dst_r, dst_c] = ncc[src_r, src_c]
+    return out
+
+
+def _median_ms(function, items) -> float:
+    times = []
+    for item in items:
+        start = time.perf_counter()
+        function(item)
+        times.append(time.perf_counter() - start)
+    return float(np.median(times) * 1e3)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="small model, 4 test scans")
+    parser.add_argument("--scans", type=int, default=12, help="test scans timed")
+    parser.add_argument("--no-write", action="store_true")
+    args = parser.parse_args()
+    cv2.setNumThreads(1)
+    folder = ensure_preset("dut3d")
+    train = load_dataset(folder, read_split(folder, "train"))
+    config = QUICK if args.quick else TRAINING_DEFAULTS
+    start = time.perf_counter()
+    detector = fit_detector(train, rng=0, **config)
+    train_s = time.perf_counter() - start
+    test = load_dataset(folder, read_split(folder, "test")[: 4 if args.quick else args.scans])
+    shape = test[0].image.shape
+
+    full_ms = _median_ms(lambda item: detector.detect(item.image, item.depth), test)
+    reference_ms = _median_ms(
+        lambda item: detector.detect(item.image, item.depth, scales=REFERENCE_SCALES), test
+    )
+    ours_maps_ms = _median_ms(lambda item: feature_maps(item.image, detector.dictionary), test)
+    peer_maps_ms = _median_ms(
+        lambda item: matchtemplate_maps(item.image, detector.dictionary), test
+    )
+    same = np.abs(
+        feature_maps(test[0].image, detector.dictionary)
+        - matchtemplate_maps(test[0].image, detector.dictionary)
+    ).max()
+    levels = ", ".join(f"{s:g}" for s in detector.scales)
+    markdown = "\n".join(
+        [
+            "## Detection per scan",
+            "",
+            f"Machine: {machine()}; one thread (`cv2.setNumThreads(1)`). "
+            f"`bench/bench_detection.py{' --quick' if args.quick else ''}`: detector trained "
+            f"on the dut3d train split ({len(train)} scans, {train_s:.0f} s, "
+            f"{', '.join(f'{k}={v}' for k, v in config.items())}), "
+            f"{len(detector.model.features_)} rounds on {len(detector.dictionary)} distinct "
+            f"fragments; median over {len(test)} test scans of {shape[0]} x {shape[1]} px.",
+            "",
+            "| what | ms per scan |",
+            "|---|---|",
+            f"| `Detector.detect`, trained pyramid ({len(detector.scales)} levels: {levels}), "
+            f"active levels per label, range gate | {full_ms:.0f} |",
+            f"| `Detector.detect`, 3 levels ({', '.join(map(str, REFERENCE_SCALES))}), every "
+            f"label | {reference_ms:.0f} |",
+            f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
+            f"fragments, full resolution) | {ours_maps_ms:.0f} |",
+            f"| fragment maps only, one `cv2.matchTemplate(TM_CCOEFF_NORMED)` per fragment "
+            f"| {peer_maps_ms:.0f} |",
+            "",
+            f"The two map computations agree to {same:.1e}. Target (issue 4): 3 pyramid "
+            f"levels <= {TARGET_MS:.0f} ms: {reference_ms:.0f} ms "
+            f"({'met' if reference_ms <= TARGET_MS else 'missed'}).",
+        ]
+    )
+    print(markdown)
+    if not args.no_write:
+        update_section("detection", markdown)
+    return 0 if reference_ms <= TARGET_MS else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
