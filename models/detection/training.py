@@ -53,7 +53,7 @@ TRAINING_DEFAULTS = {
     "search": "exhaustive",
     "n_negatives": 30,
     "jitter": 1,
-    "part_negatives": 60,
+    "part_negatives": 30,
     "scale_step": 1.19,
     "scale_quantiles": (0.05, 0.95),
     "use_range": True,
@@ -420,14 +420,17 @@ def fit_detector(
 
     0. Multiview (``n_views``): every (class, view group) pair becomes a label of its
        own (:func:`view_labelled`); the rest treats labels as classes.
-    1. Every object's crop is scaled with ``scale_to_fit`` into 28 x 56 and
-       ``n_fragments`` fragments are cut from these windows (``sample_fragments``).
-    2. ``training_examples``: per object one positive (its centre in the image scaled so
-       it fits 28 x 56) and ``n_negatives`` background pixels, Eq. (6) features of all
+    1. Every object's window, in the image scaled so it fits 28 x 56
+       (:func:`~models.detection.fragments.object_window`), and ``n_fragments``
+       fragments cut from these windows (``sample_fragments``).
+    2. ``training_examples``: per object one positive at its centre in that image (and
+       its neighbours within ``jitter``), ``n_negatives`` background pixels and
+       ``part_negatives`` pixels on objects of other scales; Eq. (6) features of all
        fragments.
     3. JointBoost with ``n_rounds`` shared stumps, ``n_thresholds`` and ``search``.
     4. ``box_sizes``: :func:`box_sizes_for` (per-label median normalised box);
-       ``scales``: :func:`pyramid_scales` over all training boxes.
+       ``scales``: :func:`pyramid_scales` over all training boxes (``scale_quantiles``,
+       ``scale_step``); ``label_levels``: :func:`active_levels`.
     5. ``bootstrap_rounds`` times: :func:`hard_negatives` (``mined_per_image`` false
        peaks per training image) are added to the background examples and JointBoost is
        refitted from scratch on the grown set.
