@@ -97,3 +97,22 @@ def test_bad_input_exits_2_naming_the_problem(dataset, tmp_path, capsys, argv, m
     assert main([*argv, *SMALL] if argv[0] == "train" else argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
+
+
+def test_train_multiview_without_range_gate(dataset, tmp_path, capsys):
+    path = tmp_path / "chair2.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--classes", "chair", "--views", "2"]
+    assert main([*argv, "--no-range-gate", "--json", *SMALL]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["n_views"] == 2 and summary["source_views"] == 12
+    assert summary["labels"] == [{"class": "chair", "view": 0}, {"class": "chair", "view": 1}]
+    assert summary["training"]["use_range"] is False
+    assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert all(d["view"] in (0, 1) and d["label"] == "chair" for d in result["detections"])
+
+
+def test_views_must_divide_the_annotated_views(dataset, tmp_path, capsys):
+    argv = ["train", str(dataset), "--out", str(tmp_path / "m.npz"), "--views", "5", *SMALL]
+    assert main(argv) == 2
+    assert "5 views must divide the 12 annotated views" in capsys.readouterr().err
