@@ -14,20 +14,17 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-import numpy as np
-
 from models.detection.artifact import dataset_digest, sha256_bytes
-from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector, view_group
+from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector
 from models.detection.training import (
     DEFAULT_CLASSES,
     TRAINING_DEFAULTS,
     detection_images,
+    evaluate_on,
     fit_detector,
     load_dataset,
     read_split,
-    truth_json,
 )
-from models.evaluation.detection_metrics import evaluate_detections
 from models.evaluation.plots import plot_pr_curves
 from models.scan.formats import read_scan
 
@@ -158,30 +155,12 @@ def evaluate_detector(
     images = load_dataset(dataset, names, detector.classes, detector.image_kind)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
-    evaluated, seconds = [], []
-    for item in images:
-        start = time.perf_counter()
-        detections = detector.detect(item.image, item.depth, **overrides)
-        seconds.append(time.perf_counter() - start)
-        views = None
-        if detector.n_views is not None:
-            views = view_group(item.views, annotated_views(dataset), detector.n_views)
-        evaluated.append(
-            {
-                "detections": detector.detections_json(detections),
-                "truth": truth_json(item, detector.classes, views),
-            }
-        )
-        if progress is not None:
-            progress(1)
-    report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
+    report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
     report.update(
         {
             "detector": detector_name(model, sha256_bytes(model.read_bytes())),
             "dataset": {"path": str(dataset.resolve()), "split": split, "images": len(images)},
             "skipped_labels": images.skipped,
-            "detections_per_image": float(np.mean([len(e["detections"]) for e in evaluated])),
-            "detect_ms_median": round(float(np.median(seconds)) * 1e3, 1),
         }
     )
     out_dir.mkdir(parents=True, exist_ok=True)

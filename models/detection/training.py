@@ -13,6 +13,7 @@ training boxes.
 
 from __future__ import annotations
 
+import time
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -38,6 +39,7 @@ from models.detection.fragments import (
 from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
+from models.evaluation.detection_metrics import evaluate_detections
 from models.scan.formats.npz import read_npz
 from models.scan.images import render_scan_images
 
@@ -366,6 +368,40 @@ def hard_negatives(
     if not rows:
         return np.zeros((0, len(detector.dictionary)), dtype=np.float32)
     return np.concatenate(rows)
+
+
+def evaluate_on(
+    detector: Detector,
+    images: Sequence[LabelledImage],
+    source_views: int = DEFAULT_SOURCE_VIEWS,
+    progress=None,
+    **overrides,
+) -> dict:
+    """Detect on each image (with its depth: the range gate; ``overrides`` replace the
+    detection settings) and compare with its annotations by the paper's rule
+    (``evaluate_detections``; truth views grouped like the detector's); ``progress(1)``
+    after each image. Returns the report, with ``detections_per_image`` and
+    ``detect_ms_median`` added."""
+    evaluated, seconds = [], []
+    for item in images:
+        start = time.perf_counter()
+        detections = detector.detect(item.image, item.depth, **overrides)
+        seconds.append(time.perf_counter() - start)
+        if progress is not None:
+            progress(1)
+        views = None
+        if detector.n_views is not None:
+            views = view_group(item.views, source_views, detector.n_views)
+        evaluated.append(
+            {
+                "detections": detector.detections_json(detections),
+                "truth": truth_json(item, detector.classes, views),
+            }
+        )
+    report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
+    report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
+    report["detect_ms_median"] = round(float(np.median(seconds)) * 1e3, 1)
+    return report
 
 
 def view_labelled(

@@ -24,15 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from models.detection.detector import view_group
 from models.detection.training import (
     TRAINING_DEFAULTS,
+    evaluate_on,
     fit_detector,
     load_dataset,
     read_split,
-    truth_json,
 )
-from models.evaluation.detection_metrics import evaluate_detections
 from models.evaluation.plots import figure, save_png
 from workers.experiments.datasets import ensure_preset
 
@@ -58,27 +56,6 @@ def _dut3d(reduced: bool, classes, image_kind="bearing_angle"):
         load_dataset(folder, train_names, classes, image_kind),
         load_dataset(folder, test_names, classes, image_kind),
     )
-
-
-def evaluate(detector, test, n_views=None, source_views=12) -> dict:
-    """The :func:`evaluate_detections` report of ``detector`` on ``test`` (with the
-    truth's views grouped like the detector's), plus detection time per scan."""
-    images, seconds = [], []
-    for item in test:
-        start = time.perf_counter()
-        detections = detector.detect(item.image, item.depth)
-        seconds.append(time.perf_counter() - start)
-        views = None if n_views is None else view_group(item.views, source_views, n_views)
-        images.append(
-            {
-                "detections": detector.detections_json(detections),
-                "truth": truth_json(item, detector.classes, views),
-            }
-        )
-    report = evaluate_detections(images, detector.classes, n_views=n_views)
-    report["detect_s_median"] = float(np.median(seconds))
-    report["test_images"] = len(test)
-    return report
 
 
 def _summary(report: dict) -> dict:
@@ -128,7 +105,7 @@ def run_fig6(out_dir: Path, reduced: bool) -> dict:
         start = time.perf_counter()
         detector = fit_detector(train, classes, rng=0, **_config(reduced, search=search))
         timings[name] = time.perf_counter() - start
-        reports[name] = evaluate(detector, test)
+        reports[name] = evaluate_on(detector, test)
     plot_pr(reports, Path(out_dir) / "fig6.png", "Fig. 6: sharing vs no sharing", classes)
     return _write(
         Path(out_dir),
@@ -154,7 +131,7 @@ def run_fig13(out_dir: Path, reduced: bool) -> dict:
         start = time.perf_counter()
         detector = fit_detector(train, classes, rng=0, image_kind=kind, **_config(reduced))
         timings[name] = time.perf_counter() - start
-        reports[name] = evaluate(detector, test)
+        reports[name] = evaluate_on(detector, test)
     plot_pr(reports, Path(out_dir) / "fig13.png", "Fig. 13: BA vs depth images", classes)
     return _write(
         Path(out_dir),
@@ -196,7 +173,7 @@ def run_fig10(out_dir: Path, reduced: bool) -> dict:
             train, ("chair",), rng=0, n_views=n_views, **_config(reduced, search="best_first")
         )
         timings[f"{n_views} views"] = time.perf_counter() - start
-        reports[f"{n_views} views"] = evaluate(detector, test, n_views)
+        reports[f"{n_views} views"] = evaluate_on(detector, test)
     plot_pr(reports, Path(out_dir) / "fig10.png", "Fig. 10: multiview chairs", ("chair",))
     return _write(
         Path(out_dir),
