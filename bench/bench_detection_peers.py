@@ -13,11 +13,14 @@ simulated dut3d dataset (issue 4, "peer comparison in one run").
     iterations as JointBoost has rounds, no early stopping. Reported: one-vs-rest AUC
     per class, fit time, and the distinct fragments each needs at detection time (each
     used fragment is one NCC map per pyramid level).
-(b) Detector: ours (``fit_detector`` + ``Detector.detect``, threshold 0) and a HOG +
-    linear SVM sliding-window detector (``bench/peers/hog_svm.py``) trained on the same
-    training images and evaluated on the same test images with ``evaluate_detections``
-    (IoU > 0.5, truths under 10 pixels ignored). Reported: AP per class, mAP, training
-    time, median detection time per scan.
+(b) Detector: ours (``fit_detector`` with ``TRAINING_DEFAULTS``, the settings of
+    ``scandet train``; ``Detector.detect(image, depth)`` at threshold 0, so with the
+    range gate, which uses the scan's range image) and a HOG + linear SVM sliding-window
+    detector (``bench/peers/hog_svm.py``, BA image only) trained on the same training
+    images and evaluated on the same test images with ``evaluate_detections`` (IoU > 0.5,
+    truths under 10 pixels ignored). Ours is also evaluated without the range gate
+    (``detect(image)``), the same detector on the same input as the peer. Reported: AP
+    per class, mAP, training time, median detection time per scan.
 
 Writes section "detection-peers" of docs/PERFORMANCE.md. There is no target for these
 figures: the script exits 0 unless something fails.
@@ -42,6 +45,7 @@ from bench.peers.hog_svm import HogSvmDetector  # noqa: E402
 from models.detection.fragments import sample_fragments, training_examples  # noqa: E402
 from models.detection.jointboost import JointBoostClassifier  # noqa: E402
 from models.detection.training import (  # noqa: E402
+    TRAINING_DEFAULTS,
     fit_detector,
     load_dataset,
     object_windows,
@@ -52,9 +56,12 @@ from models.evaluation.classification_metrics import auc  # noqa: E402
 from models.evaluation.detection_metrics import evaluate_detections  # noqa: E402
 from workers.experiments.datasets import ensure_preset  # noqa: E402
 
-FULL = {"n_fragments": 2400, "n_rounds": 150, "n_thresholds": 400, "n_test": 60}
-QUICK = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 100, "n_test": 12}
-N_NEGATIVES = 30  # background examples per object, fit_detector's default
+#: Our detector's training options (``fit_detector`` keywords; ``n_fragments``,
+#: ``n_rounds``, ``n_thresholds``, ``search`` and ``n_negatives`` also set up part (a))
+#: and the number of test scans. Full: ``scandet train``'s defaults. Quick: the same
+#: options with a smaller dictionary and fewer rounds and thresholds.
+FULL = {**TRAINING_DEFAULTS, "n_test": 60}
+QUICK = {**TRAINING_DEFAULTS, "n_fragments": 300, "n_rounds": 30, "n_thresholds": 100, "n_test": 12}
 
 
 def hgb_fragments(models: list[HistGradientBoostingClassifier]) -> int:
@@ -79,7 +86,7 @@ def compare_classifiers(train, test, classes, settings, rng) -> dict:
             [it.boxes for it in items],
             [it.labels for it in items],
             dictionary,
-            n_negatives=N_NEGATIVES,
+            n_negatives=settings["n_negatives"],
             rng=rng,
         )
 
@@ -93,7 +100,7 @@ def compare_classifiers(train, test, classes, settings, rng) -> dict:
     joint = JointBoostClassifier(
         n_rounds=settings["n_rounds"],
         n_thresholds=settings["n_thresholds"],
-        search="exhaustive",
+        search=settings["search"],
         random_state=0,
     ).fit(X_train, y_train)
     joint_s = time.perf_counter() - start
@@ -131,35 +138,35 @@ def compare_classifiers(train, test, classes, settings, rng) -> dict:
     }
 
 
-def evaluate(detector, test, classes, **detect_kwargs) -> tuple[dict, list[float]]:
-    """``evaluate_detections`` of ``detector`` on ``test`` and the time of each scan."""
+def evaluate(detect, test, classes) -> tuple[dict, list[float]]:
+    """``evaluate_detections`` of ``detect(item)`` (a detector's JSON items) on ``test``
+    and the time of each call."""
     images, times = [], []
     for item in test:
         start = time.perf_counter()
-        detections = detector.detect(item.image, **detect_kwargs)
+        detections = detect(item)
         times.append(time.perf_counter() - start)
-        images.append(
-            {"detections": detector.detections_json(detections), "truth": truth_json(item, classes)}
-        )
+        images.append({"detections": detections, "truth": truth_json(item, classes)})
     return evaluate_detections(images, classes), times
 
 
 def compare_detectors(train, test, classes, settings, seed) -> dict:
     """Part (b): our detector vs HOG + linear SVM on the same images."""
     start = time.perf_counter()
-    ours = fit_detector(
-        train,
-        classes,
-        n_fragments=settings["n_fragments"],
-        n_rounds=settings["n_rounds"],
-        n_thresholds=settings["n_thresholds"],
-        search="exhaustive",
-        rng=seed,
-    )
+    ours = fit_detector(train, classes, rng=seed, **training_options(settings))
     ours_fit_s = time.perf_counter() - start
     print(f"(b) ours trained in {ours_fit_s:.1f} s, scales {ours.scales}")
-    ours_report, ours_times = evaluate(ours, test, classes, threshold=0.0)
+
+    def with_range(item):
+        return ours.detections_json(ours.detect(item.image, item.depth, threshold=0.0))
+
+    def image_only(item):
+        return ours.detections_json(ours.detect(item.image, threshold=0.0))
+
+    ours_report, ours_times = evaluate(with_range, test, classes)
     print(f"(b) ours mAP {ours_report['map']:.3f}, {np.median(ours_times):.2f} s/scan")
+    plain_report, plain_times = evaluate(image_only, test, classes)
+    print(f"(b) ours, no range gate: mAP {plain_report['map']:.3f}")
 
     start = time.perf_counter()
     peer = HogSvmDetector(tuple(classes)).fit(
@@ -167,12 +174,34 @@ def compare_detectors(train, test, classes, settings, seed) -> dict:
     )
     peer_fit_s = time.perf_counter() - start
     print(f"(b) HOG+SVM trained in {peer_fit_s:.1f} s, windows {peer.windows_}, {peer.scales_}")
-    peer_report, peer_times = evaluate(peer, test, classes)
+    peer_report, peer_times = evaluate(
+        lambda item: peer.detections_json(peer.detect(item.image)), test, classes
+    )
     print(f"(b) HOG+SVM mAP {peer_report['map']:.3f}, {np.median(peer_times):.2f} s/scan")
     return {
         "ours": (ours, ours_report, ours_fit_s, ours_times),
+        "ours_no_range": (ours, plain_report, ours_fit_s, plain_times),
         "hog": (peer, peer_report, peer_fit_s, peer_times),
     }
+
+
+def ours_settings(settings: dict) -> str:
+    """Our detector's training options in words, for the section's text."""
+    lo, hi = settings["scale_quantiles"]
+    return (
+        f"{settings['n_fragments']} fragments, {settings['n_rounds']} rounds, "
+        f"{settings['n_thresholds']} thresholds, {settings['search']} search; per object "
+        f"the positives at its centre and within {settings['jitter']} pixel, "
+        f"{settings['n_negatives']} background and {settings['part_negatives']} part "
+        f"negatives; pyramid step {settings['scale_step']:g} between the {lo * 100:g} % and "
+        f"{hi * 100:g} % quantiles of the training objects' scales; "
+        f"{settings['bootstrap_rounds']} bootstrap rounds"
+    )
+
+
+def training_options(settings: dict) -> dict:
+    """The ``fit_detector`` keywords among ``settings`` (those of ``TRAINING_DEFAULTS``)."""
+    return {key: settings[key] for key in TRAINING_DEFAULTS}
 
 
 def _ap(value) -> str:
@@ -181,6 +210,7 @@ def _ap(value) -> str:
 
 def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
     ours, ours_report, ours_fit_s, ours_times = b["ours"]
+    _, plain_report, _, plain_times = b["ours_no_range"]
     peer, peer_report, peer_fit_s, peer_times = b["hog"]
     n_truth = {name: ours_report["classes"][name]["n_truth"] for name in classes}
     mode = "--quick" if args.quick else "full"
@@ -195,12 +225,13 @@ def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
         "### (a) Classifiers on one fragment feature matrix",
         "",
         f"{settings['n_fragments']} fragments sampled once from the training objects' "
-        f"28 x 56 windows; `training_examples` (1 positive and {N_NEGATIVES} background "
-        "pixels per object) gives "
+        "28 x 56 windows (`object_windows`); `training_examples` (1 positive and "
+        f"{settings['n_negatives']} background pixels per object, no jitter and no part "
+        "negatives: the paper's example set) gives "
         f"{a['shape_train'][0]} training rows (training scans) and {a['shape_test'][0]} "
         f"test rows (test scans) of {a['shape_train'][1]} features "
         f"({a['features_s']:.0f} s). JointBoost: {settings['n_rounds']} rounds, "
-        f"{settings['n_thresholds']} thresholds, exhaustive subset search. "
+        f"{settings['n_thresholds']} thresholds, {settings['search']} subset search. "
         "HistGradientBoostingClassifier: scikit-learn defaults, one binary model per class "
         f"(class vs. rest), `max_iter={settings['n_rounds']}`, `early_stopping=False`. "
         "AUC: test rows, the class against all other rows (background and other classes).",
@@ -226,10 +257,14 @@ def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
         "",
         "### (b) Detectors on the same scans",
         "",
-        f"Ours: `fit_detector` ({settings['n_fragments']} fragments, "
-        f"{settings['n_rounds']} rounds, {settings['n_thresholds']} thresholds, exhaustive; "
-        f"its own fragment sample), `Detector.detect` at threshold 0, pyramid scales "
-        f"{', '.join(f'{s:g}' for s in ours.scales)}. "
+        f"Ours: `fit_detector` with `TRAINING_DEFAULTS` ({ours_settings(settings)}; its own "
+        f"fragment sample), {len(ours.scales)} pyramid scales "
+        f"{', '.join(f'{s:g}' for s in ours.scales)}; `Detector.detect(image, depth)` at "
+        "threshold 0. With the depth the range gate applies: a peak is kept only when its "
+        "pyramid scale fits the range under its box (the spread of scale / range of the "
+        "training objects), so ours uses the scan's range image, which the HOG + SVM peer "
+        "does not; the column *ours, BA only* is the same detector called as "
+        "`detect(image)` (no range gate), on the same input as the peer. "
         "HOG + linear SVM (`bench/peers/hog_svm.py`): skimage HOG (9 orientations, "
         f"{peer.cell}-pixel cells, 2 x 2 blocks, L2-Hys), one window per class (height "
         f"{peer.window_height}, widths "
@@ -242,31 +277,39 @@ def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
         "`evaluate_detections`: IoU > 0.5, truths under 10 pixels ignored, all-points AP. "
         "Times: one `detect` call per test scan, median over scans.",
         "",
-        "| class | test objects | ours AP | HOG + SVM AP |",
-        "|---|---|---|---|",
+        "| class | test objects | ours AP (range gate) | ours AP, BA only | HOG + SVM AP |",
+        "|---|---|---|---|---|",
     ]
     for name in classes:
         lines.append(
             f"| {name} | {n_truth[name]} | {_ap(ours_report['classes'][name]['ap'])} | "
+            f"{_ap(plain_report['classes'][name]['ap'])} | "
             f"{_ap(peer_report['classes'][name]['ap'])} |"
         )
     lines += [
-        f"| **mAP** | | **{_ap(ours_report['map'])}** | **{_ap(peer_report['map'])}** |",
+        f"| **mAP** | | **{_ap(ours_report['map'])}** | **{_ap(plain_report['map'])}** | "
+        f"**{_ap(peer_report['map'])}** |",
         "",
         "| detector | train s | median s per scan |",
         "|---|---|---|",
-        f"| ours (fragments + JointBoost + Hough) | {ours_fit_s:.1f} | "
+        f"| ours (fragments + JointBoost + Hough, range gate) | {ours_fit_s:.1f} | "
         f"{np.median(ours_times):.2f} |",
+        f"| ours, BA only | (same) | {np.median(plain_times):.2f} |",
         f"| HOG + linear SVM | {peer_fit_s:.1f} | {np.median(peer_times):.2f} |",
         "",
-        observations(a, ours_report, peer_report, ours_times, peer_times, mean_j, mean_h),
+        observations(
+            a, ours_report, plain_report, peer_report, ours_times, peer_times, mean_j, mean_h
+        ),
     ]
     return "\n".join(lines)
 
 
-def observations(a, ours_report, peer_report, ours_times, peer_times, mean_j, mean_h) -> str:
+def observations(
+    a, ours_report, plain_report, peer_report, ours_times, peer_times, mean_j, mean_h
+) -> str:
     """A few plain sentences on what this run's figures show (generated from them)."""
-    better = "higher" if mean_j > mean_h else "lower" if mean_j < mean_h else "the same"
+    j, h = round(float(mean_j), 3), round(float(mean_h), 3)
+    better = "higher" if j > h else "lower" if j < h else "the same to three decimals as"
     text = [
         f"What this run shows: on one feature matrix JointBoost's mean AUC is {better} than "
         f"one-vs-rest gradient boosting's ({mean_j:.3f} vs {mean_h:.3f}) while it needs "
@@ -276,10 +319,12 @@ def observations(a, ours_report, peer_report, ours_times, peer_times, mean_j, me
         f"{a['jointboost_s']:.0f} s against {a['hgb_s']:.0f} s."
     ]
     m_ours, m_peer = ours_report["map"] or 0.0, peer_report["map"] or 0.0
+    m_plain = plain_report["map"] or 0.0
     weak = "both are weak on these scans" if max(m_ours, m_peer) < 0.3 else "on these scans"
     text.append(
-        f"As detectors {weak}: mAP {m_ours:.3f} (ours) and "
-        f"{m_peer:.3f} (HOG + SVM), at {np.median(ours_times):.2f} and "
+        f"As detectors {weak}: mAP {m_ours:.3f} (ours with the range gate; {m_plain:.3f} "
+        f"on the BA image alone) and {m_peer:.3f} (HOG + SVM), at "
+        f"{np.median(ours_times):.2f} and "
         f"{np.median(peer_times):.2f} s per scan. With a few dozen test objects per class "
         "AP differences of a few hundredths are within noise. The HOG + SVM peer is an "
         "untuned textbook baseline (C=0.1 and C=1 were no better on 12 test scans); our "
