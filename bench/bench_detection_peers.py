@@ -308,10 +308,10 @@ def observations(
     a, ours_report, plain_report, peer_report, ours_times, peer_times, mean_j, mean_h
 ) -> str:
     """A few plain sentences on what this run's figures show (generated from them)."""
-    j, h = round(float(mean_j), 3), round(float(mean_h), 3)
-    better = "higher" if j > h else "lower" if j < h else "the same to three decimals as"
+    j, h = f"{mean_j:.3f}", f"{mean_h:.3f}"
+    better = "higher than" if j > h else "lower than" if j < h else "the same (to 3 decimals) as"
     text = [
-        f"What this run shows: on one feature matrix JointBoost's mean AUC is {better} than "
+        f"What this run shows: on one feature matrix JointBoost's mean AUC is {better} "
         f"one-vs-rest gradient boosting's ({mean_j:.3f} vs {mean_h:.3f}) while it needs "
         f"{a['jointboost_fragments']} distinct fragments at detection against "
         f"{a['hgb_fragments']} (every fragment is an NCC map per pyramid level, the cost "
