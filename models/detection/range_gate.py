@@ -40,6 +40,8 @@ def box_ranges(boxes, depth: np.ndarray) -> np.ndarray:
     boxes : ``(n, 4)``; depth : ``(H, W)`` metres (NaN or 0 = no return)
     """
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    if len(boxes) == 0:
+        return np.zeros(0)
     n_rows, n_cols = depth.shape
     c0 = np.clip(np.floor(boxes[:, 0]), 0, n_cols - 1)
     c1 = np.clip(np.ceil(boxes[:, 2]), c0 + 1, n_cols)

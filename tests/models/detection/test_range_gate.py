@@ -20,6 +20,7 @@ def test_box_range_is_the_near_quartile_of_valid_returns():
     assert np.isnan(ranges[1])
     # Fractional edges take the whole pixels the box touches, clipped to the image.
     np.testing.assert_allclose(ranges[2], np.percentile(depth[0:2, 0:3].ravel()[1:], 25))
+    assert box_ranges(np.zeros((0, 4)), depth).shape == (0,)
     # A 24 x 24 box is sampled every 3 pixels from its middle: columns 1, 4, ..., 22.
     np.testing.assert_allclose(ranges[3], np.percentile(np.arange(1, 24, 3) + 1.0, 25))
 
