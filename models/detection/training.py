@@ -356,10 +356,10 @@ def hard_negatives(
                 false = (np.where(same, overlap, 0.0).max(axis=1) < max_iou) & (
                     np.where(same, 0.0, overlap).max(axis=1) <= 0.7
                 )
-            keep = np.flatnonzero(false)
-            scores.append(found.scores[keep])
-            level_of.append(np.full(len(keep), k))
-            index.append(keep)
+            false_peaks = np.flatnonzero(false)
+            scores.append(found.scores[false_peaks])
+            level_of.append(np.full(len(false_peaks), k))
+            index.append(false_peaks)
         scores, level_of, index = (np.concatenate(v) for v in (scores, level_of, index))
         top = np.argsort(-scores, kind="stable")[:per_image]
         for k in np.unique(level_of[top]):

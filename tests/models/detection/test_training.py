@@ -337,3 +337,20 @@ def test_detections_come_only_from_active_levels(trained):
     for item in test[:2]:
         for d in detector.detect(item.image, threshold=-np.inf):
             assert detector.label_levels[d.label - 1, detector.scales.index(d.scale)]
+
+
+def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir):
+    from models.detection.training import hard_negatives
+
+    dataset = load_dataset(dataset_dir, names=[f"scan{i:04d}" for i in range(6)])
+    options = dict(n_fragments=150, n_rounds=15, n_thresholds=32, search="best_first")
+    plain = fit_detector(dataset, CLASSES, rng=0, **options)
+    boosted = fit_detector(
+        dataset, CLASSES, rng=0, bootstrap_rounds=1, mined_per_image=20, **options
+    )
+    before, after = plain.training["examples"], boosted.training["examples"]
+    assert after["positives"] == before["positives"]
+    assert before["negatives"] < after["negatives"] <= before["negatives"] + 20 * len(dataset)
+    # One row of all fragments' features per mined peak, at most per_image per scan.
+    rows = hard_negatives(plain, dataset[:2], per_image=10)
+    assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
