@@ -114,10 +114,6 @@ class Detector:
         ):
             raise ValueError(f"label_classes must lie in 1..{len(self.classes)}")
 
-    @property
-    def n_labels(self) -> int:
-        return len(self.label_classes)
-
     def range_keep(self, depth: np.ndarray | None):
         """The range gate's ``keep`` for a scan's depth (metres), None without one."""
         if depth is None or self.range_gates is None:
@@ -132,6 +128,8 @@ class Detector:
         (views) of one class. With the scan's ``depth`` (metres, same layout) the range
         gate applies. ``Detection.label`` is the model label: see
         :meth:`detections_json` for class and view."""
+        if depth is not None and np.shape(depth) != np.shape(image):
+            raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
         options = {"scales": self.scales, "groups": self.label_classes}
         options["keep"] = self.range_keep(depth)
         # Other scales than the trained ones: every label at every level.

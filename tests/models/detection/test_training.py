@@ -354,3 +354,9 @@ def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir):
     # One row of all fragments' features per mined peak, at most per_image per scan.
     rows = hard_negatives(plain, dataset[:2], per_image=10)
     assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
+
+
+def test_depth_must_match_the_image(trained):
+    detector, test = trained
+    with pytest.raises(ValueError, match=r"depth \(10, 10\) and image .* differ in shape"):
+        detector.detect(test[0].image, np.ones((10, 10), dtype=np.float32))
