@@ -239,8 +239,13 @@ def _detect(args: argparse.Namespace) -> int:
         if args.json:
             print(json.dumps(result))
             continue
-        print(f"{result['scan']}: {len(result['detections'])} detections")
-        for d in result["detections"]:
+        shown = result["detections"][: args.top]
+        more = len(result["detections"]) - len(shown)
+        print(
+            f"{result['scan']}: {len(result['detections'])} detections"
+            + (f" (the best {len(shown)}; --json for all)" if more else "")
+        )
+        for d in shown:
             box = " ".join(f"{v:.0f}" for v in d["box"])
             view = "" if d["view"] is None else f" view {d['view']}"
             print(f"  {d['label']:<8} {d['score']:8.3f}  [{box}]{view}")
@@ -448,6 +453,9 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument("scans", nargs="+", metavar="SCAN", help=".npz, .3d, .ply or .pcd")
     detect.add_argument("--threshold", type=float, default=None, help="override the model's")
     detect.add_argument("--json", action="store_true", help="one JSON result per scan per line")
+    detect.add_argument(
+        "--top", type=_positive(int), default=20, help="detections listed per scan (not --json)"
+    )
     detect.set_defaults(handler=_detect)
 
     evaluate = verbs.add_parser(

@@ -116,3 +116,12 @@ def test_views_must_divide_the_annotated_views(dataset, tmp_path, capsys):
     argv = ["train", str(dataset), "--out", str(tmp_path / "m.npz"), "--views", "5", *SMALL]
     assert main(argv) == 2
     assert "5 views must divide the 12 annotated views" in capsys.readouterr().err
+
+
+def test_detect_summary_lists_the_best(dataset, model, capsys):
+    assert main(["detect", str(model), str(dataset / "scan0009.npz"), "--top", "3"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[0].startswith(str(dataset / "scan0009.npz"))
+    assert len(lines) <= 4
+    scores = [float(line.split()[1]) for line in lines[1:]]
+    assert scores == sorted(scores, reverse=True)
