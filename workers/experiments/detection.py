@@ -95,29 +95,42 @@ def _write(out_dir: Path, name: str, result: dict) -> dict:
     return result
 
 
+def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings: dict) -> dict:
+    """Train one detector per run (``{run name: (train, test, fit_detector keywords)}``),
+    evaluate each on its test scans, plot their PR curves into ``NAME.png`` and write
+    ``NAME.json``."""
+    reports, timings = {}, {}
+    for run, (train, test, options) in runs.items():
+        start = time.perf_counter()
+        detector = fit_detector(train, classes, rng=0, **options)
+        timings[run] = time.perf_counter() - start
+        reports[run] = evaluate_on(detector, test)
+    plot_pr(reports, Path(out_dir) / f"{name}.png", title, classes)
+    return _write(
+        Path(out_dir),
+        name,
+        {
+            "settings": settings,
+            "train_images": len(train),
+            "test_images": len(test),
+            "fit_seconds": timings,
+            "results": {run: _summary(r) for run, r in reports.items()},
+            "reports": reports,
+        },
+    )
+
+
 def run_fig6(out_dir: Path, reduced: bool) -> dict:
     """Fig. 6: the four-class detector trained with sharing (exhaustive search) and
     without (``search="none"``), PR per class on the same test scans."""
     classes = ("chair", "monitor", "desk", "sofa")
     train, test = _dut3d(reduced, classes)
-    reports, timings = {}, {}
-    for name, search in (("sharing", "exhaustive"), ("no sharing", "none")):
-        start = time.perf_counter()
-        detector = fit_detector(train, classes, rng=0, **_config(reduced, search=search))
-        timings[name] = time.perf_counter() - start
-        reports[name] = evaluate_on(detector, test)
-    plot_pr(reports, Path(out_dir) / "fig6.png", "Fig. 6: sharing vs no sharing", classes)
-    return _write(
-        Path(out_dir),
-        "fig6",
-        {
-            "settings": _config(reduced),
-            "train_images": len(train),
-            "test_images": len(test),
-            "fit_seconds": timings,
-            "results": {name: _summary(r) for name, r in reports.items()},
-            "reports": reports,
-        },
+    runs = {
+        name: (train, test, _config(reduced, search=search))
+        for name, search in (("sharing", "exhaustive"), ("no sharing", "none"))
+    }
+    return _compare(
+        out_dir, "fig6", "Fig. 6: sharing vs no sharing", classes, runs, _config(reduced)
     )
 
 
@@ -125,26 +138,12 @@ def run_fig13(out_dir: Path, reduced: bool) -> dict:
     """Fig. 13: chair and monitor detectors trained on BA images and on depth images
     of the same scans."""
     classes = ("chair", "monitor")
-    reports, timings = {}, {}
-    for name, kind in (("BA", "bearing_angle"), ("depth", "depth")):
-        train, test = _dut3d(reduced, classes, kind)
-        start = time.perf_counter()
-        detector = fit_detector(train, classes, rng=0, image_kind=kind, **_config(reduced))
-        timings[name] = time.perf_counter() - start
-        reports[name] = evaluate_on(detector, test)
-    plot_pr(reports, Path(out_dir) / "fig13.png", "Fig. 13: BA vs depth images", classes)
-    return _write(
-        Path(out_dir),
-        "fig13",
-        {
-            "settings": _config(reduced),
-            "train_images": len(train),
-            "test_images": len(test),
-            "fit_seconds": timings,
-            "results": {name: _summary(r) for name, r in reports.items()},
-            "reports": reports,
-        },
-    )
+    runs = {
+        name: (*_dut3d(reduced, classes, kind), _config(reduced, image_kind=kind))
+        for name, kind in (("BA", "bearing_angle"), ("depth", "depth"))
+    }
+    title = "Fig. 13: BA vs depth images"
+    return _compare(out_dir, "fig13", title, classes, runs, _config(reduced))
 
 
 def _multiview_split(reduced: bool):
@@ -166,24 +165,7 @@ def run_fig10(out_dir: Path, reduced: bool) -> dict:
     """Fig. 10: view-invariant chair detectors from 12, 6, 4 and 2 view classes (the
     paper's label maps), best-first search as in the paper's Fig. 11."""
     train, test = _multiview_split(reduced)
-    reports, timings = {}, {}
-    for n_views in (12, 6, 4, 2):
-        start = time.perf_counter()
-        detector = fit_detector(
-            train, ("chair",), rng=0, n_views=n_views, **_config(reduced, search="best_first")
-        )
-        timings[f"{n_views} views"] = time.perf_counter() - start
-        reports[f"{n_views} views"] = evaluate_on(detector, test)
-    plot_pr(reports, Path(out_dir) / "fig10.png", "Fig. 10: multiview chairs", ("chair",))
-    return _write(
-        Path(out_dir),
-        "fig10",
-        {
-            "settings": _config(reduced, search="best_first"),
-            "train_images": len(train),
-            "test_images": len(test),
-            "fit_seconds": timings,
-            "results": {name: _summary(r) for name, r in reports.items()},
-            "reports": reports,
-        },
-    )
+    settings = _config(reduced, search="best_first")
+    runs = {f"{n} views": (train, test, {**settings, "n_views": n}) for n in (12, 6, 4, 2)}
+    title = "Fig. 10: multiview chairs"
+    return _compare(out_dir, "fig10", title, ("chair",), runs, settings)
