@@ -1,0 +1,1 @@
+"""Reclassification of low-confidence detections (paper 000, Section IV)."""

@@ -1,0 +1,137 @@
+"""RUS-SMOTEboost (Algorithm 1), RUSBoost and SMOTEBoost in one framework."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.datasets import load_breast_cancer
+from sklearn.metrics import roc_auc_score
+from sklearn.model_selection import train_test_split
+
+from models.reclassify.boosting import RUSSMOTEBoostClassifier, resample, smote
+
+
+def _imbalanced(rng, n_pos=30, n_neg=300, d=4, shift=1.2):
+    X = np.concatenate([rng.normal(shift, 1.0, (n_pos, d)), rng.normal(0.0, 1.0, (n_neg, d))])
+    y = np.concatenate([np.ones(n_pos, int), np.zeros(n_neg, int)])
+    return X, y
+
+
+@pytest.mark.parametrize("share", [0.75, 0.8, 0.9])
+def test_each_round_samples_the_requested_shares(rng, share):
+    X, y = _imbalanced(rng)
+    signs = np.where(y == 1, 1.0, -1.0)
+    w = rng.random(len(y))
+    w /= w.sum()
+    n_neg = round(30 * share / (1 - share))  # 90, 120, 270 negatives for 30 positives
+    X_r, y_r = resample(X, signs, w, "rus", share, 5, rng)
+    assert np.sum(y_r < 0) == n_neg and np.sum(y_r > 0) == 30
+    assert np.sum(y_r < 0) / len(y_r) == pytest.approx(share)
+    # RUS-SMOTEboost then SMOTEs the positives up to the kept negatives (Algorithm 1).
+    X_r, y_r = resample(X, signs, w, "rus_smote", share, 5, rng)
+    assert np.sum(y_r < 0) == n_neg and np.sum(y_r > 0) == n_neg
+    # The kept negatives are original negatives, each at most once.
+    negatives = X_r[y_r < 0]
+    assert len(np.unique(negatives, axis=0)) == n_neg
+    assert all((X[y == 0] == row).all(axis=1).any() for row in negatives)
+    # SMOTEBoost keeps every negative and adds positives up to the 1 - M share.
+    X_r, y_r = resample(X, signs, w, "smote", share, 5, rng)
+    assert np.sum(y_r < 0) == 300
+    assert np.sum(y_r > 0) == max(30, round(300 / (share / (1 - share))))
+
+
+def test_undersampling_follows_the_weights(rng):
+    X, y = _imbalanced(rng, n_pos=10, n_neg=100)
+    signs = np.where(y == 1, 1.0, -1.0)
+    w = np.full(len(y), 1e-9)
+    heavy = np.flatnonzero(y == 0)[:30]
+    w[heavy] = 1.0
+    X_r, y_r = resample(X, signs, w / w.sum(), "rus", 0.75, 5, rng)
+    # 30 negatives kept, and with all the weight on 30 of them, those are the ones.
+    kept = X_r[y_r < 0]
+    assert len(kept) == 30
+    assert {tuple(r) for r in kept} == {tuple(r) for r in X[heavy]}
+
+
+def test_smote_points_lie_between_minority_neighbours(rng):
+    minority = rng.normal(size=(12, 3))
+    k = 4
+    points = smote(minority, 200, k, rng)
+    distances = np.linalg.norm(minority[:, None] - minority[None], axis=-1)
+    neighbours = np.argsort(distances, axis=1)[:, 1 : k + 1]
+    for p in points:
+        found = False
+        for i in range(len(minority)):
+            for j in neighbours[i]:
+                d = minority[j] - minority[i]
+                t = float(np.dot(p - minority[i], d) / np.dot(d, d))
+                if -1e-9 <= t <= 1 + 1e-9 and np.allclose(minority[i] + t * d, p, atol=1e-9):
+                    found = True
+        assert found
+
+
+def test_weights_beta_and_alpha_follow_algorithm_1(rng):
+    """Replay the bookkeeping from the fitted rounds' own predictions."""
+    X, y = _imbalanced(rng, shift=0.8)
+    model = RUSSMOTEBoostClassifier(n_rounds=5, majority_share=0.8, random_state=3).fit(X, y)
+    assert model.n_rounds_ >= 2
+    signs = np.where(y == 1, 1.0, -1.0)
+    w = np.full(len(y), 1 / len(y))
+    for m in range(model.n_rounds_):
+        correct = model.estimators_[m].predict(X) == signs
+        eps = w[~correct].sum()
+        assert model.errors_[m] == pytest.approx(eps)
+        beta = eps / (1 - eps)
+        assert model.alphas_[m] == pytest.approx(0.5 * np.log(1 / beta))
+        w = np.where(correct, w * beta, w)
+        w /= w.sum()
+    # The decision is the alpha-weighted vote of the rounds.
+    votes = sum(a * e.predict(X) for a, e in zip(model.alphas_, model.estimators_, strict=True))
+    np.testing.assert_allclose(model.decision_function(X), votes)
+
+
+def test_a_perfect_round_stops_with_a_finite_alpha(rng):
+    X = np.concatenate([rng.normal(10, 0.1, (10, 2)), rng.normal(0, 0.1, (100, 2))])
+    y = np.r_[np.ones(10, int), np.zeros(100, int)]
+    model = RUSSMOTEBoostClassifier(n_rounds=10, random_state=0).fit(X, y)
+    assert model.n_rounds_ == 1 and np.isfinite(model.alphas_[0]) and model.alphas_[0] > 5
+    assert (model.predict(X) == y).all()
+
+
+@pytest.mark.parametrize("sampling", ["rus_smote", "rus", "smote"])
+@pytest.mark.parametrize("base", ["logistic", "linear_svm", "tree"])
+def test_real_imbalanced_data(sampling, base):
+    # Breast cancer with the malignant class (label 0) subsampled to 5 % of the data.
+    X, y = load_breast_cancer(return_X_y=True)
+    rng = np.random.default_rng(0)
+    malignant = rng.permutation(np.flatnonzero(y == 0))[:19]
+    keep = np.concatenate([malignant, np.flatnonzero(y == 1)])
+    X, y = X[keep], y[keep]
+    X = (X - X.mean(axis=0)) / X.std(axis=0)
+    X_tr, X_te, y_tr, y_te = train_test_split(X, y, test_size=0.5, stratify=y, random_state=0)
+    model = RUSSMOTEBoostClassifier(n_rounds=10, sampling=sampling, base=base, random_state=0)
+    model.fit(X_tr, y_tr)
+    assert model.minority_ == 0
+    proba = model.predict_proba(X_te)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    # Chance is 0.5. A tree or SVM that separates the training set stops after one
+    # perfect round, whose two-valued score ranks coarsely: a lower bar for those.
+    bar = 0.9 if base == "logistic" else 0.8
+    assert roc_auc_score(y_te, model.decision_function(X_te)) > bar
+    assert roc_auc_score(y_te, proba[:, 1]) > bar
+    assert set(model.predict(X_te)) <= {0, 1}
+
+
+def test_parameters_are_checked_and_cloned(rng):
+    X, y = _imbalanced(rng)
+    assert clone(RUSSMOTEBoostClassifier(n_rounds=7)).get_params()["n_rounds"] == 7
+    for bad, message in (
+        ({"sampling": "both"}, "sampling must be one of"),
+        ({"majority_share": 1.0}, "majority_share must be in"),
+        ({"base": "forest"}, "unknown base learner"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            RUSSMOTEBoostClassifier(**bad).fit(X, y)
+    with pytest.raises(ValueError, match="needs 2 classes"):
+        RUSSMOTEBoostClassifier().fit(X, np.r_[y[:-1], 2])
