@@ -16,9 +16,13 @@ Algorithm 1, for labels ``y in {-1, +1}`` (+1 the minority, e.g. the object clas
         w_m+1 = w_m * beta_m ^ [f_m(x_i) = y_i] / Z_m
     F(x) = sign(sum_m alpha_m f_m(x))
 
-``sampling="rus"`` (RUSBoost) skips the SMOTE step (the base learner sees the
-undersampled set as it is); ``sampling="smote"`` (SMOTEBoost) keeps every negative and
-adds SMOTE positives until the positives make ``1 - M`` of the set.
+``sampling="rus"`` (RUSBoost, Seiffert et al. 2010) skips the SMOTE step;
+``sampling="smote"`` (SMOTEBoost, Chawla et al. 2003) keeps every negative and adds
+SMOTE positives until the positives make ``1 - M`` of the set. As in those papers (and
+imbalanced-learn's RUSBoostClassifier) their base learner is fitted with the boosting
+weights of the examples it sees (synthetic positives: the positives' mean weight);
+Algorithm 1 fits RUS-SMOTEboost's base learner on the resampled set unweighted, and so
+does this code.
 
 The paper leaves two cases open; as in AdaBoost.M1:
 * ``eps_m = 0`` (a perfect round): the round is kept with ``alpha`` computed from
@@ -77,7 +81,8 @@ def smote(X_minority: np.ndarray, n: int, k: int, rng: np.random.Generator) -> n
 
 def resample(X, y, w, sampling: str, majority_share: float, k: int, rng):
     """One round's training set (``X``, ``y`` in {-1, +1}, weights ``w``): see the
-    module docstring. Returns ``(X_round, y_round)``."""
+    module docstring. Returns ``(X_round, y_round, w_round)``: the kept examples carry
+    their weights, synthetic positives the mean weight of the positives."""
     positives, negatives = np.flatnonzero(y > 0), np.flatnonzero(y < 0)
     n_pos = len(positives)
     ratio = majority_share / (1.0 - majority_share)
@@ -96,7 +101,9 @@ def resample(X, y, w, sampling: str, majority_share: float, k: int, rng):
     synthetic = smote(X[positives], n_synthetic, k, rng)
     X_round = np.concatenate([X[kept], X[positives], synthetic])
     y_round = np.concatenate([-np.ones(len(kept)), np.ones(n_pos + len(synthetic))])
-    return X_round, y_round
+    w_synthetic = np.full(len(synthetic), w[positives].mean())
+    w_round = np.concatenate([w[kept], w[positives], w_synthetic])
+    return X_round, y_round, w_round
 
 
 class RUSSMOTEBoostClassifier(ClassifierMixin, BaseEstimator):
@@ -152,10 +159,14 @@ class RUSSMOTEBoostClassifier(ClassifierMixin, BaseEstimator):
         self.estimators_, self.alphas_, self.errors_ = [], [], []
         template = base_learner(self.base, self.random_state)
         for _ in range(int(self.n_rounds)):
-            X_round, y_round = resample(
+            X_round, y_round, w_round = resample(
                 X, signs, w, self.sampling, float(self.majority_share), self.k_neighbors, rng
             )
-            learner = clone(template).fit(X_round, y_round)
+            learner = clone(template)
+            if self.sampling == "rus_smote":
+                learner.fit(X_round, y_round)  # Algorithm 1: BLearner(NEWD'), unweighted
+            else:
+                learner.fit(X_round, y_round, sample_weight=w_round / w_round.mean())
             correct = learner.predict(X) == signs
             eps = float(np.sum(w[~correct]))
             if eps >= 0.5:

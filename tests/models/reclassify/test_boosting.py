@@ -25,18 +25,18 @@ def test_each_round_samples_the_requested_shares(rng, share):
     w = rng.random(len(y))
     w /= w.sum()
     n_neg = round(30 * share / (1 - share))  # 90, 120, 270 negatives for 30 positives
-    X_r, y_r = resample(X, signs, w, "rus", share, 5, rng)
+    X_r, y_r, _ = resample(X, signs, w, "rus", share, 5, rng)
     assert np.sum(y_r < 0) == n_neg and np.sum(y_r > 0) == 30
     assert np.sum(y_r < 0) / len(y_r) == pytest.approx(share)
     # RUS-SMOTEboost then SMOTEs the positives up to the kept negatives (Algorithm 1).
-    X_r, y_r = resample(X, signs, w, "rus_smote", share, 5, rng)
+    X_r, y_r, _ = resample(X, signs, w, "rus_smote", share, 5, rng)
     assert np.sum(y_r < 0) == n_neg and np.sum(y_r > 0) == n_neg
     # The kept negatives are original negatives, each at most once.
     negatives = X_r[y_r < 0]
     assert len(np.unique(negatives, axis=0)) == n_neg
     assert all((X[y == 0] == row).all(axis=1).any() for row in negatives)
     # SMOTEBoost keeps every negative and adds positives up to the 1 - M share.
-    X_r, y_r = resample(X, signs, w, "smote", share, 5, rng)
+    X_r, y_r, _ = resample(X, signs, w, "smote", share, 5, rng)
     assert np.sum(y_r < 0) == 300
     assert np.sum(y_r > 0) == max(30, round(300 / (share / (1 - share))))
 
@@ -47,7 +47,7 @@ def test_undersampling_follows_the_weights(rng):
     w = np.full(len(y), 1e-9)
     heavy = np.flatnonzero(y == 0)[:30]
     w[heavy] = 1.0
-    X_r, y_r = resample(X, signs, w / w.sum(), "rus", 0.75, 5, rng)
+    X_r, y_r, _ = resample(X, signs, w / w.sum(), "rus", 0.75, 5, rng)
     # 30 negatives kept, and with all the weight on 30 of them, those are the ones.
     kept = X_r[y_r < 0]
     assert len(kept) == 30
@@ -135,3 +135,33 @@ def test_parameters_are_checked_and_cloned(rng):
             RUSSMOTEBoostClassifier(**bad).fit(X, y)
     with pytest.raises(ValueError, match="needs 2 classes"):
         RUSSMOTEBoostClassifier().fit(X, np.r_[y[:-1], 2])
+
+
+def test_rusboost_matches_imbalanced_learn():
+    """Our RUSBoost mode against imbalanced-learn's RUSBoostClassifier: same base tree,
+    rounds and post-sampling ratio (M = 0.8 <-> minority / majority = 0.25), digits
+    '3' against the rest (10 % positives), three splits."""
+    from imblearn.ensemble import RUSBoostClassifier
+    from sklearn.datasets import load_digits
+    from sklearn.tree import DecisionTreeClassifier
+
+    X, y = load_digits(return_X_y=True)
+    y = (y == 3).astype(int)
+    ours, theirs = [], []
+    for seed in range(3):
+        X_tr, X_te, y_tr, y_te = train_test_split(
+            X, y, test_size=0.5, stratify=y, random_state=seed
+        )
+        model = RUSSMOTEBoostClassifier(
+            n_rounds=30, sampling="rus", base="tree", majority_share=0.8, random_state=seed
+        ).fit(X_tr, y_tr)
+        peer = RUSBoostClassifier(
+            estimator=DecisionTreeClassifier(max_depth=3),
+            n_estimators=30,
+            sampling_strategy=0.25,
+            random_state=seed,
+        ).fit(X_tr, y_tr)
+        ours.append(roc_auc_score(y_te, model.decision_function(X_te)))
+        theirs.append(roc_auc_score(y_te, peer.decision_function(X_te)))
+    # Seen: 0.997 / 0.994 / 0.999 against 0.994 / 0.993 / 0.999.
+    assert abs(np.mean(ours) - np.mean(theirs)) < 0.01, (ours, theirs)
