@@ -103,18 +103,19 @@ def train_detector(
     return {"model": str(out), "npz_sha256": digest, **detector.metadata()}
 
 
-def detector_name(path: Path, detector_sha: str) -> str:
-    """``"STEM:SHA12"``: the ``detector`` field of detection results."""
-    return f"{Path(path).stem}:{detector_sha[:12]}"
+def load_named(model: Path) -> tuple[Detector, str]:
+    """The detector saved at ``model`` and its ``"STEM:SHA12"`` name (the ``detector``
+    field of detection results and reports)."""
+    model = Path(model)
+    detector = Detector.load(model)
+    return detector, f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
 
 
 def detect_files(model: Path, scans: Sequence[Path], **overrides) -> list[dict]:
     """Run the detector saved at ``model`` on each scan file (any format ``read_scan``
     takes); one detection result (DESIGN.md) per scan, ``overrides`` replacing the
     detector's detection settings."""
-    model = Path(model)
-    detector = Detector.load(model)
-    name = detector_name(model, sha256_bytes(model.read_bytes()))
+    detector, name = load_named(model)
     results = []
     for path in scans:
         start = time.perf_counter()
@@ -150,7 +151,7 @@ def evaluate_detector(
     ``out_dir/report.json`` and ``out_dir/pr.png`` (per class; ``pr_views.png`` as well
     for a multiview detector). Returns the report."""
     model, dataset, out_dir = Path(model), Path(dataset), Path(out_dir)
-    detector = Detector.load(model)
+    detector, name = load_named(model)
     split, names = split_names(dataset, split, "test")
     images = load_dataset(dataset, names, detector.classes, detector.image_kind)
     if not images:
@@ -158,7 +159,7 @@ def evaluate_detector(
     report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
     report.update(
         {
-            "detector": detector_name(model, sha256_bytes(model.read_bytes())),
+            "detector": name,
             "dataset": {"path": str(dataset.resolve()), "split": split, "images": len(images)},
             "skipped_labels": images.skipped,
         }

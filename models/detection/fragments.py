@@ -520,17 +520,17 @@ def object_window(image: np.ndarray, box) -> np.ndarray:
     return np.ascontiguousarray(scaled[r0 : r0 + height, c0 : c0 + width])
 
 
-def _outside_boxes(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Mask of (row, col) pixels whose centre lies in none of the boxes."""
+def _in_boxes(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """bool ``(n_points, n_boxes)``: the centre of (row, col) pixel ``i`` lies in box
+    ``j``."""
     rows = points[:, 0:1] + 0.5
     cols = points[:, 1:2] + 0.5
-    inside = (
+    return (
         (cols >= boxes[None, :, 0])
         & (cols < boxes[None, :, 2])
         & (rows >= boxes[None, :, 1])
         & (rows < boxes[None, :, 3])
     )
-    return ~inside.any(axis=1)
 
 
 def _part_points(shape, boxes: np.ndarray, k: int, n: int, rng: np.random.Generator):
@@ -542,12 +542,7 @@ def _part_points(shape, boxes: np.ndarray, k: int, n: int, rng: np.random.Genera
     other_scale = (ratio > 1.5) | (np.max(sizes[k] / np.maximum(sizes, 1e-9), axis=1) > 1.5)
     draw = np.stack([rng.integers(0, n_rows, 40 * n), rng.integers(0, n_cols, 40 * n)], axis=1)
     rows, cols = draw[:, 0:1] + 0.5, draw[:, 1:2] + 0.5
-    inside = (
-        (cols >= boxes[None, :, 0])
-        & (cols < boxes[None, :, 2])
-        & (rows >= boxes[None, :, 1])
-        & (rows < boxes[None, :, 3])
-    )
+    inside = _in_boxes(draw, boxes)
     cy, cx = (boxes[k, 1] + boxes[k, 3]) / 2, (boxes[k, 0] + boxes[k, 2]) / 2
     off_centre = (np.abs(rows[:, 0] - cy) > sizes[k, 0] / 4) | (
         np.abs(cols[:, 0] - cx) > sizes[k, 1] / 4
@@ -596,7 +591,7 @@ def _negative_points(
             draw = np.stack(
                 [rng.integers(r0, r1, 4 * want), rng.integers(c0, c1, 4 * want)], axis=1
             )
-            draw = draw[_outside_boxes(draw, boxes)]
+            draw = draw[~_in_boxes(draw, boxes).any(axis=1)]
             # Drop pixels already chosen so no example appears twice.
             draw = draw[~(draw[:, None, :] == chosen[None, :, :]).all(-1).any(1)]
             got = np.unique(np.concatenate([got, draw]), axis=0)

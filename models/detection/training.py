@@ -197,16 +197,6 @@ def read_split(folder, split: str) -> list[str]:
     return [line.strip() for line in text.splitlines() if line.strip()]
 
 
-def _integer_box(box, shape) -> tuple[int, int, int, int]:
-    """The smallest whole-pixel box containing ``box``, clipped to the image."""
-    n_rows, n_cols = shape
-    x0 = int(np.clip(np.floor(box[0]), 0, n_cols - 1))
-    y0 = int(np.clip(np.floor(box[1]), 0, n_rows - 1))
-    x1 = int(np.clip(np.ceil(box[2]), x0 + 1, n_cols))
-    y1 = int(np.clip(np.ceil(box[3]), y0 + 1, n_rows))
-    return x0, y0, x1, y1
-
-
 def fit_factors(boxes) -> np.ndarray:
     """``min(28 / h, 56 / w)`` of each box: the factor ``scale_to_fit`` (and
     ``training_examples``) scales it by to fit :data:`OBJECT_WINDOW`."""
