@@ -9,7 +9,14 @@ from sklearn.datasets import load_breast_cancer
 from sklearn.metrics import roc_auc_score
 from sklearn.model_selection import train_test_split
 
-from models.reclassify.boosting import RUSSMOTEBoostClassifier, resample, smote
+from models.reclassify.boosting import (
+    RUSSMOTEBoostClassifier,
+    linear_votes,
+    resample,
+    smote,
+    smote_neighbours,
+    tree_votes,
+)
 
 
 def _imbalanced(rng, n_pos=30, n_neg=300, d=4, shift=1.2):
@@ -165,3 +172,136 @@ def test_rusboost_matches_imbalanced_learn():
         theirs.append(roc_auc_score(y_te, peer.decision_function(X_te)))
     # Seen: 0.997 / 0.994 / 0.999 against 0.994 / 0.993 / 0.999.
     assert abs(np.mean(ours) - np.mean(theirs)) < 0.01, (ours, theirs)
+
+
+def test_precomputed_neighbours_give_the_same_smote(rng):
+    minority = rng.normal(size=(15, 4))
+    once = smote_neighbours(minority, 5)
+    a = smote(minority, 50, 5, np.random.default_rng(1))
+    b = smote(minority, 50, 5, np.random.default_rng(1), neighbours=once)
+    np.testing.assert_array_equal(a, b)
+    assert smote_neighbours(minority[:1], 5) is None
+    assert smote_neighbours(minority[:3], 5).shape == (3, 3)  # k capped at m - 1
+
+
+@pytest.mark.parametrize("base", ["logistic", "linear_svm", "tree"])
+def test_array_rounds_vote_as_the_sklearn_learners(rng, base):
+    X, y = _imbalanced(rng, d=6, shift=0.7)
+    model = RUSSMOTEBoostClassifier(n_rounds=8, base=base, sampling="rus", random_state=1)
+    model.fit(X, y)
+    X_new = rng.normal(0.4, 1.2, (500, 6))
+    votes = np.stack([e.predict(X_new) for e in model.estimators_], axis=1)
+    if base == "tree":
+        np.testing.assert_array_equal(tree_votes(X_new, model.to_arrays()), votes)
+    else:
+        arrays = model.to_arrays()
+        np.testing.assert_array_equal(
+            linear_votes(X_new, arrays["coef"], arrays["intercept"]), votes
+        )
+    np.testing.assert_allclose(model.decision_function(X_new), votes @ model.alphas_)
+
+
+def _fitted(base, labels=(0, 1)):
+    X, y = load_breast_cancer(return_X_y=True)
+    X = (X - X.mean(axis=0)) / X.std(axis=0)
+    y = np.asarray(labels)[y]
+    sampling = {"logistic": "rus_smote", "linear_svm": "smote", "tree": "rus"}[base]
+    model = RUSSMOTEBoostClassifier(n_rounds=12, base=base, sampling=sampling, random_state=0)
+    return model.fit(X[::2], y[::2]), X[1::2]
+
+
+@pytest.mark.parametrize(
+    "base, labels",
+    [("logistic", (0, 1)), ("linear_svm", (-3, 7)), ("tree", ("bad", "good"))],
+)
+def test_arrays_round_trip_bit_for_bit(tmp_path, base, labels):
+    model, X_test = _fitted(base, labels)
+    assert model.n_rounds_ >= 1
+    path = tmp_path / "model.npz"
+    np.savez(path, **model.to_arrays())
+    with np.load(path, allow_pickle=False) as stored:
+        loaded = RUSSMOTEBoostClassifier.from_arrays(stored)
+    assert loaded.get_params() == model.get_params()
+    assert loaded.n_rounds_ == model.n_rounds_ and loaded.n_features_in_ == X_test.shape[1]
+    for method in ("decision_function", "predict", "predict_proba"):
+        ours, theirs = getattr(model, method)(X_test), getattr(loaded, method)(X_test)
+        assert ours.dtype == theirs.dtype
+        np.testing.assert_array_equal(ours, theirs)
+    for a, b in zip(model.estimators_, loaded.estimators_, strict=True):
+        np.testing.assert_array_equal(a.predict(X_test), b.predict(X_test))
+    again = loaded.to_arrays()
+    assert again.keys() == model.to_arrays().keys()
+    for key, value in model.to_arrays().items():
+        np.testing.assert_array_equal(again[key], value)
+    with pytest.raises(ValueError, match="features"):
+        loaded.predict(X_test[:, :5])
+
+
+def test_arrays_keys():
+    model, _ = _fitted("tree")
+    arrays = model.to_arrays()
+    T, L = model.n_rounds_, arrays["tree_children_left"].shape[1]
+    assert arrays["alphas_"].shape == arrays["errors_"].shape == (T,)
+    assert {arrays[k].shape for k in arrays if k.startswith("tree_")} == {(T, L)}
+    assert all(v.dtype != object for v in arrays.values())
+    assert "coef" not in arrays
+    linear = _fitted("logistic")[0].to_arrays()
+    assert linear["coef"].shape == (linear["alphas_"].size, 30)
+    assert not any(k.startswith("tree_") for k in linear)
+
+
+@pytest.mark.parametrize("base", ["logistic", "tree"])
+def test_from_arrays_names_missing_keys(base):
+    arrays = _fitted(base)[0].to_arrays()
+    for key in arrays:
+        broken = {k: v for k, v in arrays.items() if k != key}
+        with pytest.raises(ValueError, match=f"missing key '{key}'"):
+            RUSSMOTEBoostClassifier.from_arrays(broken)
+
+
+def test_from_arrays_names_misshaped_keys():
+    linear = _fitted("logistic")[0].to_arrays()
+    tree = _fitted("tree")[0].to_arrays()
+    bad_child = tree["tree_children_left"].copy()
+    bad_child[0, 0] = 0  # the root its own child: a walk that never ends
+    bad_feature = tree["tree_feature"].copy()
+    bad_feature[0, 0] = 99
+    bad_sign = tree["tree_leaf_sign"].copy()
+    bad_sign[0, np.flatnonzero(tree["tree_children_left"][0] == -1)[0]] = 0.0
+    cases = [
+        (linear, "coef", linear["coef"][:, :-1]),
+        (linear, "intercept", linear["intercept"][:-1]),
+        (linear, "errors_", linear["errors_"][:-1]),
+        (linear, "classes_", np.array([0, 1, 2])),
+        (linear, "minority_", np.array(5)),
+        (linear, "alphas_", linear["alphas_"].reshape(1, -1)),
+        (linear, "base", np.array("forest")),
+        (linear, "n_rounds", np.array([30])),
+        (linear, "format", np.array(2)),
+        (tree, "tree_threshold", tree["tree_threshold"][:, :-1]),
+        (tree, "tree_children_left", bad_child),
+        (tree, "tree_feature", bad_feature),
+        (tree, "tree_leaf_sign", bad_sign),
+    ]
+    for arrays, key, value in cases:
+        with pytest.raises(ValueError, match=key):
+            RUSSMOTEBoostClassifier.from_arrays({**arrays, key: value})
+
+
+def test_chance_rounds_stop_reset_keep(rng):
+    """eps >= 0.5: "stop" ends boosting, "keep" (Algorithm 1 as printed) runs all T
+    rounds with alpha <= 0 for those, "reset" discards them and restarts the weights."""
+    X, y = _imbalanced(rng, shift=0.3)
+    stop = RUSSMOTEBoostClassifier(n_rounds=40, random_state=0).fit(X, y)
+    assert stop.n_rounds_ < 40 and stop.n_discarded_ == 0 and np.all(stop.errors_ < 0.5)
+    keep = RUSSMOTEBoostClassifier(n_rounds=40, random_state=0, chance_rounds="keep").fit(X, y)
+    assert keep.n_rounds_ == 40 and np.all(keep.errors_ < 1)
+    assert np.any(keep.alphas_ <= 0) and np.all((keep.alphas_ <= 0) == (keep.errors_ >= 0.5))
+    # The rounds before the first chance round are the same fit.
+    np.testing.assert_array_equal(keep.alphas_[: stop.n_rounds_], stop.alphas_)
+    reset = RUSSMOTEBoostClassifier(n_rounds=40, random_state=0, chance_rounds="reset")
+    reset.fit(X, y)
+    assert reset.n_rounds_ + reset.n_discarded_ == 40 and reset.n_discarded_ > 0
+    assert np.all(reset.errors_ < 0.5) and np.all(reset.alphas_ > 0)
+    with pytest.raises(ValueError, match="chance_rounds must be one of"):
+        RUSSMOTEBoostClassifier(chance_rounds="maybe").fit(X, y)
