@@ -81,7 +81,10 @@ def test_smote_points_lie_between_minority_neighbours(rng):
 def test_weights_beta_and_alpha_follow_algorithm_1(rng):
     """Replay the bookkeeping from the fitted rounds' own predictions."""
     X, y = _imbalanced(rng, shift=0.8)
-    model = RUSSMOTEBoostClassifier(n_rounds=5, majority_share=0.8, random_state=3).fit(X, y)
+    model = RUSSMOTEBoostClassifier(
+        n_rounds=5, majority_share=0.8, random_state=3, chance_rounds="stop"
+    )
+    model.fit(X, y)
     assert model.n_rounds_ >= 2
     signs = np.where(y == 1, 1.0, -1.0)
     w = np.full(len(y), 1 / len(y))
@@ -292,7 +295,7 @@ def test_chance_rounds_stop_reset_keep(rng):
     """eps >= 0.5: "stop" ends boosting, "keep" (Algorithm 1 as printed) runs all T
     rounds with alpha <= 0 for those, "reset" discards them and restarts the weights."""
     X, y = _imbalanced(rng, shift=0.3)
-    stop = RUSSMOTEBoostClassifier(n_rounds=40, random_state=0).fit(X, y)
+    stop = RUSSMOTEBoostClassifier(n_rounds=40, random_state=0, chance_rounds="stop").fit(X, y)
     assert stop.n_rounds_ < 40 and stop.n_discarded_ == 0 and np.all(stop.errors_ < 0.5)
     keep = RUSSMOTEBoostClassifier(n_rounds=40, random_state=0, chance_rounds="keep").fit(X, y)
     assert keep.n_rounds_ == 40 and np.all(keep.errors_ < 1)
