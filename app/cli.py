@@ -190,6 +190,16 @@ def _band(text: str) -> tuple[float, float]:
     return (low, high)
 
 
+def _share(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
+    if not 0.0 < value < 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}")
+    return value
+
+
 def _train(args: argparse.Namespace) -> int:
     from app.detection import train_detector
     from models.detection.detector import DetectionSettings
@@ -207,6 +217,14 @@ def _train(args: argparse.Namespace) -> int:
         if getattr(args, key) is not None
     }
     settings = DetectionSettings(threshold=args.threshold, low_confidence=args.low_confidence)
+    reclassify = None
+    if args.reclassify:
+        reclassify = {
+            "n_rounds": args.reclassify_rounds,
+            "majority_share": args.rus,
+            "base": args.reclassify_base,
+            "precision": args.precision,
+        }
     summary = train_detector(
         Path(args.dataset),
         Path(args.out),
@@ -216,6 +234,7 @@ def _train(args: argparse.Namespace) -> int:
         image_kind=args.image,
         seed=args.seed,
         settings=settings,
+        reclassify=reclassify,
         **options,
     )
     if args.json:
@@ -228,6 +247,10 @@ def _train(args: argparse.Namespace) -> int:
             f"on {summary['n_fragments']} fragments, {training['dataset']['names']} scans "
             f"({training['dataset']['split']}), {training['seconds']} s"
         )
+        if summary["reclassification"] is not None:
+            stages = summary["reclassification"]["classes"]
+            windows = (f"{name} {c['window'][0]}x{c['window'][1]}" for name, c in stages.items())
+            print("reclassifiers: " + ", ".join(windows))
     return 0
 
 
@@ -235,7 +258,9 @@ def _detect(args: argparse.Namespace) -> int:
     from app.detection import detect_files
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
-    for result in detect_files(Path(args.model), [Path(s) for s in args.scans], **overrides):
+    overrides["reclassify"] = args.reclassify
+    scans = [Path(s) for s in args.scans]
+    for result in detect_files(Path(args.model), scans, segment=args.segment, **overrides):
         if args.json:
             print(json.dumps(result))
             continue
@@ -248,7 +273,8 @@ def _detect(args: argparse.Namespace) -> int:
         for d in shown:
             box = " ".join(f"{v:.0f}" for v in d["box"])
             view = "" if d["view"] is None else f" view {d['view']}"
-            print(f"  {d['label']:<8} {d['score']:8.3f}  [{box}]{view}")
+            points = f"  {d['points']} points" if "points" in d else ""
+            print(f"  {d['label']:<8} {d['score']:8.3f}  [{box}]{view}  {d['stage']}{points}")
     return 0
 
 
@@ -262,6 +288,7 @@ def _evaluate(args: argparse.Namespace) -> int:
     from app.detection import evaluate_detector
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
+    overrides["reclassify"] = args.reclassify
     with tqdm(unit="scan", disable=args.quiet or None, desc="evaluate") as bar:
         report = evaluate_detector(
             Path(args.model),
@@ -292,6 +319,7 @@ def _openapi(args: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from models.detection.training import DEFAULT_CLASSES
+    from models.reclassify.cascade import CASCADE_DEFAULTS
     from models.scan.bearing_angle import Direction
 
     parser = argparse.ArgumentParser(
@@ -443,6 +471,37 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="LOW,HIGH",
         help="scores flagged for reclassification",
     )
+    train.add_argument(
+        "--no-reclassify",
+        dest="reclassify",
+        action="store_false",
+        help="voting stage only (no HOG-LBP / RUS-SMOTEboost reclassifiers)",
+    )
+    train.add_argument(
+        "--reclassify-rounds",
+        type=_positive(int),
+        default=CASCADE_DEFAULTS["n_rounds"],
+        help="RUS-SMOTEboost rounds per class (default %(default)s)",
+    )
+    train.add_argument(
+        "--rus",
+        type=_share,
+        default=CASCADE_DEFAULTS["majority_share"],
+        help="share of negatives after undersampling, 0.75/0.8/0.9 = 3:1/4:1/9:1 "
+        "(default %(default)s)",
+    )
+    train.add_argument(
+        "--reclassify-base",
+        choices=["logistic", "linear_svm", "tree"],
+        default=CASCADE_DEFAULTS["base"],
+    )
+    train.add_argument(
+        "--precision",
+        type=_share,
+        default=CASCADE_DEFAULTS["precision"],
+        help="training precision above which voting boxes skip the reclassifier "
+        "(default %(default)s)",
+    )
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--json", action="store_true", help="print the summary as JSON")
     train.add_argument("--quiet", action="store_true")
@@ -453,6 +512,15 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument("scans", nargs="+", metavar="SCAN", help=".npz, .3d, .ply or .pcd")
     detect.add_argument("--threshold", type=float, default=None, help="override the model's")
     detect.add_argument("--json", action="store_true", help="one JSON result per scan per line")
+    detect.add_argument(
+        "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
+    )
+    detect.add_argument(
+        "--no-segment",
+        dest="segment",
+        action="store_false",
+        help="no foreground points / mask / box3d per detection",
+    )
     detect.add_argument(
         "--top", type=_positive(int), default=20, help="detections listed per scan (not --json)"
     )
@@ -468,6 +536,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--split", default=None, help="SPLIT.txt of names (default test if present; all)"
     )
     evaluate.add_argument("--threshold", type=float, default=None, help="override the model's")
+    evaluate.add_argument(
+        "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
+    )
     evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")
     evaluate.set_defaults(handler=_evaluate)
 

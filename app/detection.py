@@ -26,7 +26,10 @@ from models.detection.training import (
     read_split,
 )
 from models.evaluation.plots import plot_pr_curves
+from models.reclassify.cascade import CASCADE_DEFAULTS, fit_cascade
+from models.reclassify.foreground import background_mask, segment_box, segment_json
 from models.scan.formats import read_scan
+from models.scan.geometry import organized_points
 
 
 def split_names(folder: Path, split: str | None, default: str) -> tuple[str, list[str] | None]:
@@ -60,10 +63,14 @@ def train_detector(
     image_kind: str = "bearing_angle",
     seed: int = 0,
     settings: DetectionSettings | None = None,
+    reclassify: dict | None = None,
     **options,
 ) -> dict:
     """Fit a detector on ``dataset`` and save it to ``out`` (.npz + .json); ``options``
-    override :data:`TRAINING_DEFAULTS`. Returns a summary (also in the sidecar)."""
+    override :data:`TRAINING_DEFAULTS`. ``reclassify`` (None: no second stage) overrides
+    :data:`~models.reclassify.cascade.CASCADE_DEFAULTS` for the reclassifiers trained on
+    the same scans (:func:`~models.reclassify.cascade.fit_cascade`). Returns a summary
+    (also in the sidecar)."""
     dataset, out = Path(dataset), Path(out)
     if out.suffix != ".npz":
         raise ValueError(f"--out {out}: a detector file must end in .npz")
@@ -83,6 +90,10 @@ def train_detector(
         settings=settings,
         **config,
     )
+    if reclassify is not None:
+        detector.cascade = fit_cascade(
+            detector, images, rng=seed, **{**CASCADE_DEFAULTS, **reclassify}
+        )
     used = [item.name for item in images]
     detector.training.update(
         {
@@ -111,28 +122,42 @@ def load_named(model: Path) -> tuple[Detector, str]:
     return detector, f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
 
 
-def detect_files(model: Path, scans: Sequence[Path], **overrides) -> list[dict]:
+def detect_files(
+    model: Path, scans: Sequence[Path], segment: bool = True, **overrides
+) -> list[dict]:
     """Run the detector saved at ``model`` on each scan file (any format ``read_scan``
     takes); one detection result (DESIGN.md) per scan, ``overrides`` replacing the
-    detector's detection settings."""
+    detector's detection settings. With ``segment`` every detection also gets its
+    object's points (:func:`~models.reclassify.foreground.segment_box`): ``points``,
+    ``mask`` (COCO RLE), ``centroid`` and ``box3d`` in the sensor frame (metres)."""
     detector, name = load_named(model)
     results = []
     for path in scans:
         start = time.perf_counter()
-        image, depth = detection_images(read_scan(path), detector.image_kind)
+        scan = read_scan(path)
+        image, depth = detection_images(scan, detector.image_kind)
         loaded = time.perf_counter()
         detections = detector.detect(image, depth, **overrides)
         done = time.perf_counter()
+        items = detector.detections_json(detections)
+        timings = {
+            "image": round((loaded - start) * 1e3, 1),
+            "detect": round((done - loaded) * 1e3, 1),
+        }
+        if segment:
+            points = organized_points(scan)
+            background = background_mask(points)
+            for item, detection in zip(items, detections, strict=True):
+                found = segment_box(points, detection.box, background=background)
+                item.update(segment_json(found))
+            timings["segment"] = round((time.perf_counter() - done) * 1e3, 1)
         results.append(
             {
                 "scan": str(path),
                 "image_size": list(image.shape[::-1]),
-                "detections": detector.detections_json(detections),
+                "detections": items,
                 "detector": name,
-                "timings_ms": {
-                    "image": round((loaded - start) * 1e3, 1),
-                    "detect": round((done - loaded) * 1e3, 1),
-                },
+                "timings_ms": timings,
             }
         )
     return results

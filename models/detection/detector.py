@@ -25,6 +25,7 @@ import numpy as np
 from models.detection import artifact, hough, range_gate
 from models.detection.fragments import FragmentDictionary
 from models.detection.jointboost import JointBoostClassifier
+from models.reclassify.cascade import Cascade
 
 #: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
 DEFAULT_SOURCE_VIEWS = 12
@@ -76,6 +77,8 @@ class Detector:
         (:func:`models.detection.training.detection_images`)
     settings : detection defaults
     training : JSON-able description of how it was trained (config, dataset hash, ...)
+    cascade : the reclassifiers of the second stage (:mod:`models.reclassify.cascade`),
+        None for a voting-only detector
     """
 
     dictionary: FragmentDictionary
@@ -92,6 +95,7 @@ class Detector:
     image_kind: str = "bearing_angle"
     settings: DetectionSettings = field(default_factory=DetectionSettings)
     training: dict = field(default_factory=dict)
+    cascade: Cascade | None = None
 
     def __post_init__(self) -> None:
         self.classes = tuple(self.classes)
@@ -121,13 +125,20 @@ class Detector:
         return range_gate.gate(self.range_gates, depth, range_gate.pyramid_margin(self.scales))
 
     def detect(
-        self, image: np.ndarray, depth: np.ndarray | None = None, **overrides
+        self,
+        image: np.ndarray,
+        depth: np.ndarray | None = None,
+        reclassify: bool = True,
+        **overrides,
     ) -> list[hough.Detection]:
         """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
         with :attr:`settings`, any of which ``overrides`` replaces; NMS merges the labels
         (views) of one class. With the scan's ``depth`` (metres, same layout) the range
-        gate applies. ``Detection.label`` is the model label: see
-        :meth:`detections_json` for class and view."""
+        gate applies. Then, with a :attr:`cascade` and ``reclassify``, the boxes below
+        their class's precise score are re-judged (:meth:`Cascade.apply`; its per-class
+        band replaces ``settings.low_confidence`` for the classes it covers).
+        ``Detection.label`` is the model label: see :meth:`detections_json` for class
+        and view."""
         if depth is not None and np.shape(depth) != np.shape(image):
             raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
         options = {"scales": self.scales, "groups": self.label_classes}
@@ -135,11 +146,15 @@ class Detector:
         # Other scales than the trained ones: every label at every level.
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
-        return hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
+        detections = hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
+        if reclassify and self.cascade is not None:
+            detections = self.cascade.apply(image, detections, self.label_classes)
+        return detections
 
     def detections_json(self, detections: Sequence[hough.Detection]) -> list[dict]:
         """The detection JSON items (DESIGN.md): ``label`` (class name), ``view`` (group
-        or None), ``score``, ``box``, ``stage`` ("vote"), ``low_confidence``."""
+        or None), ``score``, ``box``, ``stage`` ("vote" or "reclassified"),
+        ``low_confidence``."""
         out = []
         for d in detections:
             view = int(self.label_views[d.label - 1])
@@ -149,7 +164,7 @@ class Detector:
                     "view": None if view < 0 else view,
                     "score": float(d.score),
                     "box": [float(v) for v in d.box],
-                    "stage": "vote",
+                    "stage": d.stage,
                     "low_confidence": bool(d.low_confidence),
                 }
             )
@@ -189,6 +204,9 @@ class Detector:
                 else list(self.settings.low_confidence),
             },
             "training": self.training,
+            "reclassification": None
+            if self.cascade is None
+            else self.cascade.metadata(self.classes),
         }
 
     def save(self, path) -> str:
@@ -204,6 +222,8 @@ class Detector:
             "label_levels": self.label_levels,
             "range_gates": np.zeros((0, 2)) if self.range_gates is None else self.range_gates,
         }
+        if self.cascade is not None:
+            arrays.update(artifact.prefixed(self.cascade.to_arrays(), "reclassify"))
         return artifact.write_artifact(path, arrays, self.metadata())
 
     @classmethod
@@ -212,6 +232,12 @@ class Detector:
         arrays, meta = artifact.read_artifact(path)
         try:
             band = meta["detection"]["low_confidence"]
+            cascade = None
+            if meta.get("reclassification") is not None:
+                cascade = Cascade.from_arrays(
+                    artifact.unprefixed(arrays, "reclassify"),
+                    meta["reclassification"].get("config", {}),
+                )
             detection = {
                 **meta["detection"],
                 "low_confidence": None if band is None else tuple(band),
@@ -231,6 +257,7 @@ class Detector:
                 image_kind=str(meta["image_kind"]),
                 settings=DetectionSettings(**detection),
                 training=meta.get("training", {}),
+                cascade=cascade,
             )
         except (KeyError, TypeError, ValueError) as error:
             raise artifact.ArtifactError(f"{Path(path)}: incomplete detector ({error!r})") from None

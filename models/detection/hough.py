@@ -96,6 +96,8 @@ class Detection:
     scale : the pyramid scale it was found at (input pixels times ``scale``)
     low_confidence : the score lies in :func:`detect`'s ``low_confidence`` band (to be
         passed to the reclassifier)
+    stage : ``"vote"``, or ``"reclassified"`` once a reclassifier has accepted it
+        (:mod:`models.reclassify.cascade`)
     """
 
     label: int
@@ -103,12 +105,13 @@ class Detection:
     box: np.ndarray = field(repr=False)
     scale: float
     low_confidence: bool = False
+    stage: str = "vote"
 
     def __repr__(self) -> str:
         box = ", ".join(f"{v:.1f}" for v in self.box)
         return (
             f"Detection(label={self.label}, score={self.score:.3f}, box=[{box}], "
-            f"scale={self.scale:g}, low_confidence={self.low_confidence})"
+            f"scale={self.scale:g}, low_confidence={self.low_confidence}, stage={self.stage})"
         )
 
 

@@ -12,6 +12,7 @@ from models.detection.artifact import dataset_digest, sha256_bytes
 from models.sim.presets import generate
 
 SMALL = ["--fragments", "200", "--rounds", "20", "--thresholds", "32", "--bootstrap", "0"]
+SMALL += ["--reclassify-rounds", "10"]
 
 
 @pytest.fixture(scope="module")
@@ -40,6 +41,12 @@ def test_train_writes_archive_and_sidecar(dataset, model):
     files = [dataset / f"scan{i:04d}{s}" for i in range(9) for s in (".npz", ".json")]
     assert data["sha256"] == dataset_digest(files)
     assert sidecar["training"]["n_thresholds"] == 32
+    # Both stages: a reclassifier per class with training objects.
+    stages = sidecar["reclassification"]
+    assert stages["config"]["n_rounds"] == 10 and stages["config"]["majority_share"] == 0.8
+    assert set(stages["classes"]) <= {"chair", "monitor", "desk", "sofa"} and stages["classes"]
+    for entry in stages["classes"].values():
+        assert len(entry["window"]) == 2 and 1 <= entry["n_rounds"] <= 10
 
 
 def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
@@ -51,10 +58,28 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
         result = json.loads(line)
         assert result["scan"] == scan
         assert result["detector"].startswith("model:")
-        assert set(result["timings_ms"]) == {"image", "detect"}
+        assert set(result["timings_ms"]) == {"image", "detect", "segment"}
         for d in result["detections"]:
             assert d["label"] in ("chair", "monitor", "desk", "sofa")
-            assert d["score"] > 0.5 and d["stage"] == "vote" and len(d["box"]) == 4
+            assert d["score"] > 0.5 and len(d["box"]) == 4
+            assert d["stage"] in ("vote", "reclassified")
+            assert d["low_confidence"] == (d["stage"] == "reclassified")
+            # The object's points: a count, a full-image RLE mask and a 3-D box.
+            assert d["mask"]["size"] == [result["image_size"][1], result["image_size"][0]]
+            assert sum(d["mask"]["counts"][1::2]) == d["points"]
+            assert (d["box3d"] is None) == (d["points"] == 0)
+
+
+def test_detect_without_the_second_stage_keeps_every_vote(dataset, model, capsys):
+    scan = str(dataset / "scan0011.npz")
+    assert main(["detect", str(model), scan, "--json", "--no-reclassify", "--no-segment"]) == 0
+    votes = json.loads(capsys.readouterr().out)["detections"]
+    assert all(d["stage"] == "vote" and "points" not in d for d in votes)
+    assert main(["detect", str(model), scan, "--json", "--no-segment"]) == 0
+    final = json.loads(capsys.readouterr().out)["detections"]
+    # The cascade removes boxes and never adds or moves one.
+    assert len(final) <= len(votes)
+    assert {(d["label"], d["score"]) for d in final} <= {(d["label"], d["score"]) for d in votes}
 
 
 def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
@@ -107,9 +132,28 @@ def test_train_multiview_without_range_gate(dataset, tmp_path, capsys):
     assert summary["n_views"] == 2 and summary["source_views"] == 12
     assert summary["labels"] == [{"class": "chair", "view": 0}, {"class": "chair", "view": 1}]
     assert summary["training"]["use_range"] is False
+    assert list(summary["reclassification"]["classes"]) == ["chair"]
     assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert all(d["view"] in (0, 1) and d["label"] == "chair" for d in result["detections"])
+
+
+def test_train_voting_stage_only(dataset, tmp_path, capsys):
+    path = tmp_path / "votes.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json", *SMALL]
+    assert main(argv) == 0
+    assert json.loads(capsys.readouterr().out)["reclassification"] is None
+    assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert all(d["stage"] == "vote" for d in result["detections"])
+
+
+@pytest.mark.parametrize("argv", [["--rus", "1.5"], ["--precision", "0"], ["--rus", "x"]])
+def test_bad_reclassifier_options_exit_2(dataset, tmp_path, capsys, argv):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["train", str(dataset), "--out", str(tmp_path / "m.npz"), *argv])
+    assert exit_info.value.code == 2
+    assert "expected a number in (0, 1)" in capsys.readouterr().err
 
 
 def test_views_must_divide_the_annotated_views(dataset, tmp_path, capsys):

@@ -41,6 +41,21 @@ def _detection(name: str) -> Callable[[Path, bool], dict]:
     return run
 
 
+def _reclassify(name: str) -> Callable[[Path, bool], dict]:
+    def run(out_dir: Path, reduced: bool) -> dict:
+        from workers.experiments import reclassify
+
+        return getattr(reclassify, f"run_{name}")(out_dir, reduced)
+
+    return run
+
+
+def _foreground(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.foreground import run
+
+    return run(out_dir, reduced)
+
+
 EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "realism": _realism,
     "fig4b": _fig4b,
@@ -49,4 +64,9 @@ EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "fig6": _detection("fig6"),
     "fig10": _detection("fig10"),
     "fig13": _detection("fig13"),
+    "table6": _reclassify("table6"),
+    "fig14": _reclassify("fig14"),
+    "fig15": _reclassify("fig15"),
+    "fig16": _reclassify("fig16"),
+    "foreground": _foreground,
 }

@@ -1,0 +1,323 @@
+"""The second stage of paper 000's voting-then-reclassification cascade (Section IV).
+
+The voting detector runs with a low threshold so that it misses little; the boxes it is
+unsure of are re-judged by a binary classifier of their class, trained with
+RUS-SMOTEboost on HOG-LBP features of a normalised window at the class's average aspect
+ratio (32 x 32 for chair, 28 x 56 for sofa). Only false positives are removed: a box the
+reclassifier accepts keeps its voting score (so the ranking among kept boxes, and the
+PR curve's shape, stay the voting stage's) and is marked ``stage="reclassified"``.
+
+The band. A box of class ``c`` with voting score ``s`` is
+
+* kept as it is (``stage="vote"``) when ``s >= precise_above[c]``: the score above which
+  the voting stage was already precise on the training scans (:func:`precise_score`);
+* passed to the reclassifier otherwise (it is above the detector's threshold, else it
+  would not exist), and dropped when the reclassifier rejects it.
+
+Training examples for a class (:func:`class_examples`): one positive per training object
+(its annotated box) and ``n_background`` background windows per training scan (random
+boxes of the class's sizes overlapping no object of the class, the paper's Table V), plus
+what the reclassifier will actually see: the voting stage's own in-band detections on
+the training scans, true positives as positives and false positives as negatives.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from models.detection.hough import Detection
+from models.evaluation.boxes import iou_matrix
+from models.evaluation.detection_metrics import TP, match_detections
+from models.reclassify.boosting import RUSSMOTEBoostClassifier
+from models.reclassify.features import hog_lbp, window_stack
+
+#: ``fit_cascade`` defaults: the paper's Section IV-B (300 rounds, RUS 80 %, logistic
+#: regression), Table V's 20 background windows per image, and the band's precision.
+CASCADE_DEFAULTS = {
+    "n_rounds": 300,
+    "majority_share": 0.8,
+    "base": "logistic",
+    "n_background": 20,
+    "precision": 0.9,
+    "detector_examples": True,
+}
+
+#: Background windows may overlap an object of their class by at most this IoU.
+BACKGROUND_MAX_IOU = 0.2
+
+
+def window_shape(boxes) -> tuple[int, int]:
+    """The normalised window ``(rows, cols)`` for boxes ``(n, 4)`` of one class, at their
+    mean aspect ratio: 32 rows (28 when the boxes are at least 1.5 times wider than
+    tall, as the paper's 28 x 56 sofa window), columns rounded to whole 8-pixel HOG cells
+    and at least 24 (one 3 x 3-cell block)."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    if not len(boxes):
+        raise ValueError("a window shape needs at least one box")
+    width = boxes[:, 2] - boxes[:, 0]
+    height = boxes[:, 3] - boxes[:, 1]
+    aspect = float(np.mean(width / np.maximum(height, 1e-9)))
+    rows = 28 if aspect >= 1.5 else 32
+    cols = max(24, 8 * int(round(rows * aspect / 8)))
+    return rows, cols
+
+
+def background_boxes(
+    image_shape: tuple[int, int], object_boxes, sizes, n: int, rng: np.random.Generator
+) -> np.ndarray:
+    """``n`` random boxes ``(n, 4)`` inside an image of ``image_shape`` (rows, cols), each
+    of a (height, width) drawn from ``sizes`` ``(k, 2)``, overlapping none of
+    ``object_boxes`` by more than :data:`BACKGROUND_MAX_IOU`. Fewer when the image has
+    no room (up to ``20 n`` draws are tried)."""
+    rows, cols = image_shape
+    sizes = np.asarray(sizes, dtype=np.float64).reshape(-1, 2)
+    sizes = sizes[(sizes[:, 0] < rows) & (sizes[:, 1] < cols)]
+    object_boxes = np.asarray(object_boxes, dtype=np.float64).reshape(-1, 4)
+    if n <= 0 or not len(sizes):
+        return np.zeros((0, 4))
+    draws = 20 * n
+    height, width = sizes[rng.integers(0, len(sizes), draws)].T
+    y0 = rng.random(draws) * (rows - height)
+    x0 = rng.random(draws) * (cols - width)
+    candidates = np.stack([x0, y0, x0 + width, y0 + height], axis=1)
+    if len(object_boxes):
+        overlap = iou_matrix(candidates, object_boxes).max(axis=1)
+        candidates = candidates[overlap <= BACKGROUND_MAX_IOU]
+    return candidates[:n]
+
+
+def precise_score(scores, is_true, precision: float) -> float:
+    """The lowest score ``s`` such that, over the training detections ``scores`` (with
+    ``is_true`` the true positives), every threshold at or above ``s`` has precision at
+    least ``precision``: above it the voting stage needs no second opinion. ``inf`` when
+    even the best-scored detection is a false positive or there is none."""
+    scores = np.asarray(scores, dtype=np.float64).reshape(-1)
+    is_true = np.asarray(is_true, dtype=bool).reshape(-1)
+    order = np.argsort(-scores, kind="stable")
+    hits = np.cumsum(is_true[order])
+    prefix_precision = hits / np.arange(1, len(order) + 1)
+    # Thresholds sit between distinct scores: judge each prefix at its last tie.
+    last_of_tie = np.r_[scores[order][1:] != scores[order][:-1], True]
+    ok = (prefix_precision >= precision) | ~last_of_tie
+    failing = np.flatnonzero(~ok)
+    end = failing[0] if len(failing) else len(order)
+    ends = np.flatnonzero(last_of_tie[:end])
+    return float(scores[order][ends[-1]]) if len(ends) else float("inf")
+
+
+@dataclass(eq=False)
+class Reclassifier:
+    """One class's second stage.
+
+    window : ``(rows, cols)`` normalised window of the HOG-LBP features
+    model : RUS-SMOTEboost on ``hog_lbp`` features, label 1 = the class, 0 = not
+    precise_above : voting score at and above which boxes skip the reclassifier
+    """
+
+    window: tuple[int, int]
+    model: RUSSMOTEBoostClassifier
+    precise_above: float
+
+    def features(self, image: np.ndarray, boxes) -> np.ndarray:
+        """HOG-LBP features ``(n, d)`` of ``boxes`` ``(n, 4)`` in ``image``."""
+        return hog_lbp(window_stack(image, boxes, self.window))
+
+    def accepts(self, image: np.ndarray, boxes) -> np.ndarray:
+        """bool ``(n,)``: the reclassifier takes each box for an object of its class."""
+        boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+        if not len(boxes):
+            return np.zeros(0, dtype=bool)
+        return self.model.predict(self.features(image, boxes)) == 1
+
+
+@dataclass(eq=False)
+class Cascade:
+    """Reclassifiers per class index ``1..C`` (classes without one pass unchanged)."""
+
+    reclassifiers: dict[int, Reclassifier] = field(default_factory=dict)
+    config: dict = field(default_factory=dict)
+
+    def apply(
+        self, image: np.ndarray, detections: Sequence[Detection], label_classes
+    ) -> list[Detection]:
+        """The voting stage's ``detections`` (model labels; ``label_classes[label - 1]``
+        is the class) after reclassification: boxes at or above their class's
+        ``precise_above`` unchanged (``stage="vote"``), the others kept only when their
+        class's reclassifier accepts them, flagged ``low_confidence`` and
+        ``stage="reclassified"``. Order is preserved."""
+        label_classes = np.asarray(label_classes, dtype=np.int64)
+        classes = np.array([label_classes[d.label - 1] for d in detections], dtype=np.int64)
+        verdict = np.ones(len(detections), dtype=bool)
+        in_band = np.zeros(len(detections), dtype=bool)
+        for c, reclassifier in self.reclassifiers.items():
+            mine = np.flatnonzero(classes == c)
+            band = mine[[detections[i].score < reclassifier.precise_above for i in mine]]
+            if len(band):
+                boxes = np.stack([detections[i].box for i in band])
+                verdict[band] = reclassifier.accepts(image, boxes)
+                in_band[band] = True
+        out = []
+        for d, keep, flagged in zip(detections, verdict, in_band, strict=True):
+            if keep:
+                stage = "reclassified" if flagged else "vote"
+                out.append(replace(d, low_confidence=bool(flagged), stage=stage))
+        return out
+
+    # -- files ---------------------------------------------------------------------------
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """Flat arrays (``CLASS/...`` keys, class index ``1..C``) for an .npz."""
+        arrays = {}
+        for c, reclassifier in sorted(self.reclassifiers.items()):
+            arrays[f"{c}/window"] = np.asarray(reclassifier.window, dtype=np.int64)
+            arrays[f"{c}/precise_above"] = np.asarray(reclassifier.precise_above)
+            for key, value in reclassifier.model.to_arrays().items():
+                arrays[f"{c}/model/{key}"] = value
+        return arrays
+
+    @classmethod
+    def from_arrays(cls, arrays: dict[str, np.ndarray], config: dict | None = None) -> Cascade:
+        """Inverse of :meth:`to_arrays`."""
+        reclassifiers = {}
+        for c in sorted({int(key.split("/", 1)[0]) for key in arrays}):
+            prefix = f"{c}/model/"
+            model = {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
+            window = tuple(int(v) for v in arrays[f"{c}/window"])
+            if len(window) != 2:
+                raise ValueError(f"reclassifier {c}: window must be (rows, cols), got {window}")
+            reclassifiers[c] = Reclassifier(
+                window=window,
+                model=RUSSMOTEBoostClassifier.from_arrays(model),
+                precise_above=float(arrays[f"{c}/precise_above"]),
+            )
+        return cls(reclassifiers, dict(config or {}))
+
+    def metadata(self, classes: Sequence[str]) -> dict:
+        """The JSON description: per class name its window, band and rounds."""
+        return {
+            "config": self.config,
+            "classes": {
+                classes[c - 1]: {
+                    "window": list(r.window),
+                    "precise_above": None if not np.isfinite(r.precise_above) else r.precise_above,
+                    "n_rounds": int(r.model.n_rounds_),
+                }
+                for c, r in sorted(self.reclassifiers.items())
+            },
+        }
+
+
+# -- training ----------------------------------------------------------------------------
+
+
+def class_examples(
+    images: Sequence,
+    class_index: int,
+    window: tuple[int, int],
+    n_background: int,
+    rng: np.random.Generator,
+    extra: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """HOG-LBP examples ``(X (n, d), y (n,))`` of one class from labelled images (objects
+    with ``.image``, ``.boxes``, ``.labels``; see ``models.detection.training``):
+    positives = the class's annotated boxes, negatives = ``n_background`` background
+    boxes per image (:func:`background_boxes`, sizes of the class's boxes). ``extra``
+    gives per image more ``(boxes (k, 4), y (k,))`` (e.g. the voting stage's detections)."""
+    mine = [item.boxes[item.labels == class_index] for item in images]
+    # (height, width) of the class's boxes, for the background windows.
+    sizes = np.concatenate([np.zeros((0, 2))] + [b[:, [3, 2]] - b[:, [1, 0]] for b in mine])
+    X, y = [], []
+    for index, (item, positives) in enumerate(zip(images, mine, strict=True)):
+        negatives = background_boxes(item.image.shape, positives, sizes, n_background, rng)
+        boxes = [positives, negatives]
+        labels = [np.ones(len(positives)), np.zeros(len(negatives))]
+        if extra is not None:
+            boxes.append(np.asarray(extra[index][0], dtype=np.float64).reshape(-1, 4))
+            labels.append(np.asarray(extra[index][1], dtype=np.float64).reshape(-1))
+        boxes = np.concatenate(boxes)
+        if len(boxes):
+            X.append(hog_lbp(window_stack(item.image, boxes, window)))
+            y.append(np.concatenate(labels))
+    if not X:
+        raise ValueError(f"no examples of class {class_index}")
+    return np.concatenate(X), np.concatenate(y).astype(np.int64)
+
+
+def fit_cascade(
+    detector,
+    images: Sequence,
+    classes: Sequence[int] | None = None,
+    n_rounds: int = CASCADE_DEFAULTS["n_rounds"],
+    majority_share: float = CASCADE_DEFAULTS["majority_share"],
+    base: str = CASCADE_DEFAULTS["base"],
+    n_background: int = CASCADE_DEFAULTS["n_background"],
+    precision: float = CASCADE_DEFAULTS["precision"],
+    detector_examples: bool = CASCADE_DEFAULTS["detector_examples"],
+    rng: np.random.Generator | int | None = None,
+) -> Cascade:
+    """Train the reclassifiers of ``detector`` (a ``models.detection.detector.Detector``,
+    its cascade ignored) on its training ``images`` (``LabelledImage`` with depth).
+
+    1. The voting stage runs on every training image; its detections of each class are
+       matched to the annotations (the paper's rule, IoU > 0.5).
+    2. ``precise_above`` per class: :func:`precise_score` at ``precision``.
+    3. Examples: :func:`class_examples`, plus (``detector_examples``) the in-band
+       detections as positives (true) or negatives (false).
+    4. RUS-SMOTEboost (``n_rounds``, ``majority_share``, ``base``) per class.
+
+    ``classes``: class indices ``1..C`` to train (default all with training objects).
+    """
+    rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    n_classes = len(detector.classes)
+    classes = list(range(1, n_classes + 1)) if classes is None else [int(c) for c in classes]
+    per_image = []
+    for item in images:
+        detections = detector.detect(item.image, item.depth, reclassify=False)
+        labels = np.array([detector.label_classes[d.label - 1] for d in detections], dtype=int)
+        per_image.append((detections, labels))
+    config = {
+        "n_rounds": n_rounds,
+        "majority_share": majority_share,
+        "base": base,
+        "n_background": n_background,
+        "precision": precision,
+        "detector_examples": detector_examples,
+        "images": len(images),
+    }
+    reclassifiers = {}
+    for c in classes:
+        truths = [item.boxes[item.labels == c] for item in images]
+        if not sum(len(t) for t in truths):
+            continue
+        scores, hits, found = [], [], []
+        for (detections, labels), truth in zip(per_image, truths, strict=True):
+            mine = [d for d, label in zip(detections, labels, strict=True) if label == c]
+            boxes = np.array([d.box for d in mine]).reshape(-1, 4)
+            score = np.array([d.score for d in mine])
+            true = match_detections(boxes, score, truth).status == TP
+            scores.append(score)
+            hits.append(true)
+            found.append((boxes, score, true))
+        threshold = precise_score(np.concatenate(scores), np.concatenate(hits), precision)
+        extra = None
+        if detector_examples:
+            extra = [(b[s < threshold], t[s < threshold].astype(float)) for b, s, t in found]
+        window = window_shape(np.concatenate(truths))
+        X, y = class_examples(images, c, window, n_background, rng, extra)
+        if len(np.unique(y)) < 2:
+            continue
+        model = RUSSMOTEBoostClassifier(
+            n_rounds=n_rounds,
+            majority_share=majority_share,
+            base=base,
+            random_state=int(rng.integers(2**31)),
+        ).fit(X, y)
+        reclassifiers[c] = Reclassifier(window, model, threshold)
+        config[f"examples/{detector.classes[c - 1]}"] = {
+            "positives": int(np.sum(y == 1)),
+            "negatives": int(np.sum(y == 0)),
+        }
+    return Cascade(reclassifiers, config)

@@ -1,0 +1,209 @@
+"""The voting-then-reclassification cascade: band, examples, the artifact and the rule that
+boxes outside the band are never touched."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from models.reclassify.features import hog_lbp, window_stack
+
+from models.detection.detector import Detector
+from models.detection.hough import Detection
+from models.detection.training import fit_detector, load_dataset
+from models.evaluation.boxes import iou_matrix
+from models.reclassify.boosting import RUSSMOTEBoostClassifier
+from models.reclassify.cascade import (
+    BACKGROUND_MAX_IOU,
+    Cascade,
+    Reclassifier,
+    background_boxes,
+    class_examples,
+    fit_cascade,
+    precise_score,
+    window_shape,
+)
+from models.sim.presets import generate
+
+CLASSES = ("chair", "monitor", "desk", "sofa")
+
+
+def test_window_shape_follows_the_mean_aspect_ratio():
+    square = np.array([[0, 0, 40, 40], [10, 10, 30, 32]], dtype=float)
+    assert window_shape(square) == (32, 32)  # the paper's chair window
+    wide = np.array([[0, 0, 100, 50], [0, 0, 60, 30]], dtype=float)
+    assert window_shape(wide) == (28, 56)  # the paper's sofa window
+    assert window_shape([[0, 0, 10, 40]]) == (32, 24)  # narrow: one 3 x 3-cell block
+    with pytest.raises(ValueError, match="at least one box"):
+        window_shape(np.zeros((0, 4)))
+
+
+def test_background_boxes_stay_inside_and_off_the_objects():
+    rng = np.random.default_rng(0)
+    objects = np.array([[10, 10, 60, 50], [100, 20, 140, 90]], dtype=float)
+    sizes = np.array([[40, 50], [30, 30]], dtype=float)  # (height, width)
+    boxes = background_boxes((120, 200), objects, sizes, 20, rng)
+    assert boxes.shape == (20, 4)
+    assert np.all(boxes[:, :2] >= 0) and np.all(boxes[:, 2] <= 200) and np.all(boxes[:, 3] <= 120)
+    assert iou_matrix(boxes, objects).max() <= BACKGROUND_MAX_IOU
+    drawn = np.stack([boxes[:, 3] - boxes[:, 1], boxes[:, 2] - boxes[:, 0]], axis=1)
+    assert all(np.any(np.all(np.isclose(d, sizes), axis=1)) for d in drawn)
+    # No size fits: nothing, not an endless loop.
+    assert background_boxes((20, 20), objects, sizes, 5, rng).shape == (0, 4)
+
+
+def test_precise_score_hand_worked():
+    scores = np.array([5.0, 4.0, 3.0, 2.0, 1.0])
+    true = np.array([1, 1, 0, 1, 0], dtype=bool)
+    # Precision of the top 1..5: 1, 1, 2/3, 3/4, 3/5.
+    assert precise_score(scores, true, 0.75) == 4.0  # the top 3 fall to 2/3
+    assert precise_score(scores, true, 0.6) == 1.0  # every prefix is precise enough
+    assert precise_score(scores, true, 1.0) == 4.0
+    # A false positive on top: no score is precise.
+    assert precise_score(scores, ~true, 0.5) == np.inf
+    # Ties count together: at 3.0 both tied boxes are in (precision 1/2).
+    assert precise_score([3.0, 3.0, 2.0], [True, False, True], 0.9) == np.inf
+    assert precise_score([], [], 0.9) == np.inf
+
+
+def _bright_square_images(rng, n=12, shape=(80, 120)):
+    """Images with bright squares (objects, class 1) on noise, and their boxes."""
+    images, boxes = [], []
+    for _ in range(n):
+        image = rng.random(shape).astype(np.float32) * 0.3
+        row, col = rng.integers(5, 40), rng.integers(5, 80)
+        image[row : row + 30, col : col + 30] += 1.0
+        image[row + 10 : row + 20, col + 10 : col + 20] -= 0.8  # a ring: structure for HOG
+        images.append(image)
+        boxes.append(np.array([[col, row, col + 30, row + 30]], dtype=float))
+    return images, boxes
+
+
+class _Item:
+    def __init__(self, image, boxes):
+        self.image, self.boxes, self.labels = image, boxes, np.ones(len(boxes), dtype=np.int64)
+
+
+@pytest.fixture(scope="module")
+def square_reclassifier():
+    rng = np.random.default_rng(3)
+    images, boxes = _bright_square_images(rng)
+    items = [_Item(i, b) for i, b in zip(images, boxes, strict=True)]
+    X, y = class_examples(items, 1, (32, 32), 20, rng)
+    assert X.shape == (len(items) * 21, hog_lbp(np.zeros((1, 32, 32))).shape[1])
+    assert int(y.sum()) == len(items)
+    model = RUSSMOTEBoostClassifier(n_rounds=10, random_state=0).fit(X, y)
+    return Reclassifier((32, 32), model, precise_above=2.0), items
+
+
+def test_cascade_changes_nothing_outside_the_band(square_reclassifier):
+    reclassifier, items = square_reclassifier
+    item = items[0]
+    on_object = item.boxes[0]
+    off_object = np.array([0.0, 0.0, 30.0, 30.0]) if on_object[0] > 35 else np.r_[85, 45, 115, 75.0]
+    assert iou_matrix(off_object[None], on_object[None])[0, 0] == 0
+    accepted = reclassifier.accepts(item.image, np.stack([on_object, off_object]))
+    assert accepted.tolist() == [True, False]
+
+    detections = [
+        Detection(1, 3.0, off_object, 1.0),  # above the band: kept although it is wrong
+        Detection(1, 1.0, on_object, 1.0),  # in the band, accepted
+        Detection(1, 0.5, off_object, 1.0),  # in the band, rejected
+        Detection(2, 0.1, off_object, 1.0),  # class 2 has no reclassifier
+    ]
+    cascade = Cascade({1: reclassifier})
+    out = cascade.apply(item.image, detections, label_classes=[1, 2])
+    assert [(d.label, d.score, d.stage, d.low_confidence) for d in out] == [
+        (1, 3.0, "vote", False),
+        (1, 1.0, "reclassified", True),
+        (2, 0.1, "vote", False),
+    ]
+    for kept, original in zip([out[0], out[2]], [detections[0], detections[3]], strict=True):
+        assert np.array_equal(kept.box, original.box) and kept.scale == original.scale
+    # Multiview: labels 1..2 are views of class 1, label 3 is class 2.
+    out = cascade.apply(item.image, [Detection(2, 0.5, off_object, 1.0)], label_classes=[1, 1, 2])
+    assert out == []
+
+
+def test_cascade_round_trips_through_arrays(square_reclassifier):
+    reclassifier, items = square_reclassifier
+    cascade = Cascade({1: reclassifier, 3: Reclassifier((28, 56), reclassifier.model, np.inf)})
+    loaded = Cascade.from_arrays(cascade.to_arrays())
+    assert sorted(loaded.reclassifiers) == [1, 3]
+    assert loaded.reclassifiers[3].window == (28, 56)
+    assert loaded.reclassifiers[3].precise_above == np.inf
+    boxes = np.array([[0, 0, 40, 40], [20, 10, 70, 50]], dtype=float)
+    windows = window_stack(items[1].image, boxes, (32, 32))
+    np.testing.assert_array_equal(
+        loaded.reclassifiers[1].model.decision_function(hog_lbp(windows)),
+        reclassifier.model.decision_function(hog_lbp(windows)),
+    )
+    meta = cascade.metadata(CLASSES)
+    rounds = reclassifier.model.n_rounds_
+    assert meta["classes"]["desk"] == {
+        "window": [28, 56],
+        "precise_above": None,
+        "n_rounds": rounds,
+    }
+
+
+@pytest.fixture(scope="module")
+def small_dataset(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("dut3d")
+    generate("dut3d", folder, seed=2, n_scenes=24, workers=1)
+    dataset = load_dataset(folder, classes=CLASSES)
+    return dataset[:-4], dataset[-4:]
+
+
+@pytest.fixture(scope="module")
+def two_stage(small_dataset):
+    train, _ = small_dataset
+    detector = fit_detector(
+        train, CLASSES, n_fragments=300, n_rounds=30, n_thresholds=64, search="best_first", rng=0
+    )
+    detector.cascade = fit_cascade(detector, train, n_rounds=15, rng=0)
+    return detector
+
+
+def test_fit_cascade_trains_a_reclassifier_per_class(two_stage, small_dataset):
+    train, _ = small_dataset
+    cascade = two_stage.cascade
+    present = sorted({int(c) for item in train for c in item.labels})
+    assert sorted(cascade.reclassifiers) == present
+    for c, reclassifier in cascade.reclassifiers.items():
+        assert 1 <= reclassifier.model.n_rounds_ <= 15
+        examples = cascade.config[f"examples/{CLASSES[c - 1]}"]
+        objects = sum(int(np.sum(item.labels == c)) for item in train)
+        # Every object and 20 background windows per scan, plus the voting stage's boxes.
+        assert examples["positives"] >= objects
+        assert examples["negatives"] >= 20 * len(train) - 5
+
+
+def test_two_stage_detector_marks_stages_and_round_trips(two_stage, small_dataset, tmp_path):
+    _, test = small_dataset
+    item = test[0]
+    votes = two_stage.detect(item.image, item.depth, reclassify=False)
+    final = two_stage.detect(item.image, item.depth)
+    assert all(d.stage == "vote" for d in votes)
+    assert {d.stage for d in final} <= {"vote", "reclassified"}
+    # The cascade only removes boxes: the kept ones are voting boxes, unchanged.
+    key = [(d.label, d.score, tuple(d.box)) for d in votes]
+    assert [(d.label, d.score, tuple(d.box)) for d in final] == [
+        k for k in key if k in {(d.label, d.score, tuple(d.box)) for d in final}
+    ]
+    bands = {c: r.precise_above for c, r in two_stage.cascade.reclassifiers.items()}
+    for d in final:
+        c = int(two_stage.label_classes[d.label - 1])
+        assert (d.stage == "reclassified") == (c in bands and d.score < bands[c])
+    items = two_stage.detections_json(final)
+    assert {i["stage"] for i in items} == {d.stage for d in final}
+
+    two_stage.save(tmp_path / "two.npz")
+    loaded = Detector.load(tmp_path / "two.npz")
+    assert sorted(loaded.cascade.reclassifiers) == sorted(two_stage.cascade.reclassifiers)
+    again = loaded.detect(item.image, item.depth)
+    assert [(d.label, d.score, d.stage) for d in again] == [
+        (d.label, d.score, d.stage) for d in final
+    ]
+    loaded.save(tmp_path / "again.npz")
+    assert (tmp_path / "again.npz").read_bytes() == (tmp_path / "two.npz").read_bytes()
+    assert loaded.metadata()["reclassification"] == two_stage.metadata()["reclassification"]

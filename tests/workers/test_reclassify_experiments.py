@@ -1,0 +1,85 @@
+"""table6 / fig14 / fig15 / fig16 at their reduced size: they fit, evaluate and write their
+files; the numbers of a reduced run are not the paper's claims (see EXPERIMENTS.md)."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import numpy as np
+import pytest
+
+from app.cli import main
+from workers.experiments.reclassify import precision_gain
+
+CLASSES = ("chair", "monitor", "desk", "sofa")
+
+
+@pytest.fixture(autouse=True)
+def _cache(tmp_path_factory, monkeypatch):
+    monkeypatch.setenv("SCANDET_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+def _run(name, tmp_path):
+    assert main(["experiment", name, "--out", str(tmp_path), "--reduced", "--quiet"]) == 0
+    assert cv2.imread(str(tmp_path / f"{name}.png")) is not None
+    return json.loads((tmp_path / f"{name}.json").read_text())
+
+
+def _aucs(results):
+    for entry in results.values():
+        assert 0.0 <= entry["mean"] <= 1.0 and entry["fit_seconds"] >= 0
+
+
+@pytest.mark.slow
+def test_table6_compares_the_three_samplings(tmp_path):
+    result = _run("table6", tmp_path)
+    assert set(result["results"]) == set(CLASSES)
+    for name in CLASSES:
+        runs = result["results"][name]
+        assert set(runs) == {
+            f"{s} {m}" for s in ("RUS", "SMOTE", "RUS-SMOTE") for m in (75, 80, 90)
+        }
+        _aucs(runs)
+        # Table V's shape: 20 background windows per scan, one positive per object.
+        shape = result["setup"]["classes"][name]
+        assert shape["negatives"] >= 19 * shape["scans"] and shape["positives"] >= shape["scans"]
+        assert 0 <= result["rus_smote_beats_rus"][name] <= 3
+
+
+@pytest.mark.slow
+def test_fig14_and_fig15(tmp_path):
+    fig14 = _run("fig14", tmp_path)
+    assert set(fig14["results"]) == {"10 rounds", "20 rounds"}
+    _aucs(fig14["results"])
+    fig15 = _run("fig15", tmp_path)
+    for runs in fig15["results"].values():
+        assert set(runs) == {"logistic regression", "linear SVM", "tree"}
+        _aucs(runs)
+
+
+@pytest.mark.slow
+def test_fig16_compares_voting_with_the_cascade(tmp_path):
+    result = _run("fig16", tmp_path)
+    runs = result["results"]
+    assert set(runs) == {"sharing", "sharing + reclassification"}
+    # The cascade only removes boxes.
+    assert (
+        runs["sharing + reclassification"]["detections_per_image"]
+        <= runs["sharing"]["detections_per_image"]
+    )
+    assert set(result["cascade"]["classes"]) <= set(CLASSES)
+    for gain in result["precision_gain"].values():
+        assert len(gain["recall"]) == len(gain["precision_with"]) == len(gain["precision_without"])
+
+
+def test_precision_gain_hand_worked():
+    with_stage = {"precision": [1.0, 1.0, 0.8], "recall": [0.2, 0.4, 0.6]}
+    without = {"precision": [1.0, 0.5, 0.5, 0.4], "recall": [0.2, 0.4, 0.6, 0.8]}
+    gain = precision_gain(with_stage, without, grid=np.array([0.2, 0.4, 0.6, 0.8]))
+    # Compared up to 0.6, the recall both reach; interpolated precision = best at >= r.
+    assert gain["recall"] == [0.2, 0.4, 0.6]
+    assert gain["precision_with"] == [1.0, 1.0, 0.8]
+    assert gain["precision_without"] == [1.0, 0.5, 0.5]
+    assert gain["mean_gain"] == pytest.approx((0 + 0.5 + 0.3) / 3)
+    assert gain["max_common_recall"] == 0.6
