@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from models.reclassify.features import hog_lbp, window_stack
 
 from models.detection.detector import Detector
 from models.detection.hough import Detection
@@ -22,6 +21,7 @@ from models.reclassify.cascade import (
     precise_score,
     window_shape,
 )
+from models.reclassify.features import hog_lbp, window_stack
 from models.sim.presets import generate
 
 CLASSES = ("chair", "monitor", "desk", "sofa")
