@@ -48,7 +48,7 @@ _GRID = 1024
 _MARGIN = 1e-4
 
 
-def work_dtype(dtype) -> np.dtype:
+def _work_dtype(dtype) -> np.dtype:
     """The float type scikit-image computes HOG gradients in for windows of ``dtype``:
     float32 for float16/float32, float64 for everything else."""
     dtype = np.dtype(dtype)
@@ -155,15 +155,18 @@ def cell_histograms(windows, orientations: int = 9, cell: int = 8) -> np.ndarray
     """Orientation histograms of the whole ``cell`` x ``cell`` cells of ``windows``
     (n, H, W): float64 (n, H // cell, W // cell, orientations), each the sum of the
     cell's gradient magnitudes per bin divided by ``cell**2`` (scikit-image's
-    ``orientation_histogram`` before block normalisation)."""
+    ``orientation_histogram`` before block normalisation). ``ValueError`` for
+    non-finite windows."""
     windows = np.asarray(windows)
-    dtype = work_dtype(windows.dtype)
+    dtype = _work_dtype(windows.dtype)
     windows = np.ascontiguousarray(windows, dtype=dtype)
+    if not np.isfinite(windows).all():  # a NaN angle has no table cell
+        raise ValueError("HOG windows must be finite (set missing BA pixels to 0 first)")
     n, height, width = windows.shape
     n_cells_row, n_cells_col = height // cell, width // cell
     rows, cols = n_cells_row * cell, n_cells_col * cell
     histogram = np.zeros((n, n_cells_row, n_cells_col, orientations))
-    if n == 0 or rows == 0 or cols == 0 or height < 2 or width < 2:
+    if n == 0 or rows == 0 or cols == 0:
         return histogram
     per_window = n_cells_row * n_cells_col * orientations
     chunk = max(1, _CHUNK_PIXELS // (height * width))
@@ -232,8 +235,6 @@ def hog(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.ndarr
             f"a {height} x {width} window holds {n_cells_row} x {n_cells_col} cells of "
             f"{cell} px, fewer than one {b_row} x {b_col} block"
         )
-    if not np.isfinite(windows).all():
-        raise ValueError("HOG windows must be finite (set missing BA pixels to 0 first)")
     histogram = cell_histograms(windows, orientations, cell)
     out = _normalise_blocks(histogram, b_row, b_col).reshape(
         n, hog_size((height, width), orientations, cell, block)
