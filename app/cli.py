@@ -224,6 +224,7 @@ def _train(args: argparse.Namespace) -> int:
             "majority_share": args.rus,
             "base": args.reclassify_base,
             "precision": args.precision,
+            "features": args.reclassify_features,
         }
     summary = train_detector(
         Path(args.dataset),
@@ -494,6 +495,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--reclassify-base",
         choices=["logistic", "linear_svm", "tree"],
         default=CASCADE_DEFAULTS["base"],
+    )
+    train.add_argument(
+        "--reclassify-features",
+        choices=["hog_lbp", "hog_lbp_means"],
+        default=CASCADE_DEFAULTS["features"],
+        help="the paper's HOG-LBP, or with each cell's mean BA (default %(default)s, "
+        "docs/RECLASSIFICATION.md)",
     )
     train.add_argument(
         "--precision",

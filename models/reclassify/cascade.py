@@ -32,7 +32,7 @@ from models.detection.hough import Detection
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import TP, match_detections
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
-from models.reclassify.features import hog_lbp, window_stack
+from models.reclassify.features import window_features, window_stack
 
 #: ``fit_cascade`` defaults: the paper's Section IV-B (300 rounds, RUS 80 %, logistic
 #: regression), Table V's 20 background windows per image, and the band's precision.
@@ -43,6 +43,7 @@ CASCADE_DEFAULTS = {
     "n_background": 20,
     "precision": 0.9,
     "detector_examples": True,
+    "features": "hog_lbp_means",
 }
 
 #: Background windows may overlap an object of their class by at most this IoU.
@@ -53,7 +54,8 @@ def window_shape(boxes) -> tuple[int, int]:
     """The normalised window ``(rows, cols)`` for boxes ``(n, 4)`` of one class, at their
     mean aspect ratio: 32 rows (28 when the boxes are at least 1.5 times wider than
     tall, as the paper's 28 x 56 sofa window), columns rounded to whole 8-pixel HOG cells
-    and at least 24 (one 3 x 3-cell block)."""
+    and at least as many as rows (the paper's 32 x 32 chair window; a narrower window
+    did worse on chairs: AUC 0.82 at 32 x 24 against 0.84)."""
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     if not len(boxes):
         raise ValueError("a window shape needs at least one box")
@@ -61,7 +63,7 @@ def window_shape(boxes) -> tuple[int, int]:
     height = boxes[:, 3] - boxes[:, 1]
     aspect = float(np.mean(width / np.maximum(height, 1e-9)))
     rows = 28 if aspect >= 1.5 else 32
-    cols = max(24, 8 * int(round(rows * aspect / 8)))
+    cols = max(rows, 8 * int(round(rows * aspect / 8)))
     return rows, cols
 
 
@@ -112,25 +114,27 @@ def precise_score(scores, is_true, precision: float) -> float:
 class Reclassifier:
     """One class's second stage.
 
-    window : ``(rows, cols)`` normalised window of the HOG-LBP features
-    model : RUS-SMOTEboost on ``hog_lbp`` features, label 1 = the class, 0 = not
+    window : ``(rows, cols)`` normalised window of the features
+    model : RUS-SMOTEboost on those features, label 1 = the class, 0 = not
     precise_above : voting score at and above which boxes skip the reclassifier
+    features : the feature set (``models.reclassify.features.window_features``)
     """
 
     window: tuple[int, int]
     model: RUSSMOTEBoostClassifier
     precise_above: float
+    features: str = "hog_lbp"
 
-    def features(self, image: np.ndarray, boxes) -> np.ndarray:
-        """HOG-LBP features ``(n, d)`` of ``boxes`` ``(n, 4)`` in ``image``."""
-        return hog_lbp(window_stack(image, boxes, self.window))
+    def describe(self, image: np.ndarray, boxes) -> np.ndarray:
+        """The features ``(n, d)`` of ``boxes`` ``(n, 4)`` in ``image``."""
+        return window_features(window_stack(image, boxes, self.window), self.features)
 
     def accepts(self, image: np.ndarray, boxes) -> np.ndarray:
         """bool ``(n,)``: the reclassifier takes each box for an object of its class."""
         boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
         if not len(boxes):
             return np.zeros(0, dtype=bool)
-        return self.model.predict(self.features(image, boxes)) == 1
+        return self.model.predict(self.describe(image, boxes)) == 1
 
 
 @dataclass(eq=False)
@@ -174,6 +178,7 @@ class Cascade:
         for c, reclassifier in sorted(self.reclassifiers.items()):
             arrays[f"{c}/window"] = np.asarray(reclassifier.window, dtype=np.int64)
             arrays[f"{c}/precise_above"] = np.asarray(reclassifier.precise_above)
+            arrays[f"{c}/features"] = np.asarray(reclassifier.features)
             for key, value in reclassifier.model.to_arrays().items():
                 arrays[f"{c}/model/{key}"] = value
         return arrays
@@ -192,6 +197,7 @@ class Cascade:
                 window=window,
                 model=RUSSMOTEBoostClassifier.from_arrays(model),
                 precise_above=float(arrays[f"{c}/precise_above"]),
+                features=str(arrays[f"{c}/features"]),
             )
         return cls(reclassifiers, dict(config or {}))
 
@@ -202,6 +208,7 @@ class Cascade:
             "classes": {
                 classes[c - 1]: {
                     "window": list(r.window),
+                    "features": r.features,
                     "precise_above": None if not np.isfinite(r.precise_above) else r.precise_above,
                     "n_rounds": int(r.model.n_rounds_),
                 }
@@ -213,7 +220,7 @@ class Cascade:
 # -- training ----------------------------------------------------------------------------
 
 
-def class_examples(
+def class_windows(
     images: Sequence,
     class_index: int,
     window: tuple[int, int],
@@ -221,15 +228,16 @@ def class_examples(
     rng: np.random.Generator,
     extra: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """HOG-LBP examples ``(X (n, d), y (n,))`` of one class from labelled images (objects
-    with ``.image``, ``.boxes``, ``.labels``; see ``models.detection.training``):
-    positives = the class's annotated boxes, negatives = ``n_background`` background
-    boxes per image (:func:`background_boxes`, sizes of the class's boxes). ``extra``
-    gives per image more ``(boxes (k, 4), y (k,))`` (e.g. the voting stage's detections)."""
+    """The normalised windows of one class's examples, float32 ``(n, rows, cols)``, and
+    their labels ``(n,)`` (1 = the class), from labelled images (objects with ``.image``,
+    ``.boxes``, ``.labels``; see ``models.detection.training``): positives = the class's
+    annotated boxes, negatives = ``n_background`` background boxes per image
+    (:func:`background_boxes`, sizes of the class's boxes). ``extra`` gives per image
+    more ``(boxes (k, 4), y (k,))`` (e.g. the voting stage's detections)."""
     mine = [item.boxes[item.labels == class_index] for item in images]
     # (height, width) of the class's boxes, for the background windows.
     sizes = np.concatenate([np.zeros((0, 2))] + [b[:, [3, 2]] - b[:, [1, 0]] for b in mine])
-    X, y = [], []
+    windows, y = [], []
     for index, (item, positives) in enumerate(zip(images, mine, strict=True)):
         negatives = background_boxes(item.image.shape, positives, sizes, n_background, rng)
         boxes = [positives, negatives]
@@ -239,11 +247,26 @@ def class_examples(
             labels.append(np.asarray(extra[index][1], dtype=np.float64).reshape(-1))
         boxes = np.concatenate(boxes)
         if len(boxes):
-            X.append(hog_lbp(window_stack(item.image, boxes, window)))
+            windows.append(window_stack(item.image, boxes, window))
             y.append(np.concatenate(labels))
-    if not X:
+    if not windows:
         raise ValueError(f"no examples of class {class_index}")
-    return np.concatenate(X), np.concatenate(y).astype(np.int64)
+    return np.concatenate(windows), np.concatenate(y).astype(np.int64)
+
+
+def class_examples(
+    images: Sequence,
+    class_index: int,
+    window: tuple[int, int],
+    n_background: int,
+    rng: np.random.Generator,
+    extra: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
+    features: str = "hog_lbp",
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`class_windows` described by ``features`` (``window_features``):
+    ``(X (n, d), y (n,))``."""
+    windows, y = class_windows(images, class_index, window, n_background, rng, extra)
+    return window_features(windows, features), y
 
 
 def fit_cascade(
@@ -256,6 +279,7 @@ def fit_cascade(
     n_background: int = CASCADE_DEFAULTS["n_background"],
     precision: float = CASCADE_DEFAULTS["precision"],
     detector_examples: bool = CASCADE_DEFAULTS["detector_examples"],
+    features: str = CASCADE_DEFAULTS["features"],
     rng: np.random.Generator | int | None = None,
 ) -> Cascade:
     """Train the reclassifiers of ``detector`` (a ``models.detection.detector.Detector``,
@@ -266,7 +290,8 @@ def fit_cascade(
     2. ``precise_above`` per class: :func:`precise_score` at ``precision``.
     3. Examples: :func:`class_examples`, plus (``detector_examples``) the in-band
        detections as positives (true) or negatives (false).
-    4. RUS-SMOTEboost (``n_rounds``, ``majority_share``, ``base``) per class.
+    4. RUS-SMOTEboost (``n_rounds``, ``majority_share``, ``base``) per class on
+       ``features`` (default: HOG-LBP and the cells' mean BA, our addition).
 
     ``classes``: class indices ``1..C`` to train (default all with training objects).
     """
@@ -285,6 +310,7 @@ def fit_cascade(
         "n_background": n_background,
         "precision": precision,
         "detector_examples": detector_examples,
+        "features": features,
         "images": len(images),
     }
     reclassifiers = {}
@@ -306,7 +332,7 @@ def fit_cascade(
         if detector_examples:
             extra = [(b[s < threshold], t[s < threshold].astype(float)) for b, s, t in found]
         window = window_shape(np.concatenate(truths))
-        X, y = class_examples(images, c, window, n_background, rng, extra)
+        X, y = class_examples(images, c, window, n_background, rng, extra, features)
         if len(np.unique(y)) < 2:
             continue
         model = RUSSMOTEBoostClassifier(
@@ -315,7 +341,7 @@ def fit_cascade(
             base=base,
             random_state=int(rng.integers(2**31)),
         ).fit(X, y)
-        reclassifiers[c] = Reclassifier(window, model, threshold)
+        reclassifiers[c] = Reclassifier(window, model, threshold, features)
         config[f"examples/{detector.classes[c - 1]}"] = {
             "positives": int(np.sum(y == 1)),
             "negatives": int(np.sum(y == 0)),

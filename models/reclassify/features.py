@@ -15,6 +15,13 @@ Layout of one feature vector (``hog_lbp``, length ``hog_lbp_size(shape)``):
 For 32 x 32: 4 x 4 cells, 2 x 2 blocks: 324 HOG + 160 LBP = 484 values. For 28 x 56:
 3 x 7 cells (the last 4 rows are no whole cell and are left out, as scikit-image does),
 1 x 5 blocks: 405 HOG + 210 LBP = 615 values.
+
+Our addition, ``window_features(windows, "hog_lbp_means")``: the mean BA value of each
+8 x 8 cell (radians, (cell row, cell col) order) after the HOG-LBP vector. HOG and LBP
+see only the image's local contrast; the BA value itself says how a surface faces the
+beam, which tells a seat or a screen from a wall. On Table V-shaped dut3d examples (30/70
+holdout, RUS-SMOTEboost, 30 rounds) it raised the AUC from 0.84 to 0.88 (chair), 0.87 to
+0.95 (monitor) and 0.90 to 0.94 (sofa); docs/RECLASSIFICATION.md.
 """
 
 from __future__ import annotations
@@ -28,6 +35,9 @@ from models.reclassify.lbp import lbp_histograms, lbp_size
 
 #: Normalised window (rows, cols) per class in the paper.
 WINDOW_SHAPES = {"chair": (32, 32), "sofa": (28, 56)}
+
+#: The feature sets of :func:`window_features`.
+FEATURE_SETS = ("hog_lbp", "hog_lbp_means")
 
 
 def hog_lbp_size(shape, orientations: int = 9, cell: int = 8, block=(3, 3)) -> int:
@@ -50,6 +60,27 @@ def hog_lbp(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.n
         [hog(windows, orientations, cell, block), lbp_histograms(windows, cell)], axis=1
     )
     return out[0] if single else out
+
+
+def cell_means(windows, cell: int = 8) -> np.ndarray:
+    """Mean value of each whole ``cell`` x ``cell`` cell of ``windows`` ``(n, rows, cols)``:
+    float64 ``(n, (rows // cell) * (cols // cell))`` in (cell row, cell col) order."""
+    windows = np.asarray(windows, dtype=np.float64)
+    n, rows, cols = windows.shape
+    r, c = rows // cell, cols // cell
+    cells = windows[:, : r * cell, : c * cell].reshape(n, r, cell, c, cell)
+    return cells.mean(axis=(2, 4)).reshape(n, r * c)
+
+
+def window_features(windows, kind: str = "hog_lbp") -> np.ndarray:
+    """The reclassifier's features of ``windows`` ``(n, rows, cols)``: ``"hog_lbp"`` (the
+    paper's) or ``"hog_lbp_means"`` (with :func:`cell_means` appended, module doc)."""
+    if kind not in FEATURE_SETS:
+        raise ValueError(f"unknown feature set {kind!r}; expected one of {FEATURE_SETS}")
+    features = hog_lbp(windows)
+    if kind == "hog_lbp_means":
+        features = np.concatenate([features, cell_means(windows)], axis=1)
+    return features
 
 
 def _area_resample_columns(crop: np.ndarray, start: float, stop: float, grid: np.ndarray):

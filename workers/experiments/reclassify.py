@@ -40,7 +40,8 @@ from models.detection.training import (
 from models.evaluation.classification_metrics import auc, mean_roc, stratified_holdout
 from models.evaluation.plots import figure, save_png
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
-from models.reclassify.cascade import CASCADE_DEFAULTS, class_examples, fit_cascade, window_shape
+from models.reclassify.cascade import CASCADE_DEFAULTS, class_windows, fit_cascade, window_shape
+from models.reclassify.features import cell_means, hog_lbp
 from workers.experiments.datasets import ensure_preset
 from workers.experiments.detection import REDUCED as REDUCED_DETECTOR
 from workers.experiments.detection import _dut3d, plot_pr
@@ -52,6 +53,8 @@ N_BACKGROUND = 20
 FULL = {"n_images": 130, "n_repeats": 10, "fig15_repeats": 5, "rounds": 30}
 REDUCED = {"n_images": 12, "n_repeats": 2, "fig15_repeats": 2, "rounds": 5}
 FIG14_ROUNDS = (10, 20, 30, 40, 50)
+#: table6's extra run: RUS-SMOTEboost at 80 % on HOG-LBP + the cells' mean BA.
+MEANS_RUN = "RUS-SMOTE 80 + cell means"
 
 #: Table VI of the paper (AUC, 30 rounds); the 90 % rows of desk and sofa are illegible
 #: in the text we have (None).
@@ -75,7 +78,8 @@ PAPER_FIG14 = [0.9936, 0.9972, 0.9983, 0.9990, 0.9992]
 
 def table5_examples(reduced: bool, classes=DEFAULT_CLASSES) -> dict:
     """Per class name: ``X`` (HOG-LBP rows), ``y`` (1 object, 0 background), the
-    ``window`` and the ``images`` drawn (see the module docstring)."""
+    ``windows`` they come from, the ``window`` shape and the ``images`` drawn (see the
+    module docstring)."""
     sizes = REDUCED if reduced else FULL
     folder = ensure_preset("dut3d", n_scenes=40) if reduced else ensure_preset("dut3d")
     names = sorted(p.stem for p in folder.glob("*.npz")) if reduced else read_split(folder, "test")
@@ -89,8 +93,14 @@ def table5_examples(reduced: bool, classes=DEFAULT_CLASSES) -> dict:
         pick = rng.choice(len(holding), size=min(sizes["n_images"], len(holding)), replace=False)
         chosen = [holding[i] for i in sorted(pick)]
         window = window_shape(np.concatenate([item.boxes[item.labels == c] for item in chosen]))
-        X, y = class_examples(chosen, c, window, N_BACKGROUND, rng)
-        out[name] = {"X": X, "y": y, "window": window, "images": [item.name for item in chosen]}
+        windows, y = class_windows(chosen, c, window, N_BACKGROUND, rng)
+        out[name] = {
+            "X": hog_lbp(windows),
+            "y": y,
+            "windows": windows,
+            "window": window,
+            "images": [item.name for item in chosen],
+        }
     return out
 
 
@@ -170,6 +180,11 @@ def run_table6(out_dir: Path, reduced: bool) -> dict:
         }
         fitted = _holdout(e["X"], e["y"], sizes["n_repeats"], models)
         results[name] = {run: _auc_summary(r) for run, r in fitted.items()}
+        # Our addition: the cells' mean BA after HOG-LBP (models.reclassify.features).
+        extended = np.concatenate([e["X"], cell_means(e["windows"])], axis=1)
+        means = {MEANS_RUN: models["RUS-SMOTE 80"]}
+        fitted = _holdout(extended, e["y"], sizes["n_repeats"], means)
+        results[name][MEANS_RUN] = _auc_summary(fitted[MEANS_RUN])
     wins = {
         name: sum(
             results[name][f"RUS-SMOTE {round(100 * s)}"]["mean"]

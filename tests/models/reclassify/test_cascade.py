@@ -32,7 +32,7 @@ def test_window_shape_follows_the_mean_aspect_ratio():
     assert window_shape(square) == (32, 32)  # the paper's chair window
     wide = np.array([[0, 0, 100, 50], [0, 0, 60, 30]], dtype=float)
     assert window_shape(wide) == (28, 56)  # the paper's sofa window
-    assert window_shape([[0, 0, 10, 40]]) == (32, 24)  # narrow: one 3 x 3-cell block
+    assert window_shape([[0, 0, 10, 40]]) == (32, 32)  # narrow: never below square
     with pytest.raises(ValueError, match="at least one box"):
         window_shape(np.zeros((0, 4)))
 
@@ -126,11 +126,13 @@ def test_cascade_changes_nothing_outside_the_band(square_reclassifier):
 
 def test_cascade_round_trips_through_arrays(square_reclassifier):
     reclassifier, items = square_reclassifier
-    cascade = Cascade({1: reclassifier, 3: Reclassifier((28, 56), reclassifier.model, np.inf)})
+    other = Reclassifier((28, 56), reclassifier.model, np.inf, "hog_lbp_means")
+    cascade = Cascade({1: reclassifier, 3: other})
     loaded = Cascade.from_arrays(cascade.to_arrays())
     assert sorted(loaded.reclassifiers) == [1, 3]
     assert loaded.reclassifiers[3].window == (28, 56)
     assert loaded.reclassifiers[3].precise_above == np.inf
+    assert [r.features for r in loaded.reclassifiers.values()] == ["hog_lbp", "hog_lbp_means"]
     boxes = np.array([[0, 0, 40, 40], [20, 10, 70, 50]], dtype=float)
     windows = window_stack(items[1].image, boxes, (32, 32))
     np.testing.assert_array_equal(
@@ -141,6 +143,7 @@ def test_cascade_round_trips_through_arrays(square_reclassifier):
     rounds = reclassifier.model.n_rounds_
     assert meta["classes"]["desk"] == {
         "window": [28, 56],
+        "features": "hog_lbp_means",
         "precise_above": None,
         "n_rounds": rounds,
     }

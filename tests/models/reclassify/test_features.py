@@ -10,7 +10,14 @@ import pytest
 from skimage.feature import hog as skimage_hog
 from skimage.feature import local_binary_pattern
 
-from models.reclassify.features import WINDOW_SHAPES, hog_lbp, hog_lbp_size, window_stack
+from models.reclassify.features import (
+    WINDOW_SHAPES,
+    cell_means,
+    hog_lbp,
+    hog_lbp_size,
+    window_features,
+    window_stack,
+)
 
 
 def _skimage_hog_lbp(window):
@@ -119,3 +126,17 @@ def test_missing_pixels_empty_stacks_and_non_finite_windows(rng):
     assert empty.shape == (0, 28, 56) and hog_lbp(empty).shape == (0, 615)
     with pytest.raises(ValueError, match="finite"):
         hog_lbp(holes[:32, :32])
+
+
+def test_cell_means_and_the_extended_feature_set():
+    windows = np.arange(2 * 24 * 24, dtype=np.float32).reshape(2, 24, 24)
+    means = cell_means(windows)
+    assert means.shape == (2, 9)
+    # Cell (1, 2) of window 0: rows 8..15, cols 16..23 (index 1 * 3 + 2).
+    assert means[0, 5] == pytest.approx(windows[0, 8:16, 16:24].mean())
+    extended = window_features(windows, "hog_lbp_means")
+    np.testing.assert_array_equal(extended[:, :-9], hog_lbp(windows))
+    np.testing.assert_array_equal(extended[:, -9:], means)
+    np.testing.assert_array_equal(window_features(windows), hog_lbp(windows))
+    with pytest.raises(ValueError, match="unknown feature set 'sift'"):
+        window_features(windows, "sift")
