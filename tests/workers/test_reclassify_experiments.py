@@ -37,9 +37,8 @@ def test_table6_compares_the_three_samplings(tmp_path):
     assert set(result["results"]) == set(CLASSES)
     for name in CLASSES:
         runs = result["results"][name]
-        assert set(runs) == {
-            f"{s} {m}" for s in ("RUS", "SMOTE", "RUS-SMOTE") for m in (75, 80, 90)
-        }
+        paper = {f"{s} {m}" for s in ("RUS", "SMOTE", "RUS-SMOTE") for m in (75, 80, 90)}
+        assert set(runs) == paper | {"RUS-SMOTE 80 + cell means"}
         _aucs(runs)
         # Table V's shape: 20 background windows per scan, one positive per object.
         shape = result["setup"]["classes"][name]
