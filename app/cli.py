@@ -190,14 +190,20 @@ def _band(text: str) -> tuple[float, float]:
     return (low, high)
 
 
-def _share(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}") from None
-    if not 0.0 < value < 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in (0, 1), got {text!r}")
-    return value
+def _fraction(closed: bool):
+    """A number in (0, 1), or (0, 1] when ``closed``."""
+    interval = "(0, 1]" if closed else "(0, 1)"
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            value = float("nan")
+        if not (0.0 < value < 1.0 or (closed and value == 1.0)):
+            raise argparse.ArgumentTypeError(f"expected a number in {interval}, got {text!r}")
+        return value
+
+    return parse
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -470,7 +476,8 @@ def build_parser() -> argparse.ArgumentParser:
         type=_band,
         default=None,
         metavar="LOW,HIGH",
-        help="scores flagged for reclassification",
+        help="scores flagged low_confidence for classes without a reclassifier "
+        "(the reclassifiers' own band is learned, docs/RECLASSIFICATION.md)",
     )
     train.add_argument(
         "--no-reclassify",
@@ -486,7 +493,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument(
         "--rus",
-        type=_share,
+        type=_fraction(closed=False),
         default=CASCADE_DEFAULTS["majority_share"],
         help="share of negatives after undersampling, 0.75/0.8/0.9 = 3:1/4:1/9:1 "
         "(default %(default)s)",
@@ -505,7 +512,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument(
         "--precision",
-        type=_share,
+        type=_fraction(closed=True),
         default=CASCADE_DEFAULTS["precision"],
         help="training precision above which voting boxes skip the reclassifier "
         "(default %(default)s)",

@@ -8,10 +8,12 @@ scikit-learn, in one run.
     HOG-LBP-like problem: 150 positives, 2850 negatives (5 %), 400 non-negative features
     in [0, 0.5] (Beta(2, 8) * 0.6, clipped; the background is a mixture of 12 "texture"
     clusters, each lifting 40 features of its own and a growing part of the object's 40).
-    BLAS is held to one thread (threadpoolctl). Timed: the fit as shipped (it stops at the
-    first round with eps >= 0.5, as AdaBoost.M1), the fit of all 300 rounds (Algorithm 1
-    as printed, with no stop: what the 30 s target is about), and ``decision_function``
-    on 100 rows of the 300-round model (target 20 ms). Exits 1 when a target is missed.
+    BLAS is held to one thread (threadpoolctl). Timed: the fit with each
+    ``chance_rounds`` rule (stop at the first round with eps >= 0.5 as AdaBoost.M1;
+    reset the weights, the default; keep every round, Algorithm 1 as printed, which
+    always fits all 300 rounds: what the 30 s target is about), and
+    ``decision_function`` on 100 rows of the 300-round model (target 20 ms). Exits 1
+    when a target is missed.
 (b) "imbalanced-peers": digits 3, 8 and 9 one-vs-rest (``load_digits``, ~10 %
     positives each) and ``load_breast_cancer`` with the malignant class subsampled
     (seed 0) to 19 of 376 examples (5 %). Stratified 30 % train / 70 % test holdout

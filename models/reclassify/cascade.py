@@ -30,9 +30,14 @@ import numpy as np
 
 from models.detection.hough import Detection
 from models.evaluation.boxes import iou_matrix
-from models.evaluation.detection_metrics import TP, match_detections
+from models.evaluation.detection_metrics import FP, IGNORED, TP, match_detections
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
-from models.reclassify.features import window_features, window_stack
+from models.reclassify.features import (
+    FEATURE_SETS,
+    feature_size,
+    window_features,
+    window_stack,
+)
 
 #: ``fit_cascade`` defaults: the paper's Section IV-B (300 rounds, RUS 80 %, logistic
 #: regression), Table V's 20 background windows per image, and the band's precision.
@@ -46,14 +51,18 @@ CASCADE_DEFAULTS = {
     "features": "hog_lbp_means",
 }
 
+#: The smallest window side: one 3 x 3 block of 8-pixel HOG cells.
+MIN_WINDOW = 24
+
 #: Background windows may overlap an object of their class by at most this IoU.
 BACKGROUND_MAX_IOU = 0.2
 
 
 def window_shape(boxes) -> tuple[int, int]:
     """The normalised window ``(rows, cols)`` for boxes ``(n, 4)`` of one class, at their
-    mean aspect ratio: 32 rows (28 when the boxes are at least 1.5 times wider than
-    tall, as the paper's 28 x 56 sofa window), columns rounded to whole 8-pixel HOG cells
+    median aspect ratio (clipped to [0.25, 4]): 32 rows (28 when the boxes are at least
+    1.5 times wider than tall, as the paper's 28 x 56 sofa window), columns rounded to
+    whole 8-pixel HOG cells
     and at least as many as rows (the paper's 32 x 32 chair window; a narrower window
     did worse on chairs: AUC 0.82 at 32 x 24 against 0.84)."""
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
@@ -61,7 +70,8 @@ def window_shape(boxes) -> tuple[int, int]:
         raise ValueError("a window shape needs at least one box")
     width = boxes[:, 2] - boxes[:, 0]
     height = boxes[:, 3] - boxes[:, 1]
-    aspect = float(np.mean(width / np.maximum(height, 1e-9)))
+    # The median, clipped: one sliver of an annotation must not make a 28 x 1000 window.
+    aspect = float(np.clip(np.median(width / np.maximum(height, 1e-9)), 0.25, 4.0))
     rows = 28 if aspect >= 1.5 else 32
     cols = max(rows, 8 * int(round(rows * aspect / 8)))
     return rows, cols
@@ -123,10 +133,11 @@ class Reclassifier:
     window: tuple[int, int]
     model: RUSSMOTEBoostClassifier
     precise_above: float
-    features: str = "hog_lbp"
+    features: str = CASCADE_DEFAULTS["features"]
 
     def describe(self, image: np.ndarray, boxes) -> np.ndarray:
-        """The features ``(n, d)`` of ``boxes`` ``(n, 4)`` in ``image``."""
+        """The features ``(n, d)`` of ``boxes`` ``(n, 4)`` (pixel edges) in ``image``
+        (float32 ``(rows, cols)``, the detector's BA radians or depth metres)."""
         return window_features(window_stack(image, boxes, self.window), self.features)
 
     def accepts(self, image: np.ndarray, boxes) -> np.ndarray:
@@ -147,13 +158,16 @@ class Cascade:
     def apply(
         self, image: np.ndarray, detections: Sequence[Detection], label_classes
     ) -> list[Detection]:
-        """The voting stage's ``detections`` (model labels; ``label_classes[label - 1]``
-        is the class) after reclassification: boxes at or above their class's
-        ``precise_above`` unchanged (``stage="vote"``), the others kept only when their
-        class's reclassifier accepts them, flagged ``low_confidence`` and
-        ``stage="reclassified"``. Order is preserved."""
+        """The voting stage's ``detections`` on ``image`` (the float32 ``(rows, cols)``
+        image the detector saw; model labels, ``label_classes[label - 1]`` is the class)
+        after reclassification. For a class with a reclassifier, boxes at or above its
+        ``precise_above`` stay (``stage="vote"``, ``low_confidence=False``) and the others
+        only when the reclassifier accepts them (``stage="reclassified"``,
+        ``low_confidence=True``). Boxes of other classes are returned unchanged. Order is
+        preserved."""
         label_classes = np.asarray(label_classes, dtype=np.int64)
         classes = np.array([label_classes[d.label - 1] for d in detections], dtype=np.int64)
+        covered = np.isin(classes, list(self.reclassifiers))
         verdict = np.ones(len(detections), dtype=bool)
         in_band = np.zeros(len(detections), dtype=bool)
         for c, reclassifier in self.reclassifiers.items():
@@ -164,8 +178,10 @@ class Cascade:
                 verdict[band] = reclassifier.accepts(image, boxes)
                 in_band[band] = True
         out = []
-        for d, keep, flagged in zip(detections, verdict, in_band, strict=True):
-            if keep:
+        for d, keep, judged, flagged in zip(detections, verdict, covered, in_band, strict=True):
+            if not judged:
+                out.append(d)
+            elif keep:
                 stage = "reclassified" if flagged else "vote"
                 out.append(replace(d, low_confidence=bool(flagged), stage=stage))
         return out
@@ -185,20 +201,39 @@ class Cascade:
 
     @classmethod
     def from_arrays(cls, arrays: dict[str, np.ndarray], config: dict | None = None) -> Cascade:
-        """Inverse of :meth:`to_arrays`."""
+        """Inverse of :meth:`to_arrays`. Raises ``ValueError`` naming the class whose
+        arrays are missing or inconsistent (window, feature set, feature length)."""
+        heads = {key.split("/", 1)[0] for key in arrays}
+        if not all(head.isdigit() for head in heads):
+            raise ValueError(f"reclassifier keys must start with a class index, got {heads}")
         reclassifiers = {}
-        for c in sorted({int(key.split("/", 1)[0]) for key in arrays}):
+        for c in sorted(int(head) for head in heads):
             prefix = f"{c}/model/"
             model = {k[len(prefix) :]: v for k, v in arrays.items() if k.startswith(prefix)}
-            window = tuple(int(v) for v in arrays[f"{c}/window"])
-            if len(window) != 2:
-                raise ValueError(f"reclassifier {c}: window must be (rows, cols), got {window}")
-            reclassifiers[c] = Reclassifier(
-                window=window,
-                model=RUSSMOTEBoostClassifier.from_arrays(model),
-                precise_above=float(arrays[f"{c}/precise_above"]),
-                features=str(arrays[f"{c}/features"]),
-            )
+            try:
+                window = tuple(int(v) for v in np.asarray(arrays[f"{c}/window"]).reshape(-1))
+                features = str(arrays[f"{c}/features"])
+                precise_above = float(arrays[f"{c}/precise_above"])
+            except KeyError as error:
+                raise ValueError(f"reclassifier {c}: missing {error}") from None
+            if len(window) != 2 or min(window) < MIN_WINDOW:
+                raise ValueError(
+                    f"reclassifier {c}: window must be (rows, cols) of at least "
+                    f"{MIN_WINDOW} px, got {window}"
+                )
+            if features not in FEATURE_SETS:
+                raise ValueError(f"reclassifier {c}: unknown feature set {features!r}")
+            try:
+                fitted = RUSSMOTEBoostClassifier.from_arrays(model)
+            except ValueError as error:
+                raise ValueError(f"reclassifier {c}: {error}") from None
+            expected = feature_size(window, features)
+            if fitted.n_features_in_ != expected:
+                raise ValueError(
+                    f"reclassifier {c}: its model takes {fitted.n_features_in_} features, "
+                    f"{features} of a {window[0]} x {window[1]} window has {expected}"
+                )
+            reclassifiers[c] = Reclassifier(window, fitted, precise_above, features)
         return cls(reclassifiers, dict(config or {}))
 
     def metadata(self, classes: Sequence[str]) -> dict:
@@ -313,27 +348,31 @@ def fit_cascade(
         "features": features,
         "images": len(images),
     }
-    reclassifiers = {}
+    reclassifiers, examples, skipped = {}, {}, {}
     for c in classes:
         truths = [item.boxes[item.labels == c] for item in images]
         if not sum(len(t) for t in truths):
             continue
-        scores, hits, found = [], [], []
-        for (detections, labels), truth in zip(per_image, truths, strict=True):
-            mine = [d for d, label in zip(detections, labels, strict=True) if label == c]
-            boxes = np.array([d.box for d in mine]).reshape(-1, 4)
-            score = np.array([d.score for d in mine])
-            true = match_detections(boxes, score, truth).status == TP
-            scores.append(score)
-            hits.append(true)
-            found.append((boxes, score, true))
-        threshold = precise_score(np.concatenate(scores), np.concatenate(hits), precision)
+        name = detector.classes[c - 1]
+        voted = [
+            _judged_detections(detections, labels == c, truth)
+            for (detections, labels), truth in zip(per_image, truths, strict=True)
+        ]
+        # The band from the paper's matching rule; detections on ignored truths do not count.
+        counted = np.concatenate([v.status != IGNORED for v in voted])
+        threshold = precise_score(
+            np.concatenate([v.scores for v in voted])[counted],
+            np.concatenate([v.status == TP for v in voted])[counted],
+            precision,
+        )
         extra = None
         if detector_examples:
-            extra = [(b[s < threshold], t[s < threshold].astype(float)) for b, s, t in found]
+            extra = [v.examples(threshold) for v in voted]
         window = window_shape(np.concatenate(truths))
         X, y = class_examples(images, c, window, n_background, rng, extra, features)
+        examples[name] = {"positives": int(np.sum(y == 1)), "negatives": int(np.sum(y == 0))}
         if len(np.unique(y)) < 2:
+            skipped[name] = "only one kind of example"
             continue
         model = RUSSMOTEBoostClassifier(
             n_rounds=n_rounds,
@@ -341,9 +380,46 @@ def fit_cascade(
             base=base,
             random_state=int(rng.integers(2**31)),
         ).fit(X, y)
+        if model.n_rounds_ == 0:  # it would reject every box of the class
+            skipped[name] = "no boosting round better than chance"
+            continue
         reclassifiers[c] = Reclassifier(window, model, threshold, features)
-        config[f"examples/{detector.classes[c - 1]}"] = {
-            "positives": int(np.sum(y == 1)),
-            "negatives": int(np.sum(y == 0)),
-        }
+    config["examples"] = examples
+    config["skipped"] = skipped
     return Cascade(reclassifiers, config)
+
+
+#: A false voting box becomes a negative example only when it overlaps no object of its
+#: class by more than this IoU (boxes between this and the match IoU are ambiguous).
+NEGATIVE_MAX_IOU = 0.3
+
+
+@dataclass(frozen=True)
+class _JudgedDetections:
+    """One training scan's voting boxes ``(n, 4)`` of a class, their scores, their status
+    by the paper's rule (TP / FP / IGNORED) and best IoU with a truth of the class."""
+
+    boxes: np.ndarray
+    scores: np.ndarray
+    status: np.ndarray
+    best_iou: np.ndarray
+
+    def examples(self, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+        """In-band boxes (score < ``threshold``) as examples: true positives labelled 1,
+        false ones clear of every object of the class labelled 0, the rest left out."""
+        in_band = self.scores < threshold
+        positive = in_band & (self.status == TP)
+        negative = in_band & (self.status == FP) & (self.best_iou < NEGATIVE_MAX_IOU)
+        keep = positive | negative
+        return self.boxes[keep], positive[keep].astype(np.float64)
+
+
+def _judged_detections(detections, mine: np.ndarray, truth: np.ndarray) -> _JudgedDetections:
+    chosen = [d for d, is_mine in zip(detections, mine, strict=True) if is_mine]
+    boxes = np.array([d.box for d in chosen], dtype=np.float64).reshape(-1, 4)
+    scores = np.array([d.score for d in chosen], dtype=np.float64)
+    status = match_detections(boxes, scores, truth).status
+    best = np.zeros(len(boxes))
+    if len(boxes) and len(truth):
+        best = iou_matrix(boxes, truth).max(axis=1)
+    return _JudgedDetections(boxes, scores, status, best)

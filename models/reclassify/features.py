@@ -21,7 +21,8 @@ Our addition, ``window_features(windows, "hog_lbp_means")``: the mean BA value o
 see only the image's local contrast; the BA value itself says how a surface faces the
 beam, which tells a seat or a screen from a wall. On Table V-shaped dut3d examples (30/70
 holdout, RUS-SMOTEboost, 30 rounds) it raised the AUC from 0.84 to 0.88 (chair), 0.87 to
-0.95 (monitor) and 0.90 to 0.94 (sofa); docs/RECLASSIFICATION.md.
+0.95 (monitor) and 0.90 to 0.94 (sofa); docs/RECLASSIFICATION.md. (A detector trained
+on depth images passes depth windows: its cell means are metres.)
 """
 
 from __future__ import annotations
@@ -60,6 +61,13 @@ def hog_lbp(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.n
         [hog(windows, orientations, cell, block), lbp_histograms(windows, cell)], axis=1
     )
     return out[0] if single else out
+
+
+def feature_size(shape, kind: str = "hog_lbp") -> int:
+    """Length of :func:`window_features` of one ``shape`` = (rows, cols) window."""
+    rows, cols = (int(v) for v in shape)
+    means = (rows // 8) * (cols // 8) if kind == "hog_lbp_means" else 0
+    return hog_lbp_size((rows, cols)) + means
 
 
 def cell_means(windows, cell: int = 8) -> np.ndarray:

@@ -381,6 +381,8 @@ def _choose_cluster(labels, rows, cols, ranges, box, rule) -> int:
         return int(np.lexsort((median_range, -sizes))[0])
     if rule == "nearest":
         candidates = np.flatnonzero(sizes >= MIN_NEAREST_FRACTION * labels.size)
+        if not len(candidates):  # many small clusters: none is big enough to trust
+            return int(np.lexsort((median_range, -sizes))[0])
         return int(candidates[np.argmin(median_range[candidates])])
     x0, y0, x1, y1 = box
     width, height = x1 - x0, y1 - y0

@@ -148,12 +148,21 @@ def test_train_voting_stage_only(dataset, tmp_path, capsys):
     assert all(d["stage"] == "vote" for d in result["detections"])
 
 
-@pytest.mark.parametrize("argv", [["--rus", "1.5"], ["--precision", "0"], ["--rus", "x"]])
-def test_bad_reclassifier_options_exit_2(dataset, tmp_path, capsys, argv):
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--rus", "1.5"], "(0, 1)"),
+        (["--rus", "1"], "(0, 1)"),
+        (["--rus", "x"], "(0, 1)"),
+        (["--precision", "0"], "(0, 1]"),
+        (["--precision", "1.01"], "(0, 1]"),
+    ],
+)
+def test_bad_reclassifier_options_exit_2(dataset, tmp_path, capsys, argv, message):
     with pytest.raises(SystemExit) as exit_info:
         main(["train", str(dataset), "--out", str(tmp_path / "m.npz"), *argv])
     assert exit_info.value.code == 2
-    assert "expected a number in (0, 1)" in capsys.readouterr().err
+    assert f"expected a number in {message}" in capsys.readouterr().err
 
 
 def test_views_must_divide_the_annotated_views(dataset, tmp_path, capsys):

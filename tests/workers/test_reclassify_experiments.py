@@ -26,9 +26,12 @@ def _run(name, tmp_path):
     return json.loads((tmp_path / f"{name}.json").read_text())
 
 
-def _aucs(results):
-    for entry in results.values():
-        assert 0.0 <= entry["mean"] <= 1.0 and entry["fit_seconds"] >= 0
+def _aucs(results, better_than=0.5):
+    """The runs learned something: even the reduced sets (a dozen scans per class, ~20
+    positives, two repeats) separate objects from background windows on average."""
+    means = [entry["mean"] for entry in results.values()]
+    assert all(0.0 <= m <= 1.0 for m in means) and np.mean(means) > better_than
+    assert all(entry["fit_seconds"] >= 0 for entry in results.values())
 
 
 @pytest.mark.slow
@@ -43,7 +46,10 @@ def test_table6_compares_the_three_samplings(tmp_path):
         # Table V's shape: 20 background windows per scan, one positive per object.
         shape = result["setup"]["classes"][name]
         assert shape["negatives"] >= 19 * shape["scans"] and shape["positives"] >= shape["scans"]
-        assert 0 <= result["rus_smote_beats_rus"][name] <= 3
+        wins = sum(runs[f"RUS-SMOTE {m}"]["mean"] >= runs[f"RUS {m}"]["mean"] for m in (75, 80, 90))
+        assert result["rus_smote_beats_rus"][name] == wins
+    every = [e["mean"] for runs in result["results"].values() for e in runs.values()]
+    assert np.mean(every) > 0.6
 
 
 @pytest.mark.slow
@@ -61,15 +67,17 @@ def test_fig14_and_fig15(tmp_path):
 def test_fig16_compares_voting_with_the_cascade(tmp_path):
     result = _run("fig16", tmp_path)
     runs = result["results"]
-    assert set(runs) == {"sharing", "sharing + reclassification"}
-    # The cascade only removes boxes.
-    assert (
-        runs["sharing + reclassification"]["detections_per_image"]
-        <= runs["sharing"]["detections_per_image"]
-    )
-    assert set(result["cascade"]["classes"]) <= set(CLASSES)
-    for gain in result["precision_gain"].values():
-        assert len(gain["recall"]) == len(gain["precision_with"]) == len(gain["precision_without"])
+    stages = [f"sharing + reclassification ({v})" for v in ("paper", "ours")]
+    assert set(runs) == {"sharing", *stages}
+    for run in stages:
+        # The cascade only removes boxes, and some.
+        assert runs[run]["detections_per_image"] < runs["sharing"]["detections_per_image"]
+        assert set(result["cascades"][run]["classes"]) <= set(CLASSES)
+        for gain in result["precision_gain"][run].values():
+            n = len(gain["recall"])
+            assert len(gain["precision_with"]) == len(gain["precision_without"]) == n
+    assert result["settings"][stages[0]]["features"] == "hog_lbp"
+    assert result["settings"][stages[1]]["features"] == "hog_lbp_means"
 
 
 def test_precision_gain_hand_worked():

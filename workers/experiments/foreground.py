@@ -119,7 +119,8 @@ def run(out_dir: Path, reduced: bool) -> dict:
         floor = estimate_floor_height(points)
         background = background_mask(points, floor_height_m=floor)
         background_ms.append(1000 * (time.perf_counter() - start))
-        floor_error.append(floor + truth["sensor"]["position"][2])
+        if floor is not None:  # None: no floor found in the scan (background is walls only)
+            floor_error.append(floor + truth["sensor"]["position"][2])
         backgrounds = {
             "full": background,
             "floor": background_mask(points, floor_height_m=floor, wall_tolerance_m=0.0),

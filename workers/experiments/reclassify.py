@@ -146,6 +146,9 @@ def _setup(examples: dict, reduced: bool, **extra) -> dict:
         "reduced": reduced,
         "seed": SEED,
         "n_background_per_scan": N_BACKGROUND,
+        "base": "logistic unless stated",
+        # Rounds no better than chance reset the weights (docs/RECLASSIFICATION.md).
+        "chance_rounds": RUSSMOTEBoostClassifier().chance_rounds,
         "classes": {
             name: {
                 "window": list(e["window"]),
@@ -273,45 +276,72 @@ def precision_gain(with_stage: dict, without: dict, grid=RECALL_LEVELS) -> dict:
     }
 
 
+#: fig16's two second stages: the paper's (HOG-LBP; annotated and background windows
+#: only) and ours (CASCADE_DEFAULTS: the cells' mean BA and the voting stage's boxes).
+FIG16_CASCADES = {
+    "paper": {"features": "hog_lbp", "detector_examples": False},
+    "ours": {},
+}
+
+
+def band_on_test(report: dict, cascade) -> dict:
+    """Per class with a reclassifier: its ``precise_above`` (chosen on the training scans
+    at the cascade's ``precision``) and the precision and recall the voting stage really
+    has at and above it on the test scans (``report``: the voting stage's)."""
+    out = {}
+    for c, reclassifier in cascade.reclassifiers.items():
+        name = list(report["classes"])[c - 1]
+        entry = report["classes"][name]
+        above = np.flatnonzero(np.asarray(entry["thresholds"]) >= reclassifier.precise_above)
+        last = above[-1] if len(above) else None
+        out[name] = {
+            "precise_above": reclassifier.precise_above,
+            "test_precision": None if last is None else entry["precision"][last],
+            "test_recall": None if last is None else entry["recall"][last],
+        }
+    return out
+
+
 def run_fig16(out_dir: Path, reduced: bool) -> dict:
-    """Fig. 16: the four-class sharing detector (the paper's Section III-C setting) with
-    and without the reclassification stage (300 rounds, RUS 80 %, logistic regression),
-    PR for chair and monitor on the same test scans."""
+    """Fig. 16: the four-class sharing detector (the paper's Section III-C setting) alone
+    and with each second stage of :data:`FIG16_CASCADES` (300 rounds, RUS 80 %, logistic
+    regression), PR for chair and monitor on the same test scans."""
     classes = DEFAULT_CLASSES
     train, test = _dut3d(reduced, classes)
     options = REDUCED_DETECTOR if reduced else TRAINING_DEFAULTS
-    cascade_options = {**CASCADE_DEFAULTS, **({"n_rounds": 20} if reduced else {})}
     start = time.perf_counter()
     detector = fit_detector(train, classes, rng=SEED, **options)
-    detector_seconds = time.perf_counter() - start
-    start = time.perf_counter()
-    detector.cascade = fit_cascade(detector, train, rng=SEED, **cascade_options)
-    cascade_seconds = time.perf_counter() - start
-    reports = {
-        "sharing": evaluate_on(detector, test, reclassify=False),
-        "sharing + reclassification": evaluate_on(detector, test, reclassify=True),
-    }
+    seconds = {"detector": round(time.perf_counter() - start, 1)}
+    reports = {"sharing": evaluate_on(detector, test, reclassify=False)}
+    settings, cascades, bands = {"detector": options}, {}, {}
+    for variant, changes in FIG16_CASCADES.items():
+        run = f"sharing + reclassification ({variant})"
+        settings[run] = {**CASCADE_DEFAULTS, **changes, **({"n_rounds": 20} if reduced else {})}
+        start = time.perf_counter()
+        detector.cascade = fit_cascade(detector, train, rng=SEED, **settings[run])
+        seconds[run] = round(time.perf_counter() - start, 1)
+        reports[run] = evaluate_on(detector, test, reclassify=True)
+        cascades[run] = detector.cascade.metadata(classes)
+        bands[run] = band_on_test(reports["sharing"], detector.cascade)
     shown = ("chair", "monitor")
     plot_pr(reports, Path(out_dir) / "fig16.png", "Fig. 16: reclassification", shown)
     gains = {
-        name: precision_gain(
-            reports["sharing + reclassification"]["classes"][name],
-            reports["sharing"]["classes"][name],
-        )
-        for name in classes
+        run: {
+            name: precision_gain(reports[run]["classes"][name], reports["sharing"]["classes"][name])
+            for name in classes
+        }
+        for run in cascades
     }
     return _write(
         out_dir,
         "fig16",
         {
-            "settings": {"detector": options, "cascade": cascade_options},
+            "settings": settings,
             "train_images": len(train),
             "test_images": len(test),
-            "fit_seconds": {
-                "detector": round(detector_seconds, 1),
-                "cascade": round(cascade_seconds, 1),
-            },
-            "cascade": detector.cascade.metadata(classes),
+            "fit_seconds": seconds,
+            "cascades": cascades,
+            "band_on_test": bands,
             "results": {
                 run: {
                     "map": r["map"],

@@ -6,15 +6,18 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from models.detection.artifact import read_artifact, write_artifact
 from models.detection.detector import Detector
 from models.detection.hough import Detection
 from models.detection.training import fit_detector, load_dataset
 from models.evaluation.boxes import iou_matrix
+from models.evaluation.detection_metrics import FP, IGNORED, TP
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
 from models.reclassify.cascade import (
     BACKGROUND_MAX_IOU,
     Cascade,
     Reclassifier,
+    _judged_detections,
     background_boxes,
     class_examples,
     fit_cascade,
@@ -92,7 +95,7 @@ def square_reclassifier():
     assert X.shape == (len(items) * 21, hog_lbp(np.zeros((1, 32, 32))).shape[1])
     assert int(y.sum()) == len(items)
     model = RUSSMOTEBoostClassifier(n_rounds=10, random_state=0).fit(X, y)
-    return Reclassifier((32, 32), model, precise_above=2.0), items
+    return Reclassifier((32, 32), model, precise_above=2.0, features="hog_lbp"), items
 
 
 def test_cascade_changes_nothing_outside_the_band(square_reclassifier):
@@ -108,25 +111,50 @@ def test_cascade_changes_nothing_outside_the_band(square_reclassifier):
         Detection(1, 3.0, off_object, 1.0),  # above the band: kept although it is wrong
         Detection(1, 1.0, on_object, 1.0),  # in the band, accepted
         Detection(1, 0.5, off_object, 1.0),  # in the band, rejected
-        Detection(2, 0.1, off_object, 1.0),  # class 2 has no reclassifier
+        Detection(2, 0.1, off_object, 1.0, low_confidence=True),  # class 2: no reclassifier
     ]
     cascade = Cascade({1: reclassifier})
     out = cascade.apply(item.image, detections, label_classes=[1, 2])
     assert [(d.label, d.score, d.stage, d.low_confidence) for d in out] == [
         (1, 3.0, "vote", False),
         (1, 1.0, "reclassified", True),
-        (2, 0.1, "vote", False),
+        (2, 0.1, "vote", True),  # untouched, its voting-stage flag too
     ]
-    for kept, original in zip([out[0], out[2]], [detections[0], detections[3]], strict=True):
-        assert np.array_equal(kept.box, original.box) and kept.scale == original.scale
+    assert out[2] is detections[3]
+    assert np.array_equal(out[0].box, detections[0].box) and out[0].scale == detections[0].scale
     # Multiview: labels 1..2 are views of class 1, label 3 is class 2.
     out = cascade.apply(item.image, [Detection(2, 0.5, off_object, 1.0)], label_classes=[1, 1, 2])
     assert out == []
 
 
+def test_training_boxes_of_the_voting_stage_are_labelled_by_the_papers_rule():
+    truth = np.array([[0, 0, 40, 40], [100, 0, 104, 4]], dtype=float)  # the second is tiny
+    detections = [
+        Detection(1, 3.0, np.array([0, 0, 40, 40.0]), 1.0),  # true positive
+        Detection(1, 2.0, np.array([2, 0, 42, 40.0]), 1.0),  # duplicate of the same object
+        Detection(1, 1.5, np.array([10, 10, 50, 50.0]), 1.0),  # IoU 0.39: ambiguous
+        Detection(1, 1.0, np.array([200, 0, 240, 40.0]), 1.0),  # clear false positive
+        Detection(1, 0.5, np.array([100, 0, 105, 5.0]), 1.0),  # on the ignored tiny truth
+        Detection(2, 0.5, np.array([200, 0, 240, 40.0]), 1.0),  # another class
+    ]
+    mine = np.array([d.label == 1 for d in detections])
+    judged = _judged_detections(detections, mine, truth)
+    assert judged.status.tolist() == [TP, FP, FP, FP, IGNORED]
+    boxes, y = judged.examples(threshold=np.inf)
+    # The true positive and the clear false one; duplicate, ambiguous and ignored left out.
+    np.testing.assert_array_equal(boxes, [[0, 0, 40, 40], [200, 0, 240, 40]])
+    assert y.tolist() == [1.0, 0.0]
+    boxes, y = judged.examples(threshold=2.5)  # the true positive is above the band
+    assert y.tolist() == [0.0]
+
+
 def test_cascade_round_trips_through_arrays(square_reclassifier):
     reclassifier, items = square_reclassifier
-    other = Reclassifier((28, 56), reclassifier.model, np.inf, "hog_lbp_means")
+    rng = np.random.default_rng(0)
+    y = np.r_[np.ones(10, int), np.zeros(50, int)]
+    X = rng.random((60, 636)) + y[:, None] * 0.3  # 636: hog_lbp_means of 28 x 56
+    sofa_model = RUSSMOTEBoostClassifier(n_rounds=3, random_state=0).fit(X, y)
+    other = Reclassifier((28, 56), sofa_model, np.inf, "hog_lbp_means")
     cascade = Cascade({1: reclassifier, 3: other})
     loaded = Cascade.from_arrays(cascade.to_arrays())
     assert sorted(loaded.reclassifiers) == [1, 3]
@@ -140,7 +168,16 @@ def test_cascade_round_trips_through_arrays(square_reclassifier):
         reclassifier.model.decision_function(hog_lbp(windows)),
     )
     meta = cascade.metadata(CLASSES)
-    rounds = reclassifier.model.n_rounds_
+    arrays = cascade.to_arrays()
+    with pytest.raises(ValueError, match="reclassifier 3: its model takes 636 features"):
+        Cascade.from_arrays({**arrays, "3/window": np.array([28, 64])})
+    with pytest.raises(ValueError, match="reclassifier 1: window must be"):
+        Cascade.from_arrays({**arrays, "1/window": np.array([16, 32])})
+    with pytest.raises(ValueError, match="reclassifier 1: unknown feature set 'sift'"):
+        Cascade.from_arrays({**arrays, "1/features": np.array("sift")})
+    with pytest.raises(ValueError, match="reclassifier 3: missing"):
+        Cascade.from_arrays({k: v for k, v in arrays.items() if k != "3/precise_above"})
+    rounds = sofa_model.n_rounds_
     assert meta["classes"]["desk"] == {
         "window": [28, 56],
         "features": "hog_lbp_means",
@@ -174,7 +211,7 @@ def test_fit_cascade_trains_a_reclassifier_per_class(two_stage, small_dataset):
     assert sorted(cascade.reclassifiers) == present
     for c, reclassifier in cascade.reclassifiers.items():
         assert 1 <= reclassifier.model.n_rounds_ <= 15
-        examples = cascade.config[f"examples/{CLASSES[c - 1]}"]
+        examples = cascade.config["examples"][CLASSES[c - 1]]
         objects = sum(int(np.sum(item.labels == c)) for item in train)
         # Every object and 20 background windows per scan, plus the voting stage's boxes.
         assert examples["positives"] >= objects
@@ -187,7 +224,9 @@ def test_two_stage_detector_marks_stages_and_round_trips(two_stage, small_datase
     votes = two_stage.detect(item.image, item.depth, reclassify=False)
     final = two_stage.detect(item.image, item.depth)
     assert all(d.stage == "vote" for d in votes)
-    assert {d.stage for d in final} <= {"vote", "reclassified"}
+    # The band holds boxes, and the reclassifiers keep some and reject others.
+    assert 0 < len(final) < len(votes)
+    assert any(d.stage == "reclassified" for d in final)
     # The cascade only removes boxes: the kept ones are voting boxes, unchanged.
     key = [(d.label, d.score, tuple(d.box)) for d in votes]
     assert [(d.label, d.score, tuple(d.box)) for d in final] == [
@@ -210,3 +249,21 @@ def test_two_stage_detector_marks_stages_and_round_trips(two_stage, small_datase
     loaded.save(tmp_path / "again.npz")
     assert (tmp_path / "again.npz").read_bytes() == (tmp_path / "two.npz").read_bytes()
     assert loaded.metadata()["reclassification"] == two_stage.metadata()["reclassification"]
+
+
+def test_a_detector_file_without_a_second_stage_loads_voting_only(
+    two_stage, small_dataset, tmp_path
+):
+    """Files written before the second stage existed have no "reclassification" entry."""
+    _, test = small_dataset
+    voting = Detector(**{**vars(two_stage), "cascade": None})
+    voting.save(tmp_path / "new.npz")
+    arrays, meta = read_artifact(tmp_path / "new.npz")
+    assert meta.pop("reclassification") is None
+    arrays.pop("metadata", None)
+    write_artifact(tmp_path / "old.npz", arrays, meta)
+    loaded = Detector.load(tmp_path / "old.npz")
+    assert loaded.cascade is None
+    item = test[1]
+    votes = two_stage.detect(item.image, item.depth, reclassify=False)
+    assert [d.score for d in loaded.detect(item.image, item.depth)] == [d.score for d in votes]

@@ -71,6 +71,19 @@ def test_subsampled_clustering_labels_every_point():
     np.testing.assert_array_equal(sparse.mask, dense.mask)
 
 
+def test_nearest_rule_without_a_big_cluster_takes_the_largest():
+    """Twelve separated 2 x 2-pixel blobs (none with 10 % of the points) plus a 3 x 3 one:
+    no cluster qualifies as "nearest", so the largest is taken."""
+    points = np.full((ROWS, COLS, 3), np.nan)
+    for k in range(12):
+        row, col = 2 + 3 * (k // 6), 2 + 3 * (k % 6)
+        points[row : row + 2, col : col + 2] = [k * 1.0, 2.0 + 0.5 * k, 0.0]
+    points[20:23, 20:23] = [0.0, 9.0, 0.0]  # far, but the biggest
+    segment = segment_box(points, [0, 0, COLS, ROWS], background=None, rule="nearest")
+    assert segment.n_clusters == 13 and segment.n_points == 9
+    assert segment.mask[20:23, 20:23].all()
+
+
 def test_empty_and_clipped_boxes():
     points, _ = synthetic_scene()
     assert segment_box(points, [100, 100, 120, 120], background=None).n_points == 0
