@@ -90,8 +90,9 @@ def fit_section() -> tuple[str, bool]:
             rows.append((label, model, seconds, auc))
         full = rows[-1][1]  # "keep": all 300 rounds
         decision_ms = median_ms(lambda: full.decision_function(X_test[:100]), repeats=50)
+        accept_ms, n_features = reclassify_boxes_ms()
     fit_s = rows[-1][2]
-    ok = fit_s <= FIT_TARGET_S and decision_ms <= DECISION_TARGET_MS
+    ok = fit_s <= FIT_TARGET_S and accept_ms <= DECISION_TARGET_MS
     lines = [
         "## RUS-SMOTEboost training (reclassifier size)",
         "",
@@ -112,16 +113,45 @@ def fit_section() -> tuple[str, bool]:
         "",
         f"Target: 300 rounds in <= {FIT_TARGET_S:.0f} s: {fit_s:.1f} s. "
         f"`decision_function` on 100 rows of the 300-round model: {decision_ms:.2f} ms "
-        f"(target <= {DECISION_TARGET_MS:.0f} ms; one `X @ W.T`, signs, `@ alphas`).",
+        "(one `X @ W.T`, signs, `@ alphas`). Reclassifying 100 boxes of a 361 x 361 "
+        "image end to end (`Reclassifier.accepts`: `window_stack` to 32 x 32, "
+        f"HOG-LBP + cell means, {n_features} features, a 300-round model): "
+        f"{accept_ms:.1f} ms (target <= {DECISION_TARGET_MS:.0f} ms).",
         "",
         f'With `chance_rounds="stop"` only {rows[0][1].n_rounds_} rounds are kept: '
         "Algorithm 1 fits each base learner unweighted on a balanced resample, so the "
         "boosting weights reach it only through which negatives are drawn, and the "
-        "weighted error soon reaches 0.5, where AdaBoost.M1 stops. The target is timed "
-        'on `"keep"` (the paper\'s setting: its Algorithm 1 has no stop; rounds past '
-        "eps = 0.5 get alpha <= 0).",
+        "weighted error soon reaches 0.5, where AdaBoost.M1 stops. The default "
+        '`"reset"` restarts the weights instead and goes on. The target is timed on '
+        '`"keep"`, which always fits all 300 rounds (Algorithm 1 as printed: no stop; '
+        "rounds past eps = 0.5 get alpha <= 0).",
     ]
     return "\n".join(lines), ok
+
+
+def reclassify_boxes_ms() -> tuple[float, int]:
+    """Median ms of ``Reclassifier.accepts`` on 100 boxes of a smooth random 361 x 361
+    BA-like image, with a 300-round ("keep") model fitted on windows of that image."""
+    import cv2
+
+    from models.reclassify.cascade import Reclassifier
+    from models.reclassify.features import window_features, window_stack
+
+    rng = np.random.default_rng(5)
+    noise = rng.uniform(0.0, np.pi, (361, 361)).astype(np.float32)
+    image = cv2.GaussianBlur(noise, (0, 0), 2.0)
+
+    def boxes(n):
+        size = rng.uniform(15, 90, (n, 2))
+        corner = rng.uniform(0, 361 - size)
+        return np.concatenate([corner, corner + size], axis=1)
+
+    X = window_features(window_stack(image, boxes(3000), (32, 32)), "hog_lbp_means")
+    y = (rng.random(3000) < 0.05).astype(int)
+    model = RUSSMOTEBoostClassifier(n_rounds=300, random_state=0, chance_rounds="keep")
+    reclassifier = Reclassifier((32, 32), model.fit(X, y), np.inf, "hog_lbp_means")
+    probe = boxes(100)
+    return median_ms(lambda: reclassifier.accepts(image, probe), repeats=30), X.shape[1]
 
 
 def datasets(quick: bool):
