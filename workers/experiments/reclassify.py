@@ -375,7 +375,7 @@ def _plot_table6(results: dict, path: Path) -> Path:
         ax.set_title(name)
         ax.set_xlabel("RUS share")
         ax.set_ylabel("mean AUC")
-        ax.legend(fontsize="small", loc="lower left")
+        ax.legend(fontsize="small", loc="upper right")
     fig.suptitle("Table VI: RUSBoost vs SMOTEBoost vs RUS-SMOTEboost")
     fig.tight_layout()
     return save_png(fig, path)
