@@ -297,9 +297,11 @@ def peers_section(quick: bool) -> str:
         f"- Best mean AUC: {best} ({means[best]:.4f}). RUS-SMOTEboost ranks {rank} of "
         f"{len(names)} ({means[ours]:.4f}), {means[best] - means[ours]:.4f} below the best, "
         f"against a repeat-to-repeat AUC std of {ours_std:.4f} (its mean over the data sets).",
-        f"- Ours stops at the first round with weighted error >= 0.5 (AdaBoost.M1): "
-        f"RUS-SMOTEboost, whose base learner is fitted unweighted (Algorithm 1), keeps "
-        f"{kept(names[0])} of 30 rounds, the weighted RUSBoost mode {kept(names[1])}.",
+        "- Ours discards rounds with weighted error >= 0.5 and resets the weights (the "
+        'default `chance_rounds="reset"`): RUS-SMOTEboost, whose base learner is fitted '
+        f"unweighted (Algorithm 1), keeps {kept(names[0])} of 30 rounds, the weighted "
+        f"RUSBoost mode {kept(names[1])}; a perfect round (eps = 0) ends boosting, which is "
+        "what happens on the easy breast-cancer splits.",
         f"- Like for like (tree depth 3, 30 rounds, 1:4): our RUSBoost mode "
         f"{means[names[2]]:.4f}, imbalanced-learn's RUSBoost {means[names[3]]:.4f}.",
         "- The breast-cancer set has only ~6 training positives per split: its AUCs vary "
