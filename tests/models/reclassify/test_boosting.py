@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from sklearn.base import clone
+from sklearn.base import BaseEstimator, clone
 from sklearn.datasets import load_breast_cancer
 from sklearn.metrics import roc_auc_score
 from sklearn.model_selection import train_test_split
 
+from models.reclassify import boosting
 from models.reclassify.boosting import (
     RUSSMOTEBoostClassifier,
     linear_votes,
@@ -99,6 +100,42 @@ def test_weights_beta_and_alpha_follow_algorithm_1(rng):
     # The decision is the alpha-weighted vote of the rounds.
     votes = sum(a * e.predict(X) for a, e in zip(model.alphas_, model.estimators_, strict=True))
     np.testing.assert_allclose(model.decision_function(X), votes)
+
+
+class _Thresholds(BaseEstimator):
+    """A base learner whose m-th fit, whatever its data, votes +1 where x >= THRESHOLDS[m]
+    (a linear model: coef 1, intercept 0.5 - t, so that the booster's fast path applies)."""
+
+    THRESHOLDS: list[float] = []
+
+    def fit(self, X, y, sample_weight=None):
+        t = type(self).THRESHOLDS.pop(0)
+        self.classes_ = np.array([-1.0, 1.0])
+        self.coef_, self.intercept_ = np.array([[1.0]]), np.array([0.5 - t])
+        return self
+
+    def predict(self, X):
+        return np.where(X @ self.coef_.T + self.intercept_ > 0, 1.0, -1.0)[:, 0]
+
+
+def test_algorithm_1_bookkeeping_hand_worked(monkeypatch):
+    """x = 0..4, y = -,-,-,+,+; round 1 votes + for x >= 2 (wrong on x = 2), round 2 for
+    x >= 4 (wrong on x = 3), round 3 for everything (wrong on the three negatives).
+    By hand: eps1 = 1/5, beta1 = 1/4, alpha1 = ln(4) / 2; weights (1, 1, 4, 1, 1) / 8;
+    eps2 = 1/8, beta2 = 1/7, alpha2 = ln(7) / 2; weights (1, 1, 4, 7, 1) / 14;
+    eps3 = 6/14 = 3/7, beta3 = 3/4, alpha3 = ln(4/3) / 2."""
+    _Thresholds.THRESHOLDS = [2.0, 4.0, 0.0]
+    monkeypatch.setattr(boosting, "base_learner", lambda name, random_state=None: _Thresholds())
+    X = np.arange(5.0)[:, None]
+    y = np.array([0, 0, 0, 1, 1])
+    model = RUSSMOTEBoostClassifier(n_rounds=3, random_state=0, chance_rounds="stop").fit(X, y)
+    np.testing.assert_allclose(model.errors_, [1 / 5, 1 / 8, 3 / 7])
+    np.testing.assert_allclose(model.alphas_, 0.5 * np.log([4.0, 7.0, 4.0 / 3.0]))
+    a1, a2, a3 = model.alphas_
+    np.testing.assert_allclose(
+        model.decision_function(X),
+        [-a1 - a2 + a3, -a1 - a2 + a3, a1 - a2 + a3, a1 - a2 + a3, a1 + a2 + a3],
+    )
 
 
 def test_a_perfect_round_stops_with_a_finite_alpha(rng):
