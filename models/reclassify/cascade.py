@@ -18,7 +18,8 @@ Training examples for a class (:func:`class_examples`): one positive per trainin
 (its annotated box) and ``n_background`` background windows per training scan (random
 boxes of the class's sizes overlapping no object of the class, the paper's Table V), plus
 what the reclassifier will actually see: the voting stage's own in-band detections on
-the training scans, true positives as positives and false positives as negatives.
+the training scans, true positives as positives and false positives clear of every
+object of the class (IoU < :data:`NEGATIVE_MAX_IOU`) as negatives.
 """
 
 from __future__ import annotations
@@ -346,6 +347,7 @@ def fit_cascade(
         "precision": precision,
         "detector_examples": detector_examples,
         "features": features,
+        "chance_rounds": RUSSMOTEBoostClassifier().chance_rounds,
         "images": len(images),
     }
     reclassifiers, examples, skipped = {}, {}, {}
