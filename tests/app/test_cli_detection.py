@@ -178,3 +178,23 @@ def test_detect_summary_lists_the_best(dataset, model, capsys):
     assert len(lines) <= 4
     scores = [float(line.split()[1]) for line in lines[1:]]
     assert scores == sorted(scores, reverse=True)
+
+
+@pytest.mark.realdata
+def test_two_stage_detect_copes_with_a_real_3dtk_scan(model, real_data, capsys):
+    """A model trained on simulated scans, run on the real pitching-SICK capture: every
+    box is judged by both stages and segmented, with masks and points that fit the scan."""
+    scan = real_data / "3dtk" / "scan000.3d"
+    assert main(["detect", str(model), str(scan), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["image_size"] == [226, 360]  # (n_rot, n_beam): columns, rows
+    assert result["detections"]
+    for d in result["detections"]:
+        assert d["stage"] in ("vote", "reclassified")
+        assert d["mask"]["size"] == [360, 226]
+        assert sum(d["mask"]["counts"]) == 360 * 226
+        assert sum(d["mask"]["counts"][1::2]) == d["points"]
+        # A box keeps its class's size at the border, so it may reach past the image,
+        # but it overlaps it.
+        x0, y0, x1, y1 = d["box"]
+        assert x0 < x1 and y0 < y1 and x0 < 226 and x1 > 0 and y0 < 360 and y1 > 0
