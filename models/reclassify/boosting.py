@@ -312,6 +312,8 @@ class RUSSMOTEBoostClassifier(ClassifierMixin, BaseEstimator):
             raise ValueError(f"k_neighbors must be >= 1, got {self.k_neighbors}")
 
     def fit(self, X, y):
+        """Boost on ``X`` ``(n_samples, n_features)`` and binary labels ``y``
+        ``(n_samples,)`` (any two values; the rarer is the minority, +1). Returns self."""
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
         self.classes_ = unique_labels(y)
@@ -396,8 +398,9 @@ class RUSSMOTEBoostClassifier(ClassifierMixin, BaseEstimator):
         return votes @ self.alphas_
 
     def decision_function(self, X) -> np.ndarray:
-        """The boosted margin oriented as scikit-learn expects: > 0 means
-        ``classes_[1]``. 0 everywhere when no round was kept."""
+        """The boosted margin ``(n_samples,)`` of ``X`` ``(n_samples, n_features)``,
+        oriented as scikit-learn expects: > 0 means ``classes_[1]``. 0 everywhere when no
+        round was kept."""
         margin = self._margin(X)
         return margin if self.minority_ == self.classes_[1] else -margin
 
@@ -408,6 +411,8 @@ class RUSSMOTEBoostClassifier(ClassifierMixin, BaseEstimator):
         return np.stack([1.0 - p1, p1], axis=1)
 
     def predict(self, X) -> np.ndarray:
+        """Labels ``(n_samples,)``: ``classes_[1]`` where the margin is > 0 (so
+        ``classes_[0]`` everywhere for a model that kept no round)."""
         positive = self.decision_function(X) > 0
         return self.classes_[positive.astype(int)]
 

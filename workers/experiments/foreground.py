@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from models.evaluation.plots import figure, save_png
 from models.reclassify.foreground import (
     background_mask,
     estimate_floor_height,
@@ -68,12 +69,7 @@ def _summary(values) -> dict:
 
 
 def _plot(per_class: dict, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, len(CLASSES), figsize=(12, 3), sharey=False)
+    fig, axes = figure(ncols=len(CLASSES), size=(12, 3))
     bins = np.linspace(0, 1, 21)
     for ax, label in zip(axes, CLASSES, strict=True):
         ious = per_class[label]
@@ -86,8 +82,7 @@ def _plot(per_class: dict, path: Path) -> None:
     axes[0].set_ylabel("objects")
     fig.suptitle("Foreground segmentation of truth boxes, dut3d test scans")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save_png(fig, path)
 
 
 def run(out_dir: Path, reduced: bool) -> dict:
