@@ -3,23 +3,7 @@ files; the numbers of a reduced run are not the paper's claims (see EXPERIMENTS.
 
 from __future__ import annotations
 
-import json
-
-import cv2
 import pytest
-
-from app.cli import main
-
-
-@pytest.fixture(autouse=True)
-def _cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("SCANDET_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cache"))
-
-
-def _run(name, tmp_path):
-    assert main(["experiment", name, "--out", str(tmp_path), "--reduced", "--quiet"]) == 0
-    assert cv2.imread(str(tmp_path / f"{name}.png")) is not None
-    return json.loads((tmp_path / f"{name}.json").read_text())
 
 
 def _valid(summary, classes):
@@ -29,8 +13,8 @@ def _valid(summary, classes):
 
 
 @pytest.mark.slow
-def test_fig6_compares_sharing_with_none(tmp_path):
-    result = _run("fig6", tmp_path)
+def test_fig6_compares_sharing_with_none(run_experiment):
+    result = run_experiment("fig6")
     assert set(result["results"]) == {"sharing", "no sharing"}
     for summary in result["results"].values():
         _valid(summary, ("chair", "monitor", "desk", "sofa"))
@@ -38,16 +22,16 @@ def test_fig6_compares_sharing_with_none(tmp_path):
 
 
 @pytest.mark.slow
-def test_fig13_compares_ba_with_depth(tmp_path):
-    result = _run("fig13", tmp_path)
+def test_fig13_compares_ba_with_depth(run_experiment):
+    result = run_experiment("fig13")
     assert set(result["results"]) == {"BA", "depth"}
     for summary in result["results"].values():
         _valid(summary, ("chair", "monitor"))
 
 
 @pytest.mark.slow
-def test_fig10_trains_each_view_count(tmp_path):
-    result = _run("fig10", tmp_path)
+def test_fig10_trains_each_view_count(run_experiment):
+    result = run_experiment("fig10")
     assert set(result["results"]) == {"12 views", "6 views", "4 views", "2 views"}
     # Reduced: 4 training and 2 test scans of each of the 12 views.
     assert (result["train_images"], result["test_images"]) == (48, 24)

@@ -3,27 +3,12 @@ files; the numbers of a reduced run are not the paper's claims (see EXPERIMENTS.
 
 from __future__ import annotations
 
-import json
-
-import cv2
 import numpy as np
 import pytest
 
-from app.cli import main
 from workers.experiments.reclassify import precision_gain
 
 CLASSES = ("chair", "monitor", "desk", "sofa")
-
-
-@pytest.fixture(autouse=True)
-def _cache(tmp_path_factory, monkeypatch):
-    monkeypatch.setenv("SCANDET_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cache"))
-
-
-def _run(name, tmp_path):
-    assert main(["experiment", name, "--out", str(tmp_path), "--reduced", "--quiet"]) == 0
-    assert cv2.imread(str(tmp_path / f"{name}.png")) is not None
-    return json.loads((tmp_path / f"{name}.json").read_text())
 
 
 def _aucs(results, better_than=0.5):
@@ -35,8 +20,8 @@ def _aucs(results, better_than=0.5):
 
 
 @pytest.mark.slow
-def test_table6_compares_the_three_samplings(tmp_path):
-    result = _run("table6", tmp_path)
+def test_table6_compares_the_three_samplings(run_experiment):
+    result = run_experiment("table6")
     assert set(result["results"]) == set(CLASSES)
     for name in CLASSES:
         runs = result["results"][name]
@@ -53,19 +38,19 @@ def test_table6_compares_the_three_samplings(tmp_path):
 
 
 @pytest.mark.slow
-def test_fig14_and_fig15(tmp_path):
-    fig14 = _run("fig14", tmp_path)
+def test_fig14_and_fig15(run_experiment):
+    fig14 = run_experiment("fig14")
     assert set(fig14["results"]) == {"10 rounds", "20 rounds"}
     _aucs(fig14["results"])
-    fig15 = _run("fig15", tmp_path)
+    fig15 = run_experiment("fig15")
     for runs in fig15["results"].values():
         assert set(runs) == {"logistic regression", "linear SVM", "tree"}
         _aucs(runs)
 
 
 @pytest.mark.slow
-def test_fig16_compares_voting_with_the_cascade(tmp_path):
-    result = _run("fig16", tmp_path)
+def test_fig16_compares_voting_with_the_cascade(run_experiment):
+    result = run_experiment("fig16")
     runs = result["results"]
     stages = [f"sharing + reclassification ({v})" for v in ("paper", "ours")]
     assert set(runs) == {"sharing", *stages}

@@ -1,0 +1,26 @@
+"""Shared by the experiment tests: a reduced ``scandet experiment`` run."""
+
+from __future__ import annotations
+
+import json
+
+import cv2
+import pytest
+
+from app.cli import main
+
+
+@pytest.fixture
+def run_experiment(tmp_path_factory, tmp_path, monkeypatch):
+    """``run_experiment(name) -> dict``: ``scandet experiment NAME --reduced`` into this
+    test's folder, with the experiments' dataset cache shared by the session (so the
+    small presets are simulated once); checks that its PNG is readable and returns its
+    ``NAME.json``."""
+    monkeypatch.setenv("SCANDET_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cache"))
+
+    def run(name: str) -> dict:
+        assert main(["experiment", name, "--out", str(tmp_path), "--reduced", "--quiet"]) == 0
+        assert cv2.imread(str(tmp_path / f"{name}.png")) is not None
+        return json.loads((tmp_path / f"{name}.json").read_text())
+
+    return run
