@@ -14,7 +14,7 @@ The band. A box of class ``c`` with voting score ``s`` is
 * passed to the reclassifier otherwise (it is above the detector's threshold, else it
   would not exist), and dropped when the reclassifier rejects it.
 
-Training examples for a class (:func:`class_examples`): one positive per training object
+Training examples for a class (:func:`class_windows`): one positive per training object
 (its annotated box) and ``n_background`` background windows per training scan (random
 boxes of the class's sizes overlapping no object of the class, the paper's Table V), plus
 what the reclassifier will actually see: the voting stage's own in-band detections on
@@ -290,21 +290,6 @@ def class_windows(
     return np.concatenate(windows), np.concatenate(y).astype(np.int64)
 
 
-def class_examples(
-    images: Sequence,
-    class_index: int,
-    window: tuple[int, int],
-    n_background: int,
-    rng: np.random.Generator,
-    extra: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
-    features: str = "hog_lbp",
-) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`class_windows` described by ``features`` (``window_features``):
-    ``(X (n, d), y (n,))``."""
-    windows, y = class_windows(images, class_index, window, n_background, rng, extra)
-    return window_features(windows, features), y
-
-
 def fit_cascade(
     detector,
     images: Sequence,
@@ -324,7 +309,7 @@ def fit_cascade(
     1. The voting stage runs on every training image; its detections of each class are
        matched to the annotations (the paper's rule, IoU > 0.5).
     2. ``precise_above`` per class: :func:`precise_score` at ``precision``.
-    3. Examples: :func:`class_examples`, plus (``detector_examples``) the in-band
+    3. Examples: :func:`class_windows`, plus (``detector_examples``) the in-band
        detections as positives (true) or negatives (false).
     4. RUS-SMOTEboost (``n_rounds``, ``majority_share``, ``base``) per class on
        ``features`` (default: HOG-LBP and the cells' mean BA, our addition).
@@ -371,7 +356,8 @@ def fit_cascade(
         if detector_examples:
             extra = [v.examples(threshold) for v in voted]
         window = window_shape(np.concatenate(truths))
-        X, y = class_examples(images, c, window, n_background, rng, extra, features)
+        windows, y = class_windows(images, c, window, n_background, rng, extra)
+        X = window_features(windows, features)
         examples[name] = {"positives": int(np.sum(y == 1)), "negatives": int(np.sum(y == 0))}
         if len(np.unique(y)) < 2:
             skipped[name] = "only one kind of example"

@@ -19,7 +19,7 @@ from models.reclassify.cascade import (
     Reclassifier,
     _judged_detections,
     background_boxes,
-    class_examples,
+    class_windows,
     fit_cascade,
     precise_score,
     window_shape,
@@ -91,7 +91,9 @@ def square_reclassifier():
     rng = np.random.default_rng(3)
     images, boxes = _bright_square_images(rng)
     items = [_Item(i, b) for i, b in zip(images, boxes, strict=True)]
-    X, y = class_examples(items, 1, (32, 32), 20, rng)
+    windows, y = class_windows(items, 1, (32, 32), 20, rng)
+    assert windows.shape == (len(items) * 21, 32, 32) and windows.dtype == np.float32
+    X = hog_lbp(windows)
     assert X.shape == (len(items) * 21, hog_lbp(np.zeros((1, 32, 32))).shape[1])
     assert int(y.sum()) == len(items)
     model = RUSSMOTEBoostClassifier(n_rounds=10, random_state=0).fit(X, y)
