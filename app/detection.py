@@ -26,7 +26,7 @@ from models.detection.training import (
     read_split,
 )
 from models.evaluation.plots import plot_pr_curves
-from models.reclassify.cascade import CASCADE_DEFAULTS, fit_cascade
+from models.reclassify.cascade import fit_cascade
 from models.reclassify.foreground import background_mask, segment_box, segment_json
 from models.scan.formats import read_scan
 from models.scan.geometry import organized_points
@@ -91,9 +91,7 @@ def train_detector(
         **config,
     )
     if reclassify is not None:
-        detector.cascade = fit_cascade(
-            detector, images, rng=seed, **{**CASCADE_DEFAULTS, **reclassify}
-        )
+        detector.cascade = fit_cascade(detector, images, rng=seed, **reclassify)
     used = [item.name for item in images]
     detector.training.update(
         {

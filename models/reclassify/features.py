@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from models.reclassify.hog import hog, hog_size
+from models.reclassify.hog import hog, hog_size, window_batch
 from models.reclassify.lbp import lbp_histograms, lbp_size
 
 #: Normalised window (rows, cols) per class in the paper.
@@ -51,12 +51,7 @@ def hog_lbp(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.n
     """HOG-LBP features of ``windows`` ((n, rows, cols) or one (rows, cols); float32 BA
     windows are the fast path): float64 ``(n, hog_lbp_size((rows, cols)))`` (or one
     vector), HOG then LBP histograms, both on ``cell`` x ``cell`` cells (module doc)."""
-    windows = np.asarray(windows)
-    single = windows.ndim == 2
-    if single:
-        windows = windows[None]
-    if windows.ndim != 3:
-        raise ValueError(f"expected (n, rows, cols) windows, got shape {windows.shape}")
+    windows, single = window_batch(windows)
     out = np.concatenate(
         [hog(windows, orientations, cell, block), lbp_histograms(windows, cell)], axis=1
     )

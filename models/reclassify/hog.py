@@ -215,18 +215,25 @@ def hog_size(shape, orientations: int = 9, cell: int = 8, block=(3, 3)) -> int:
     return max(n_blocks_row, 0) * max(n_blocks_col, 0) * block[0] * block[1] * orientations
 
 
-def hog(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.ndarray:
-    """HOG descriptors of ``windows`` (``(n, H, W)`` or one ``(H, W)``, any real dtype;
-    float32 is the fast path), float64 ``(n, hog_size((H, W)))`` (or ``(hog_size,)`` for
-    one window), laid out as scikit-image's ``feature_vector``: (block row, block col,
-    cell row in block, cell col in block, orientation). Windows must be finite
-    (``ValueError`` otherwise; scikit-image would return NaN features)."""
+def window_batch(windows) -> tuple[np.ndarray, bool]:
+    """``windows`` as an ``(n, H, W)`` array, and whether a single ``(H, W)`` window was
+    given (the features of one window are returned as one vector)."""
     windows = np.asarray(windows)
     single = windows.ndim == 2
     if single:
         windows = windows[None]
     if windows.ndim != 3:
         raise ValueError(f"expected (n, H, W) windows, got shape {windows.shape}")
+    return windows, single
+
+
+def hog(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.ndarray:
+    """HOG descriptors of ``windows`` (``(n, H, W)`` or one ``(H, W)``, any real dtype;
+    float32 is the fast path), float64 ``(n, hog_size((H, W)))`` (or ``(hog_size,)`` for
+    one window), laid out as scikit-image's ``feature_vector``: (block row, block col,
+    cell row in block, cell col in block, orientation). Windows must be finite
+    (``ValueError`` otherwise; scikit-image would return NaN features)."""
+    windows, single = window_batch(windows)
     n, height, width = windows.shape
     n_cells_row, n_cells_col = height // cell, width // cell
     b_row, b_col = (int(v) for v in block)

@@ -40,6 +40,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from models.reclassify.hog import window_batch
+
 #: Number of codes of uniform LBP with P = 8: 0 .. 8 ones (uniform) and 9 (not uniform).
 N_CODES = 10
 _P = 8
@@ -202,21 +204,11 @@ def _plan(n: int, height: int, width: int) -> _Plan:
     return _Plan(chunk, height, width)
 
 
-def _check(windows) -> tuple[np.ndarray, bool]:
-    windows = np.asarray(windows)
-    single = windows.ndim == 2
-    if single:
-        windows = windows[None]
-    if windows.ndim != 3:
-        raise ValueError(f"expected (n, H, W) windows, got shape {windows.shape}")
-    return windows, single
-
-
 def uniform_lbp(windows) -> np.ndarray:
     """Uniform LBP codes (P = 8, R = 1) of ``windows`` ((n, H, W) or one (H, W), any
     real dtype): uint8 of the same shape, values 0 .. 9, equal to scikit-image's
     ``local_binary_pattern(window, 8, 1, "uniform")`` of each window (see module doc)."""
-    windows, single = _check(windows)
+    windows, single = window_batch(windows)
     n, height, width = windows.shape
     out = np.empty((n, height, width), np.uint8)
     if n and height and width:
@@ -238,7 +230,7 @@ def lbp_histograms(windows, cell: int = 8) -> np.ndarray:
     ``(n, lbp_size((H, W), cell))`` (or ``(lbp_size,)``), in (cell row, cell col, code)
     order, each cell's 10 values summing to 1 (counts / ``cell**2``). Codes are taken
     on the whole window (``uniform_lbp``); only whole cells are counted."""
-    windows, single = _check(windows)
+    windows, single = window_batch(windows)
     n, height, width = windows.shape
     n_cells_row, n_cells_col = height // cell, width // cell
     if n_cells_row == 0 or n_cells_col == 0:

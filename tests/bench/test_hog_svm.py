@@ -19,14 +19,14 @@ from models.evaluation.boxes import iou_matrix
 CELL = 4
 
 
-def _skimage_hog(window: np.ndarray) -> np.ndarray:
+def _skimage_hog(window: np.ndarray, feature_vector: bool = False) -> np.ndarray:
     return hog(
         window,
         orientations=9,
         pixels_per_cell=(CELL, CELL),
         cells_per_block=(2, 2),
         block_norm="L2-Hys",
-        feature_vector=False,
+        feature_vector=feature_vector,
         channel_axis=None,
     )
 
@@ -54,15 +54,7 @@ def test_sliding_window_slices_the_hog_of_the_window(rng):
     image[:, x0 - 1] = image[:, x0 + 1]
     image[:, x1] = image[:, x1 - 2]
     grid = hog_grid(image, CELL)
-    cropped = hog(
-        image[y0:y1, x0:x1],
-        orientations=9,
-        pixels_per_cell=(CELL, CELL),
-        cells_per_block=(2, 2),
-        block_norm="L2-Hys",
-        feature_vector=True,
-        channel_axis=None,
-    )
+    cropped = _skimage_hog(image[y0:y1, x0:x1], feature_vector=True)
     np.testing.assert_allclose(
         window_descriptor(grid, top, left, blocks), cropped, rtol=1e-5, atol=1e-6
     )

@@ -90,6 +90,7 @@ def plot_pr(curves: dict[str, dict], path: Path, title: str, classes) -> Path:
 
 
 def _write(out_dir: Path, name: str, result: dict) -> dict:
+    out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / f"{name}.json").write_text(json.dumps(result, indent=1) + "\n")
     return result

@@ -23,7 +23,6 @@ show the machinery works.
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -44,7 +43,7 @@ from models.reclassify.cascade import CASCADE_DEFAULTS, class_windows, fit_casca
 from models.reclassify.features import cell_means, hog_lbp
 from workers.experiments.datasets import ensure_preset
 from workers.experiments.detection import REDUCED as REDUCED_DETECTOR
-from workers.experiments.detection import _dut3d, plot_pr
+from workers.experiments.detection import _dut3d, _write, plot_pr
 
 SEED = 0
 SAMPLINGS = {"RUS": "rus", "SMOTE": "smote", "RUS-SMOTE": "rus_smote"}
@@ -161,13 +160,6 @@ def _setup(examples: dict, reduced: bool, **extra) -> dict:
         },
         **extra,
     }
-
-
-def _write(out_dir: Path, name: str, result: dict) -> dict:
-    out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    (out_dir / f"{name}.json").write_text(json.dumps(result, indent=1) + "\n")
-    return result
 
 
 def run_table6(out_dir: Path, reduced: bool) -> dict:
