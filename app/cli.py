@@ -303,13 +303,13 @@ def _evaluate(args: argparse.Namespace) -> int:
             Path(args.out),
             args.split,
             bar.update,
+            protocol=args.protocol,
             **overrides,
         )
     if not args.quiet:
         aps = ", ".join(f"{name} {_ap(c['ap'])}" for name, c in report["classes"].items())
-        print(
-            f"mAP {_ap(report['map'])} ({aps}) on {report['dataset']['images']} scans -> {args.out}"
-        )
+        images = report["dataset"]["images"]
+        print(f"mAP {_ap(report['map'])} ({aps}) on {images} scans, {args.protocol} -> {args.out}")
     return 0
 
 
@@ -551,6 +551,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--split", default=None, help="SPLIT.txt of names (default test if present; all)"
     )
     evaluate.add_argument("--threshold", type=float, default=None, help="override the model's")
+    evaluate.add_argument(
+        "--protocol",
+        choices=("full", "cropped"),
+        default="full",
+        help="full: whole scans, multiscale; cropped: the paper's per-object crops at one scale",
+    )
     evaluate.add_argument(
         "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
     )

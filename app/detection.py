@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from models.detection.artifact import dataset_digest, sha256_bytes
+from models.detection.cropped import evaluate_cropped
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector
 from models.detection.training import (
     DEFAULT_CLASSES,
@@ -161,25 +162,40 @@ def detect_files(
     return results
 
 
+#: ``scandet evaluate --protocol``: whole scans, or the paper's cropped-and-scaled objects.
+PROTOCOLS = ("full", "cropped")
+
+
 def evaluate_detector(
     model: Path,
     dataset: Path,
     out_dir: Path,
     split: str | None = None,
     progress: Callable[[int], None] | None = None,
+    protocol: str = "full",
     **overrides,
 ) -> dict:
     """Detect on every scan of the ``dataset`` split (default ``test``), compare with its
     annotations by the paper's rule (:func:`evaluate_detections`) and write
     ``out_dir/report.json`` and ``out_dir/pr.png`` (per class; ``pr_views.png`` as well
-    for a multiview detector). Returns the report."""
+    for a multiview detector). ``protocol``: ``"full"`` detects on whole scans
+    (:func:`evaluate_on`), ``"cropped"`` on the paper's per-object crops
+    (:func:`~models.detection.cropped.evaluate_cropped`). Returns the report."""
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
     model, dataset, out_dir = Path(model), Path(dataset), Path(out_dir)
     detector, name = load_named(model)
     split, names = split_names(dataset, split, "test")
     images = load_dataset(dataset, names, detector.classes, detector.image_kind)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
-    report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
+    if protocol == "full":
+        report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
+    else:
+        report = evaluate_cropped(detector, images, annotated_views(dataset), **overrides)
+        if progress is not None:
+            progress(len(images))
+    report.setdefault("protocol", {"name": "full"})
     report.update(
         {
             "detector": name,

@@ -91,6 +91,25 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     for entry in report["classes"].values():
         assert entry["ap"] is None or 0.0 <= entry["ap"] <= 1.0
     assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert report["protocol"] == {"name": "full"}
+
+
+def test_evaluate_cropped_protocol_counts_one_crop_per_object(dataset, model, tmp_path, capsys):
+    out = tmp_path / "cropped"
+    argv = ["evaluate", str(model), str(dataset), "--out", str(out), "--protocol", "cropped"]
+    assert main(argv) == 0
+    assert "cropped" in capsys.readouterr().out
+    report = json.loads((out / "report.json").read_text())
+    assert report["protocol"]["name"] == "cropped"
+    # One crop per test object of at least 10 x 10 px, counted per class.
+    test_names = (dataset / "test.txt").read_text().split()
+    expected = dict.fromkeys(report["classes"], 0)
+    for name in test_names:
+        for shape in json.loads((dataset / f"{name}.json").read_text())["shapes"]:
+            (x0, y0), (x1, y1) = shape["points"]
+            if abs(x1 - x0) >= 10 and abs(y1 - y0) >= 10 and shape["label"] in expected:
+                expected[shape["label"]] += 1
+    assert report["protocol"]["crops"] == expected
 
 
 def test_changed_model_is_refused(model, dataset, tmp_path, capsys):

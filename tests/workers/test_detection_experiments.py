@@ -7,9 +7,10 @@ import pytest
 
 
 def _valid(summary, classes):
-    assert set(summary["ap"]) == set(classes)
-    for ap in summary["ap"].values():
-        assert ap is None or 0.0 <= ap <= 1.0
+    for protocol in (summary, summary["cropped"]):
+        assert set(protocol["ap"]) == set(classes)
+        for ap in protocol["ap"].values():
+            assert ap is None or 0.0 <= ap <= 1.0
 
 
 @pytest.mark.slow
@@ -35,6 +36,9 @@ def test_fig10_trains_each_view_count(run_experiment):
     assert set(result["results"]) == {"12 views", "6 views", "4 views", "2 views"}
     # Reduced: 4 training and 2 test scans of each of the 12 views.
     assert (result["train_images"], result["test_images"]) == (48, 24)
-    for name, report in result["reports"].items():
+    for name, reports in result["reports"].items():
         n_views = int(name.split()[0])
-        assert set(report["classes"]["chair"]["views"]) == {str(v) for v in range(n_views)}
+        for protocol in ("full", "cropped"):
+            views = reports[protocol]["classes"]["chair"]["views"]
+            assert set(views) == {str(v) for v in range(n_views)}
+        assert reports["cropped"]["protocol"]["crops"]["chair"] > 0

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from models.detection.cropped import evaluate_cropped
 from models.detection.training import (
     TRAINING_DEFAULTS,
     evaluate_on,
@@ -35,6 +36,9 @@ from models.evaluation.plots import figure, save_png
 from workers.experiments.datasets import ensure_preset
 
 FULL_TEST_IMAGES = 100
+#: Peak threshold of the cropped protocol: every peak of a crop (a few hundred) enters the
+#: PR curve, so recall is not cut at the model's default threshold of 0.
+CROPPED_THRESHOLD = -1e9
 REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_rounds": 0}
 
 
@@ -62,6 +66,15 @@ def _summary(report: dict) -> dict:
     return {
         "map": report["map"],
         "ap": {name: entry["ap"] for name, entry in report["classes"].items()},
+    }
+
+
+def _summaries(reports: dict) -> dict:
+    """``{run: {"map", "ap", "cropped": {"map", "ap"}}}``: the full-scan summary with
+    the cropped protocol's beside it."""
+    return {
+        run: {**_summary(both["full"]), "cropped": _summary(both["cropped"])}
+        for run, both in reports.items()
     }
 
 
@@ -98,15 +111,21 @@ def _write(out_dir: Path, name: str, result: dict) -> dict:
 
 def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings: dict) -> dict:
     """Train one detector per run (``{run name: (train, test, fit_detector keywords)}``),
-    evaluate each on its test scans, plot their PR curves into ``NAME.png`` and write
-    ``NAME.json``."""
+    evaluate each on its test scans by both protocols - whole scans (``evaluate_on``)
+    and the paper's per-object crops (``evaluate_cropped``) - plot their PR curves into
+    ``NAME.png`` (full) and ``NAME_cropped.png`` and write ``NAME.json``."""
     reports, timings = {}, {}
     for run, (train, test, options) in runs.items():
         start = time.perf_counter()
         detector = fit_detector(train, classes, rng=0, **options)
         timings[run] = time.perf_counter() - start
-        reports[run] = evaluate_on(detector, test)
-    plot_pr(reports, Path(out_dir) / f"{name}.png", title, classes)
+        reports[run] = {
+            "full": evaluate_on(detector, test),
+            "cropped": evaluate_cropped(detector, test, threshold=CROPPED_THRESHOLD),
+        }
+    for protocol, suffix in (("full", ""), ("cropped", "_cropped")):
+        curves = {run: both[protocol] for run, both in reports.items()}
+        plot_pr(curves, Path(out_dir) / f"{name}{suffix}.png", f"{title} ({protocol})", classes)
     return _write(
         Path(out_dir),
         name,
@@ -115,7 +134,7 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
             "train_images": len(train),
             "test_images": len(test),
             "fit_seconds": timings,
-            "results": {run: _summary(r) for run, r in reports.items()},
+            "results": _summaries(reports),
             "reports": reports,
         },
     )

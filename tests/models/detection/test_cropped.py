@@ -1,0 +1,134 @@
+"""The paper's cropped-and-scaled test protocol (models.detection.cropped)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from models.detection.cropped import CROP_SIZE, cropped_tests, evaluate_cropped
+from models.detection.hough import Detection
+from models.detection.training import LabelledImage
+
+CLASSES = ("chair", "monitor")
+
+
+def _scan() -> LabelledImage:
+    """A 300 x 400 image with: chair A (56 x 56 px, fit factor 0.5), chair B beside it
+    at the same scale, chair C twice as large, a monitor and a 6 px chair."""
+    rng = np.random.default_rng(0)
+    boxes = np.array(
+        [
+            [100, 100, 156, 156],  # A
+            [170, 110, 226, 166],  # B, same scale, 14 px right of A
+            [40, 160, 152, 272],  # C, 112 px: factor 0.25
+            [240, 40, 268, 68],  # monitor, 28 px: factor 1
+            [300, 250, 306, 256],  # too small: no crop, stays a truth of nobody's crop
+        ],
+        dtype=np.float64,
+    )
+    return LabelledImage(
+        name="hand",
+        image=rng.random((300, 400), dtype=np.float32),
+        boxes=boxes,
+        labels=np.array([1, 1, 1, 2, 1]),
+        views=np.full(5, -1),
+    )
+
+
+def test_crops_are_the_scan_scaled_for_each_object():
+    item = _scan()
+    tests = cropped_tests([item], CLASSES, rng=0)
+    # One crop per object of at least 10 x 10 px, in object order.
+    assert [t.label for t in tests] == [1, 1, 1, 2]
+    for test, box in zip(tests, item.boxes, strict=False):
+        factor = min(28 / (box[3] - box[1]), 56 / (box[2] - box[0]))
+        scaled = cv2.resize(
+            item.image,
+            (round(400 * factor), round(300 * factor)),
+            interpolation=cv2.INTER_AREA if factor < 1 else cv2.INTER_LINEAR,
+        )
+        assert test.image.shape[0] <= CROP_SIZE and test.image.shape[1] <= CROP_SIZE
+        # The crop is a window of the scaled scan, at the offset its region says.
+        x0, y0 = (int(round(v * factor)) for v in test.region[:2])
+        window = scaled[y0 : y0 + test.image.shape[0], x0 : x0 + test.image.shape[1]]
+        np.testing.assert_allclose(test.image, window, atol=1e-5)
+        # The object lies wholly inside its crop (jitter 20 < 64 - 56 / 2).
+        inside = test.transform.to_target(box)
+        assert inside[0] >= 0 and inside[1] >= 0
+        assert inside[2] <= test.image.shape[1] + 1e-9 and inside[3] <= test.image.shape[0] + 1e-9
+
+
+def test_crop_truths_same_scale_regular_other_scales_ignored():
+    item = _scan()
+    tests = cropped_tests([item], CLASSES, rng=0)
+    a = tests[0]
+    by_box = {tuple(np.round(t["box"])): t for t in a.truth}
+    # A itself and B (same scale, wholly inside A's crop) are truths; C (half the scale)
+    # overlaps the crop but is an ignore region; the monitor is not a chair truth.
+    assert by_box[(100, 100, 156, 156)]["difficult"] is False
+    assert by_box[(170, 110, 226, 166)]["difficult"] is False
+    assert [t["difficult"] for t in a.truth if t["box"][0] == 40] == [True]
+    assert all(t["label"] == "chair" for t in a.truth)
+    # The monitor's crop has the monitor alone (factor 1: a 128 px window).
+    monitor = tests[3]
+    assert [t["box"] for t in monitor.truth] == [[240.0, 40.0, 268.0, 68.0]]
+    assert monitor.image.shape == (CROP_SIZE, CROP_SIZE)
+
+
+def test_crop_placement_is_seeded():
+    item = _scan()
+    regions = [t.region for t in cropped_tests([item], CLASSES, rng=3)]
+    again = [t.region for t in cropped_tests([item], CLASSES, rng=3)]
+    other = [t.region for t in cropped_tests([item], CLASSES, rng=4)]
+    np.testing.assert_array_equal(regions, again)
+    assert not np.array_equal(regions, other)
+    with pytest.raises(ValueError, match="jitter"):
+        cropped_tests([item], CLASSES, jitter=-1)
+
+
+class _Oracle:
+    """Answers each crop, in order, with one box per object of the crop's class at
+    the true place (in crop pixels) moved by ``shift`` object widths."""
+
+    classes = CLASSES
+    n_views = None
+
+    def __init__(self, item, shift: float):
+        self.tests = iter(cropped_tests([item], CLASSES, rng=0))
+        self.shift = shift
+
+    def detect(self, image, depth, reclassify=True, **overrides):
+        assert overrides["scales"] == (1.0,) and depth is None
+        test = next(self.tests)
+        found = []
+        for k, truth in enumerate(test.truth):
+            if truth["difficult"]:
+                continue
+            box = test.transform.to_target(np.asarray(truth["box"]))
+            box = box + self.shift * (box[2] - box[0]) * np.array([1, 0, 1, 0])
+            found.append(Detection(label=test.label, score=1.0 - 0.1 * k, box=box, scale=1.0))
+        return found
+
+    def detections_json(self, detections):
+        return [
+            {"label": CLASSES[d.label - 1], "view": None, "score": d.score, "box": list(d.box)}
+            for d in detections
+        ]
+
+
+def test_evaluate_cropped_maps_boxes_back_to_the_scan():
+    item = _scan()
+    perfect = evaluate_cropped(_Oracle(item, 0.0), [item])
+    assert perfect["classes"]["chair"]["ap"] == pytest.approx(1.0)
+    assert perfect["classes"]["monitor"]["ap"] == pytest.approx(1.0)
+    assert perfect["protocol"] == {
+        "name": "cropped",
+        "size": CROP_SIZE,
+        "jitter": 20,
+        "crops": {"chair": 3, "monitor": 1},
+    }
+    # Boxes a width off overlap nothing: every detection is a false positive.
+    missed = evaluate_cropped(_Oracle(item, 1.0), [item])
+    assert missed["classes"]["chair"]["ap"] == 0.0
+    assert missed["classes"]["monitor"]["ap"] == 0.0
