@@ -218,6 +218,7 @@ def _train(args: argparse.Namespace) -> int:
             "n_thresholds",
             "search",
             "bootstrap_rounds",
+            "mask_radius",
             "use_range",
         )
         if getattr(args, key) is not None
@@ -458,6 +459,13 @@ def build_parser() -> argparse.ArgumentParser:
         type=int,
         default=None,
         help="hard-negative mining rounds (default 0: it did not help, docs/DETECTION.md)",
+    )
+    train.add_argument(
+        "--mask-radius",
+        dest="mask_radius",
+        type=int,
+        default=None,
+        help="each fragment votes through a (2 m + 1) square mask (default 0: a delta)",
     )
     train.add_argument(
         "--views", type=_views, default=None, help="multiview: view groups per class (12, 6, 4, 2)"

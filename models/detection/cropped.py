@@ -141,14 +141,16 @@ def evaluate_cropped(
 ) -> dict:
     """The paper's protocol: the detector at scale 1 on every :func:`cropped_tests`
     crop (no range gate; ``overrides`` replace the detection settings), each crop's
-    detections of its class against its truths by the paper's rule. Returns the
+    detections of its class against its truths by the paper's rule. Every peak of a
+    crop (a few hundred) enters the precision-recall curve unless ``threshold`` is
+    given, so recall is not cut at the model's threshold. Returns the
     ``evaluate_detections`` report with ``protocol`` (name, crop size, jitter, crops
     per class) and ``detections_per_image`` (per crop) added."""
     views = None
     if detector.n_views is not None:
         views = [view_group(item.views, source_views, detector.n_views) for item in images]
     tests = cropped_tests(images, detector.classes, size, jitter, rng=rng, views=views)
-    overrides = {**overrides, "scales": (1.0,)}
+    overrides = {"threshold": -np.inf, **overrides, "scales": (1.0,)}
     evaluated = []
     for test in tests:
         found = detector.detect(test.image, None, reclassify=reclassify, **overrides)

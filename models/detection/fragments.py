@@ -4,9 +4,14 @@ Freeman, PAMI 2007):
     v_j(I, r, c) = [ |I * s_j| (x) f_j ]^e * w_j
 
 ``s_j`` is one of :data:`SPATIAL_FILTERS`, ``(x)`` the normalised cross-correlation with
-the fragment ``f_j``, ``e = 3`` an element-wise exponent and ``w_j`` a delta at the
-fragment's offset from the object centre, so a fragment found at ``(r, c)`` votes at
-``(r - offset_r, c - offset_c)``, the centre of the object it was cut from.
+the fragment ``f_j``, ``e = 3`` an element-wise exponent and ``w_j`` the spatial mask at
+the fragment's offset from the object centre, so a fragment found at ``(r, c)`` votes at
+``(r - offset_r, c - offset_c)``, the centre of the object it was cut from. ``w_j`` is a
+``(2 m + 1)`` square box of mean 1 around the offset (``m`` = the dictionary's
+``mask_radius``; 0 is a delta): an object whose parts sit a pixel or two from where the
+training object had them still gets the vote (the masks of Torralba et al. are
+rectangles for that reason). The mask must sit inside the feature, before the boosted
+stumps threshold it; blurring the summed votes afterwards is not the same.
 
 Conventions (all inside images are row/column, never x/y):
 
@@ -26,8 +31,8 @@ Conventions (all inside images are row/column, never x/y):
   with 0. So every map is NaN-free and 0 where the fragment cannot be evaluated.
 * Sign: the exponent is odd, ``np.power`` keeps the sign of the NCC (anti-correlation is
   a strong negative feature value), as in the paper; nothing is clipped.
-* ``w_j`` is a pure delta (no blur): a blurred vote belongs to the Hough voting step,
-  which can blur its accumulator once instead of once per fragment.
+* ``w_j`` averages the shifted map over its box with 0 beyond the image (the same
+  zero convention), so maps and point features agree everywhere.
 
 Two computations give the same numbers (to ~1e-6): :func:`feature_maps` /
 :func:`iter_feature_maps` evaluate whole images with OpenCV correlations (detection, only
@@ -132,6 +137,8 @@ class FragmentDictionary:
         normalised (28 x 56) window.
     source_class : ndarray of shape (n,), int
         Class of the object the fragment was cut from.
+    mask_radius : int
+        ``m`` of the ``(2 m + 1)`` square vote mask ``w_j`` (0: a delta at the offset).
     """
 
     patches: np.ndarray
@@ -139,9 +146,12 @@ class FragmentDictionary:
     filter_index: np.ndarray
     offset: np.ndarray
     source_class: np.ndarray
+    mask_radius: int = 0
 
     def __post_init__(self) -> None:
         n = len(self.sizes)
+        if int(self.mask_radius) != self.mask_radius or self.mask_radius < 0:
+            raise ValueError(f"mask_radius must be a whole number >= 0, got {self.mask_radius}")
         if self.patches.ndim != 3 or self.patches.shape[0] != n:
             raise ValueError(f"patches must be (n, S, S) with n = {n}, got {self.patches.shape}")
         if self.offset.shape != (n, 2):
@@ -173,12 +183,15 @@ class FragmentDictionary:
             "filter_index": self.filter_index,
             "offset": self.offset,
             "source_class": self.source_class,
+            "mask_radius": np.array(self.mask_radius, dtype=np.int64),
         }
 
     @classmethod
     def from_arrays(cls, arrays) -> FragmentDictionary:
-        """Inverse of :meth:`to_arrays`; ``arrays`` is any mapping (e.g. an ``NpzFile``)."""
-        missing = [key for key in cls.__dataclass_fields__ if key not in arrays]
+        """Inverse of :meth:`to_arrays`; ``arrays`` is any mapping (e.g. an ``NpzFile``).
+        Arrays written before the mask radius existed have a delta mask (0)."""
+        required = [key for key in cls.__dataclass_fields__ if key != "mask_radius"]
+        missing = [key for key in required if key not in arrays]
         if missing:
             raise ValueError(f"fragment dictionary arrays lack {missing}")
         return cls(
@@ -187,6 +200,7 @@ class FragmentDictionary:
             filter_index=np.asarray(arrays["filter_index"], dtype=np.int64),
             offset=np.asarray(arrays["offset"], dtype=np.int64).reshape(-1, 2),
             source_class=np.asarray(arrays["source_class"], dtype=np.int64),
+            mask_radius=int(arrays["mask_radius"]) if "mask_radius" in arrays else 0,
         )
 
     def subset(self, indices) -> FragmentDictionary:
@@ -198,6 +212,7 @@ class FragmentDictionary:
             self.filter_index[indices],
             self.offset[indices],
             self.source_class[indices],
+            self.mask_radius,
         )
 
 
@@ -214,6 +229,7 @@ def sample_fragments(
     rng: np.random.Generator,
     sizes: tuple[int, int] = FRAGMENT_SIZES,
     max_tries: int = 50,
+    mask_radius: int = 0,
 ) -> FragmentDictionary:
     """Cut ``n_fragments`` random square fragments from normalised object windows.
 
@@ -223,6 +239,7 @@ def sample_fragments(
     classes : sequence of int, one per window
         Recorded as ``source_class``.
     sizes : (smallest, largest) odd side length, inclusive.
+    mask_radius : the vote mask of every fragment (:class:`FragmentDictionary`).
 
     Each fragment: a random odd size, a window drawn uniformly among those at least that
     large (sizes no window can hold are never drawn), a random position fully inside
@@ -274,7 +291,7 @@ def sample_fragments(
         patches[j, :size, :size] = patch
         out_sizes[j], filters[j], sources[j] = size, f, classes[w]
         offsets[j] = (r0 + half - n_rows // 2, c0 + half - n_cols // 2)
-    return FragmentDictionary(patches, out_sizes, filters, offsets, sources)
+    return FragmentDictionary(patches, out_sizes, filters, offsets, sources, mask_radius)
 
 
 def _power(ncc: np.ndarray) -> np.ndarray:
@@ -370,7 +387,11 @@ def _response(image: _FilteredImage, dictionary: FragmentDictionary, j: int) -> 
     cubed = _power(valid)
     half = int(dictionary.sizes[j]) // 2
     dr, dc = (int(v) for v in dictionary.offset[j])
-    return _place_shifted(cubed, image.shape, dr - half, dc - half)
+    votes = _place_shifted(cubed, image.shape, dr - half, dc - half)
+    side = 2 * int(dictionary.mask_radius) + 1
+    if side > 1:
+        votes = cv2.blur(votes, (side, side), borderType=cv2.BORDER_CONSTANT)
+    return votes
 
 
 def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
@@ -431,7 +452,9 @@ def features_at(
     Only the patches ``point + offset_j`` are correlated: fragments are grouped by
     (filter, size), the patches gathered from a sliding-window view, and the NCC is one
     batched dot product per group (float64), so 2400 fragments cost a few milliseconds
-    per point instead of 2400 full-image correlations.
+    per point instead of 2400 full-image correlations. With a vote mask
+    (``mask_radius`` m > 0) a point's feature is the mean of the delta-mask features at
+    the ``(2 m + 1)^2`` pixels around it (0 beyond the image).
     """
     image = _as_image(image)
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
@@ -441,6 +464,29 @@ def features_at(
     ):
         raise ValueError(f"points must lie inside the {n_rows} x {n_cols} image")
     selected = _selection(dictionary, indices)
+    radius = int(dictionary.mask_radius)
+    if radius == 0:
+        return _delta_features_at(image, dictionary, points, selected)
+    # One pass per shift: a batch of all shifts at once gathers patches out of cache.
+    out = np.zeros((len(points), len(selected)), dtype=np.float32)
+    for dr in range(-radius, radius + 1):
+        for dc in range(-radius, radius + 1):
+            moved = points + (dr, dc)
+            inside = (
+                (moved[:, 0] >= 0)
+                & (moved[:, 0] < n_rows)
+                & (moved[:, 1] >= 0)
+                & (moved[:, 1] < n_cols)
+            )
+            out[inside] += _delta_features_at(image, dictionary, moved[inside], selected)
+    return out / np.float32((2 * radius + 1) ** 2)
+
+
+def _delta_features_at(
+    image: np.ndarray, dictionary: FragmentDictionary, points: np.ndarray, selected: np.ndarray
+) -> np.ndarray:
+    """:func:`features_at` with a delta mask, for points inside the image."""
+    n_rows, n_cols = image.shape
     out = np.zeros((len(points), len(selected)), dtype=np.float32)
     if len(points) == 0 or len(selected) == 0:
         return out

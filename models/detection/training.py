@@ -55,6 +55,7 @@ TRAINING_DEFAULTS = {
     "search": "exhaustive",
     "n_negatives": 30,
     "jitter": 1,
+    "mask_radius": 0,
     "part_negatives": 30,
     "scale_step": 1.19,
     "scale_quantiles": (0.05, 0.95),
@@ -435,6 +436,7 @@ def fit_detector(
     mined_per_image: int = 100,
     jitter: int = 0,
     part_negatives: int = 0,
+    mask_radius: int = 0,
     scale_step: float | None = None,
     use_range: bool = True,
     n_views: int | None = None,
@@ -448,7 +450,8 @@ def fit_detector(
        own (:func:`view_labelled`); the rest treats labels as classes.
     1. Every object's window, in the image scaled so it fits 28 x 56
        (:func:`~models.detection.fragments.object_window`), and ``n_fragments``
-       fragments cut from these windows (``sample_fragments``).
+       fragments cut from these windows (``sample_fragments``), each voting through a
+       ``(2 mask_radius + 1)`` square mask (Eq. 6's ``w_j``).
     2. ``training_examples``: per object one positive at its centre in that image (and
        its neighbours within ``jitter``), ``n_negatives`` background pixels and
        ``part_negatives`` pixels on objects of other scales; Eq. (6) features of all
@@ -481,6 +484,7 @@ def fit_detector(
         "mined_per_image": mined_per_image,
         "jitter": jitter,
         "part_negatives": part_negatives,
+        "mask_radius": mask_radius,
         "scale_step": scale_step,
         "use_range": use_range,
         "n_views": n_views,
@@ -502,7 +506,9 @@ def fit_detector(
     ]
     if missing:
         raise ValueError(f"no training objects of {missing}")
-    dictionary = sample_fragments(windows, window_classes, n_fragments, rng)
+    dictionary = sample_fragments(
+        windows, window_classes, n_fragments, rng, mask_radius=mask_radius
+    )
     X, y = training_examples(
         [item.image for item in images],
         [item.boxes for item in images],

@@ -133,6 +133,10 @@ def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
             ["train", "{dataset}", "--out", "{tmp}/m.npz", "--classes", "lamp"],
             "no training objects",
         ),
+        (
+            ["train", "{dataset}", "--out", "{tmp}/m.npz", "--mask-radius", "-1"],
+            "mask_radius must be a whole number >= 0",
+        ),
         (["detect", "{tmp}/none.npz", "{dataset}/scan0000.npz"], "cannot read detector"),
     ],
 )

@@ -36,9 +36,6 @@ from models.evaluation.plots import figure, save_png
 from workers.experiments.datasets import ensure_preset
 
 FULL_TEST_IMAGES = 100
-#: Peak threshold of the cropped protocol: every peak of a crop (a few hundred) enters the
-#: PR curve, so recall is not cut at the model's default threshold of 0.
-CROPPED_THRESHOLD = -1e9
 REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_rounds": 0}
 
 
@@ -121,7 +118,7 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
         timings[run] = time.perf_counter() - start
         reports[run] = {
             "full": evaluate_on(detector, test),
-            "cropped": evaluate_cropped(detector, test, threshold=CROPPED_THRESHOLD),
+            "cropped": evaluate_cropped(detector, test),
         }
     for protocol, suffix in (("full", ""), ("cropped", "_cropped")):
         curves = {run: both[protocol] for run, both in reports.items()}

@@ -287,3 +287,37 @@ def test_part_negatives_lie_on_objects_but_off_every_same_scale_centre():
     own = in_box[0]
     assert np.all((np.abs(rows[own] - 25) > 7.5) | (np.abs(cols[own] - 25) > 7.5))
     assert own.any() and in_box[1].any()
+
+
+def _with_mask(dictionary: FragmentDictionary, radius: int) -> FragmentDictionary:
+    arrays = {**dictionary.to_arrays(), "mask_radius": np.array(radius)}
+    return FragmentDictionary.from_arrays(arrays)
+
+
+@pytest.mark.parametrize("radius", [1, 2])
+def test_vote_mask_is_the_box_mean_of_the_delta_votes(rng, dictionary, radius):
+    """w_j of side 2m + 1: each vote is the mean of the delta-mask votes around it,
+    0 beyond the image (written out with numpy padding, not OpenCV)."""
+    image = textured(rng, 41, 53)
+    delta = feature_maps(image, dictionary, np.arange(30))
+    side = 2 * radius + 1
+    padded = np.pad(delta, ((0, 0), (radius, radius), (radius, radius)))
+    expected = np.lib.stride_tricks.sliding_window_view(padded, (side, side), axis=(1, 2))
+    expected = expected.mean(axis=(-2, -1))
+    masked = _with_mask(dictionary, radius)
+    np.testing.assert_allclose(feature_maps(image, masked, np.arange(30)), expected, atol=1e-6)
+    # Point features agree with the maps, at the corners too.
+    points = np.stack([rng.integers(0, 41, 40), rng.integers(0, 53, 40)], axis=1)
+    points[:4] = [[0, 0], [40, 52], [0, 52], [40, 0]]
+    at = features_at(image, masked, points, np.arange(30))
+    np.testing.assert_allclose(at, expected[:, points[:, 0], points[:, 1]].T, atol=2e-5)
+
+
+def test_vote_mask_round_trips_and_old_arrays_mean_a_delta(dictionary):
+    masked = _with_mask(dictionary, 2)
+    assert FragmentDictionary.from_arrays(masked.to_arrays()).mask_radius == 2
+    assert masked.subset([3, 1]).mask_radius == 2
+    old = {k: v for k, v in dictionary.to_arrays().items() if k != "mask_radius"}
+    assert FragmentDictionary.from_arrays(old).mask_radius == 0
+    with pytest.raises(ValueError, match="mask_radius"):
+        _with_mask(dictionary, -1)
