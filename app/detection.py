@@ -192,10 +192,9 @@ def evaluate_detector(
     if protocol == "full":
         report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
     else:
-        report = evaluate_cropped(detector, images, annotated_views(dataset), **overrides)
-        if progress is not None:
-            progress(len(images))
-    report.setdefault("protocol", {"name": "full"})
+        report = evaluate_cropped(
+            detector, images, annotated_views(dataset), progress=progress, **overrides
+        )
     report.update(
         {
             "detector": name,

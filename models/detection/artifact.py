@@ -24,9 +24,12 @@ import numpy as np
 
 from models.atomic_write import write_bytes_atomic
 
-#: ``metadata["format"]`` of a detector archive, and the version this code writes/reads.
+#: ``metadata["format"]`` of a detector archive, and the version this code writes.
+#: Version 2 added ``fragments/mask_radius`` (features depend on it, so a reader that
+#: ignored it would compute other features); version 1 files read as radius 0.
 FORMAT = "scandet.detector"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+READABLE_VERSIONS = (1, 2)
 
 #: Zip timestamps are fixed so that equal detectors give equal bytes.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
@@ -113,10 +116,10 @@ def read_artifact(path) -> tuple[dict[str, np.ndarray], dict]:
         raise ArtifactError(f"{path}: metadata is not JSON ({error})") from None
     if metadata.get("format") != FORMAT:
         raise ArtifactError(f"{path}: format {metadata.get('format')!r}, expected {FORMAT!r}")
-    if metadata.get("format_version") != FORMAT_VERSION:
+    if metadata.get("format_version") not in READABLE_VERSIONS:
         raise ArtifactError(
             f"{path}: detector format version {metadata.get('format_version')!r}; this "
-            f"scandet reads version {FORMAT_VERSION}"
+            f"scandet reads versions {', '.join(map(str, READABLE_VERSIONS))}"
         )
     return arrays, metadata
 

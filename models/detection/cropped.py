@@ -1,24 +1,28 @@
-"""The test protocol of paper 000: every test object cropped and scaled.
+"""Our reading of paper 000's test protocol: every test object cropped and scaled.
 
 The paper's detectors are single-scale: "each testing BA image was cropped and scaled
-before running object detectors" (Section III-C), "to 128 x 128 pixels" in its
-multiview experiment (Section III-D). It does not say how the crops were placed, so we
-read it as follows (:func:`cropped_tests`):
+before running object detectors" (Section III-C), "to 128 x 128 pixels before training
+and testing" in its multiview experiment (Section III-D). It says no more - not where
+the crop was put, how much context it had, or whether an image with several objects
+gave one crop or several. We read it as follows (:func:`cropped_tests`):
 
 * one crop per test object of each class (objects under 10 x 10 px, which the matching
-  rule ignores anyway, get none);
+  rule ignores anyway, get none) - the paper's Table III counts test *images* (353 of
+  the four classes), we count objects (1511 on the dut3d test split);
 * the scan is scaled by the object's fit factor ``min(28 / h, 56 / w)`` - exactly how
   training scales an object (:func:`~models.detection.fragments.scaled_for_object`) -
   and a ``size`` x ``size`` window is cut from it, centred on the object up to a seeded
-  uniform shift of +-``jitter`` px per axis (so the object is not always at the centre),
-  moved inside the image where the image allows (near a border the object is off
-  centre; a scaled scan smaller than the window is used whole);
-* the detector runs at that one scale, without the range gate (the paper has none);
-* truths, in scan pixels, clipped to the crop: the object the crop was cut for, and
-  the other objects of its class that are at least half inside and within
-  ``scale_tolerance`` of its scale. Other objects of the class in the crop are
-  ``difficult`` - ignore regions: a single-scale detector is not asked to find them
-  and is not penalised for firing on them;
+  uniform shift of +-``jitter`` px per axis (so the object is not always at the
+  centre), moved inside the image where the image allows (near a border the object is
+  off centre; a scaled scan smaller than the window is used whole). Scale and place
+  therefore come from the annotation: the detector is told the object's scale and
+  roughly where it is, which the full-scan protocol does not tell it;
+* the detector runs at that one scale; a single-scale crop needs no range gate;
+* truths, in scan pixels: the object the crop was cut for, and the other objects of
+  its class that are at least half inside the crop and within ``scale_tolerance`` of
+  its scale (whole boxes, not clipped: detection boxes are not clipped either). Other
+  objects of the class in the crop are ``difficult`` - ignore regions: a single-scale
+  detector is not asked to find them and is not penalised for firing on them;
 * a crop contributes only to its class's precision-recall (the paper reports each
   class on its own test images, Table III): of its detections, those of that class.
 
@@ -29,15 +33,17 @@ docs/DETECTION.md reports both.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections import Counter
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from models.detection.detector import DEFAULT_SOURCE_VIEWS, Detector, view_group
+from models.detection.detector import Detector, view_group
 from models.detection.fragments import scaled_for_object
+from models.detection.training import fit_factors
 from models.evaluation.detection_metrics import evaluate_detections, is_small
-from models.scan.resample import crop_and_scale
+from models.scan.resample import PixelTransform, crop_and_scale
 
 #: Crop side at the normalised scale, px (paper 000, Section III-D).
 CROP_SIZE = 128
@@ -58,7 +64,7 @@ class CroppedTest:
     image: np.ndarray = field(repr=False)
     label: int
     region: np.ndarray
-    transform: object = field(repr=False)
+    transform: PixelTransform = field(repr=False)
     truth: list[dict]
     source: str
 
@@ -67,6 +73,13 @@ def _crop_origin(centre: float, extent: int, size: int, shift: float) -> int:
     """Top-left of a ``size`` window on ``extent`` pixels centred at ``centre + shift``,
     inside the image when it fits."""
     return int(np.clip(round(centre - size / 2 + shift), 0, max(0, extent - size)))
+
+
+def _inside_fraction(box: np.ndarray, region: np.ndarray) -> float:
+    """Share of ``box``'s area inside ``region`` (both ``[x0, y0, x1, y1]``)."""
+    area = float(np.prod(box[2:] - box[:2]))
+    overlap = np.clip(np.minimum(box[2:], region[2:]) - np.maximum(box[:2], region[:2]), 0, None)
+    return float(np.prod(overlap)) / area if area > 0 else 0.0
 
 
 def cropped_tests(
@@ -82,18 +95,21 @@ def cropped_tests(
     (:class:`~models.detection.training.LabelledImage`), in image and object order.
     ``views`` (one int array per image, -1 = none) are put on the truths, e.g. the
     detector's view groups; default none."""
-    if size < 1 or jitter < 0 or scale_tolerance < 1:
-        raise ValueError(
-            f"need size >= 1, jitter >= 0, scale_tolerance >= 1; got {size}, {jitter}, "
-            f"{scale_tolerance}"
-        )
+    if size < 1:
+        raise ValueError(f"crop size must be >= 1 px, got {size}")
+    if jitter < 0:
+        raise ValueError(f"crop jitter must be >= 0 px, got {jitter}")
+    if scale_tolerance < 1:
+        raise ValueError(f"scale_tolerance is a ratio >= 1, got {scale_tolerance}")
     rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
     tests = []
     for i, item in enumerate(images):
         boxes = np.asarray(item.boxes, dtype=np.float64).reshape(-1, 4)
         item_views = np.full(len(boxes), -1) if views is None else np.asarray(views[i])
-        factors = np.minimum(28.0 / (boxes[:, 3] - boxes[:, 1]), 56.0 / (boxes[:, 2] - boxes[:, 0]))
-        for j in np.flatnonzero(~is_small(boxes)):
+        candidates = np.flatnonzero(~is_small(boxes))
+        factors = np.ones(len(boxes))
+        factors[candidates] = fit_factors(boxes[candidates])
+        for j in candidates:
             scaled, to_scaled = scaled_for_object(item.image, boxes[j])
             centre = to_scaled.to_target(boxes[j])
             shift = rng.uniform(-jitter, jitter, size=2)
@@ -106,19 +122,15 @@ def cropped_tests(
             region = transform.to_source(np.array([0, 0, x1 - x0, y1 - y0], dtype=np.float64))
             truth = []
             for k in np.flatnonzero(item.labels == item.labels[j]):
-                clipped = np.r_[
-                    np.maximum(boxes[k, :2], region[:2]), np.minimum(boxes[k, 2:], region[2:])
-                ]
-                inside = np.prod(np.clip(clipped[2:] - clipped[:2], 0, None))
-                if inside <= 0:
+                inside = _inside_fraction(boxes[k], region)
+                if k != j and inside <= 0:
                     continue
-                area = np.prod(boxes[k, 2:] - boxes[k, :2])
                 same_scale = abs(np.log(factors[k] / factors[j])) <= np.log(scale_tolerance)
-                regular = k == j or (same_scale and inside >= 0.5 * area)
+                regular = k == j or (same_scale and inside >= 0.5)
                 truth.append(
                     {
                         "label": classes[int(item.labels[k]) - 1],
-                        "box": [float(v) for v in clipped],
+                        "box": [float(v) for v in boxes[k]],
                         "difficult": not regular,
                         "view": None if item_views[k] < 0 else int(item_views[k]),
                     }
@@ -132,39 +144,59 @@ def cropped_tests(
 def evaluate_cropped(
     detector: Detector,
     images,
-    source_views: int = DEFAULT_SOURCE_VIEWS,
+    source_views: int | None = None,
     size: int = CROP_SIZE,
     jitter: float = CROP_JITTER,
+    scale_tolerance: float = SCALE_TOLERANCE,
     rng: np.random.Generator | int | None = 0,
-    reclassify: bool = True,
+    progress: Callable[[int], None] | None = None,
     **overrides,
 ) -> dict:
-    """The paper's protocol: the detector at scale 1 on every :func:`cropped_tests`
-    crop (no range gate; ``overrides`` replace the detection settings), each crop's
-    detections of its class against its truths by the paper's rule. Every peak of a
-    crop (a few hundred) enters the precision-recall curve unless ``threshold`` is
-    given, so recall is not cut at the model's threshold. Returns the
-    ``evaluate_detections`` report with ``protocol`` (name, crop size, jitter, crops
-    per class) and ``detections_per_image`` (per crop) added."""
+    """The cropped protocol: the detector at scale 1 on every :func:`cropped_tests`
+    crop (``overrides`` replace the detection settings, e.g. ``reclassify=False``),
+    each crop's detections of its class against its truths by the paper's rule. Every
+    peak of a crop (a few hundred) enters the precision-recall curve unless
+    ``threshold`` is given, so recall is not cut at the model's threshold.
+    ``source_views`` (default the detector's) are the annotated views the detector's
+    view groups were made from; ``progress(1)`` after each scan.
+
+    Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
+    jitter, scale tolerance, threshold, crops per class) and ``detections_per_crop``.
+    """
+    if "scales" in overrides:
+        raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")
     views = None
     if detector.n_views is not None:
-        views = [view_group(item.views, source_views, detector.n_views) for item in images]
-    tests = cropped_tests(images, detector.classes, size, jitter, rng=rng, views=views)
+        source = detector.source_views if source_views is None else source_views
+        views = [view_group(item.views, source, detector.n_views) for item in images]
     overrides = {"threshold": -np.inf, **overrides, "scales": (1.0,)}
-    evaluated = []
-    for test in tests:
-        found = detector.detect(test.image, None, reclassify=reclassify, **overrides)
-        name = detector.classes[test.label - 1]
-        items = detector.detections_json(found)
-        for entry in items:
-            entry["box"] = [float(v) for v in test.transform.to_source(np.asarray(entry["box"]))]
-        evaluated.append(
-            {"detections": [d for d in items if d["label"] == name], "truth": test.truth}
+    rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    evaluated, crops = [], Counter()
+    for i, item in enumerate(images):
+        item_views = None if views is None else views[i : i + 1]
+        tests = cropped_tests(
+            [item], detector.classes, size, jitter, scale_tolerance, rng, item_views
         )
+        for test in tests:
+            name = detector.classes[test.label - 1]
+            found = detector.detections_json(detector.detect(test.image, None, **overrides))
+            detections = [d for d in found if d["label"] == name]
+            for entry in detections:
+                box = test.transform.to_source(np.asarray(entry["box"]))
+                entry["box"] = [float(v) for v in box]
+            evaluated.append({"detections": detections, "truth": test.truth})
+            crops[name] += 1
+        if progress is not None:
+            progress(1)
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
-    per_class = {
-        c: sum(detector.classes[t.label - 1] == c for t in tests) for c in detector.classes
+    report["protocol"] = {
+        "name": "cropped",
+        "size": size,
+        "jitter": jitter,
+        "scale_tolerance": scale_tolerance,
+        "threshold": float(overrides["threshold"]),
+        "crops": {name: crops[name] for name in detector.classes},
     }
-    report["protocol"] = {"name": "cropped", "size": size, "jitter": jitter, "crops": per_class}
-    report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
+    counts = [len(e["detections"]) for e in evaluated]
+    report["detections_per_crop"] = float(np.mean(counts)) if counts else 0.0
     return report

@@ -7,8 +7,9 @@ Freeman, PAMI 2007):
 the fragment ``f_j``, ``e = 3`` an element-wise exponent and ``w_j`` the spatial mask at
 the fragment's offset from the object centre, so a fragment found at ``(r, c)`` votes at
 ``(r - offset_r, c - offset_c)``, the centre of the object it was cut from. ``w_j`` is a
-``(2 m + 1)`` square box of mean 1 around the offset (``m`` = the dictionary's
-``mask_radius``; 0 is a delta): an object whose parts sit a pixel or two from where the
+``(2 m + 1)`` square box around the offset with weights summing to 1 - each vote is the
+mean of the delta votes in the box (``m`` = the dictionary's ``mask_radius``; 0 is a
+delta): an object whose parts sit a pixel or two from where the
 training object had them still gets the vote (the masks of Torralba et al. are
 rectangles for that reason). The mask must sit inside the feature, before the boosted
 stumps threshold it; blurring the summed votes afterwards is not the same.

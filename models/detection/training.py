@@ -371,8 +371,8 @@ def evaluate_on(
     """Detect on each image (with its depth: the range gate; ``overrides`` replace the
     detection settings) and compare with its annotations by the paper's rule
     (``evaluate_detections``; truth views grouped like the detector's); ``progress(1)``
-    after each image. Returns the report, with ``detections_per_image`` and
-    ``detect_ms_median`` added."""
+    after each image. Returns the report, with ``protocol`` (name "full" and the peak
+    threshold), ``detections_per_image`` and ``detect_ms_median`` added."""
     evaluated, seconds = [], []
     for item in images:
         start = time.perf_counter()
@@ -390,6 +390,8 @@ def evaluate_on(
             }
         )
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
+    threshold = overrides.get("threshold", detector.settings.threshold)
+    report["protocol"] = {"name": "full", "threshold": float(threshold)}
     report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
     report["detect_ms_median"] = round(float(np.median(seconds)) * 1e3, 1)
     return report
@@ -472,6 +474,8 @@ def fit_detector(
     use) and records the settings in ``training``.
     """
     classes = tuple(classes)
+    if int(mask_radius) != mask_radius or mask_radius < 0:
+        raise ValueError(f"mask_radius must be a whole number >= 0, got {mask_radius}")
     config = {
         "classes": list(classes),
         "n_fragments": n_fragments,

@@ -91,7 +91,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     for entry in report["classes"].values():
         assert entry["ap"] is None or 0.0 <= entry["ap"] <= 1.0
     assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert report["protocol"] == {"name": "full"}
+    assert report["protocol"] == {"name": "full", "threshold": 0.0}
 
 
 def test_evaluate_cropped_protocol_counts_one_crop_per_object(dataset, model, tmp_path, capsys):

@@ -5,8 +5,10 @@ versus depth images for chair and monitor).
 Each trains detectors with :data:`~models.detection.training.TRAINING_DEFAULTS` (the
 paper's 2400 fragments, 150 rounds, 400 thresholds) on a train split and evaluates them
 with the paper's rule (IoU > 0.5, each truth once, boxes under 10 x 10 px ignored) on a
-test split, writing ``NAME.json`` (settings, per-class AP, precision/recall curves,
-timings) and ``NAME.png`` (the PR curves).
+test split by two protocols - whole scans at the model's threshold, and our reading of
+the paper's cropped-and-scaled test images (:mod:`models.detection.cropped`, every
+peak) - writing ``NAME.json`` (settings, per-class AP per protocol, precision/recall
+curves, timings), ``NAME.png`` and ``NAME_cropped.png`` (the PR curves).
 
 Splits: ``fig6`` / ``fig13`` use the ``dut3d`` preset's Table III split (20 training
 images per class). The full run evaluates the first :data:`FULL_TEST_IMAGES` test scans

@@ -23,7 +23,7 @@ def _scan() -> LabelledImage:
             [170, 110, 226, 166],  # B, same scale, 14 px right of A
             [40, 160, 152, 272],  # C, 112 px: factor 0.25
             [240, 40, 268, 68],  # monitor, 28 px: factor 1
-            [300, 250, 306, 256],  # too small: no crop, stays a truth of nobody's crop
+            [300, 250, 306, 256],  # too small: no crop of its own (an ignore region)
         ],
         dtype=np.float64,
     )
@@ -41,7 +41,7 @@ def test_crops_are_the_scan_scaled_for_each_object():
     tests = cropped_tests([item], CLASSES, rng=0)
     # One crop per object of at least 10 x 10 px, in object order.
     assert [t.label for t in tests] == [1, 1, 1, 2]
-    for test, box in zip(tests, item.boxes, strict=False):
+    for test, box in zip(tests, item.boxes[:4], strict=True):
         factor = min(28 / (box[3] - box[1]), 56 / (box[2] - box[0]))
         scaled = cv2.resize(
             item.image,
@@ -59,17 +59,39 @@ def test_crops_are_the_scan_scaled_for_each_object():
         assert inside[2] <= test.image.shape[1] + 1e-9 and inside[3] <= test.image.shape[0] + 1e-9
 
 
+def test_crop_is_centred_on_its_object_without_jitter():
+    item = _scan()
+    for test, box in zip(cropped_tests([item], CLASSES, jitter=0), item.boxes[:2], strict=False):
+        centre = test.transform.to_target(box)
+        # A and B are far from the border of their scaled scans: exactly centred.
+        assert (centre[0] + centre[2]) / 2 == pytest.approx(CROP_SIZE / 2, abs=0.5)
+        assert (centre[1] + centre[3]) / 2 == pytest.approx(CROP_SIZE / 2, abs=0.5)
+
+
 def test_crop_truths_same_scale_regular_other_scales_ignored():
     item = _scan()
     tests = cropped_tests([item], CLASSES, rng=0)
     a = tests[0]
-    by_box = {tuple(np.round(t["box"])): t for t in a.truth}
-    # A itself and B (same scale, wholly inside A's crop) are truths; C (half the scale)
-    # overlaps the crop but is an ignore region; the monitor is not a chair truth.
-    assert by_box[(100, 100, 156, 156)]["difficult"] is False
-    assert by_box[(170, 110, 226, 166)]["difficult"] is False
-    assert [t["difficult"] for t in a.truth if t["box"][0] == 40] == [True]
+    by_box = {tuple(t["box"]): t["difficult"] for t in a.truth}
+    # A itself and B (same scale, wholly inside A's crop) are truths; C (half the
+    # scale) overlaps the crop but is an ignore region; boxes are whole (not clipped
+    # to the crop); the monitor is not a chair truth.
+    assert a.region[2] < 300  # the 6 px chair is outside A's crop
+    assert by_box == {
+        (100.0, 100.0, 156.0, 156.0): False,
+        (170.0, 110.0, 226.0, 166.0): False,
+        (40.0, 160.0, 152.0, 272.0): True,
+    }
     assert all(t["label"] == "chair" for t in a.truth)
+    # C's crop (the whole scan scaled by 1/4) holds every chair: C the truth, the
+    # rest, A and B at twice its scale and the 6 px chair, ignore regions.
+    c = {tuple(t["box"]): t["difficult"] for t in tests[2].truth}
+    assert c == {
+        (100.0, 100.0, 156.0, 156.0): True,
+        (170.0, 110.0, 226.0, 166.0): True,
+        (40.0, 160.0, 152.0, 272.0): False,
+        (300.0, 250.0, 306.0, 256.0): True,
+    }
     # The monitor's crop has the monitor alone (factor 1: a 128 px window).
     monitor = tests[3]
     assert [t["box"] for t in monitor.truth] == [[240.0, 40.0, 268.0, 68.0]]
@@ -89,7 +111,8 @@ def test_crop_placement_is_seeded():
 
 class _Oracle:
     """Answers each crop, in order, with one box per object of the crop's class at
-    the true place (in crop pixels) moved by ``shift`` object widths."""
+    the true place (in crop pixels) moved down by ``shift`` object heights, and a
+    better-scoring box of the other class on it (which must not count)."""
 
     classes = CLASSES
     n_views = None
@@ -97,17 +120,21 @@ class _Oracle:
     def __init__(self, item, shift: float):
         self.tests = iter(cropped_tests([item], CLASSES, rng=0))
         self.shift = shift
+        self.thresholds = []
 
     def detect(self, image, depth, reclassify=True, **overrides):
         assert overrides["scales"] == (1.0,) and depth is None
+        self.thresholds.append(overrides["threshold"])
         test = next(self.tests)
+        np.testing.assert_array_equal(image, test.image)
         found = []
         for k, truth in enumerate(test.truth):
             if truth["difficult"]:
                 continue
             box = test.transform.to_target(np.asarray(truth["box"]))
-            box = box + self.shift * (box[2] - box[0]) * np.array([1, 0, 1, 0])
+            box = box + self.shift * (box[3] - box[1]) * np.array([0, 1, 0, 1])
             found.append(Detection(label=test.label, score=1.0 - 0.1 * k, box=box, scale=1.0))
+            found.append(Detection(label=3 - test.label, score=2.0, box=box, scale=1.0))
         return found
 
     def detections_json(self, detections):
@@ -122,13 +149,21 @@ def test_evaluate_cropped_maps_boxes_back_to_the_scan():
     perfect = evaluate_cropped(_Oracle(item, 0.0), [item])
     assert perfect["classes"]["chair"]["ap"] == pytest.approx(1.0)
     assert perfect["classes"]["monitor"]["ap"] == pytest.approx(1.0)
-    assert perfect["protocol"] == {
-        "name": "cropped",
-        "size": CROP_SIZE,
-        "jitter": 20,
-        "crops": {"chair": 3, "monitor": 1},
-    }
-    # Boxes a width off overlap nothing: every detection is a false positive.
-    missed = evaluate_cropped(_Oracle(item, 1.0), [item])
+    assert perfect["protocol"]["crops"] == {"chair": 3, "monitor": 1}
+    assert (perfect["protocol"]["size"], perfect["protocol"]["jitter"]) == (CROP_SIZE, 20)
+    # Boxes two heights down overlap no truth: every detection is a false positive.
+    missed = evaluate_cropped(_Oracle(item, 2.0), [item])
     assert missed["classes"]["chair"]["ap"] == 0.0
     assert missed["classes"]["monitor"]["ap"] == 0.0
+
+
+def test_evaluate_cropped_scores_every_peak_unless_told():
+    item = _scan()
+    oracle = _Oracle(item, 0.0)
+    report = evaluate_cropped(oracle, [item])
+    assert oracle.thresholds == [-np.inf] * 4 and report["protocol"]["threshold"] == -np.inf
+    oracle = _Oracle(item, 0.0)
+    evaluate_cropped(oracle, [item], threshold=0.5)
+    assert oracle.thresholds == [0.5] * 4
+    with pytest.raises(ValueError, match="scale 1"):
+        evaluate_cropped(_Oracle(item, 0.0), [item], scales=(1.0, 0.5))
