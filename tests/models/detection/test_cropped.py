@@ -167,3 +167,42 @@ def test_evaluate_cropped_scores_every_peak_unless_told():
     assert oracle.thresholds == [0.5] * 4
     with pytest.raises(ValueError, match="scale 1"):
         evaluate_cropped(_Oracle(item, 0.0), [item], scales=(1.0, 0.5))
+
+
+class _MultiviewOracle(_Oracle):
+    """The oracle as a 2-view detector (12 annotated views): it reports each truth with
+    the truth's own view group."""
+
+    n_views = 2
+    source_views = 12
+
+    def __init__(self, item):
+        views = [np.where(item.views < 0, -1, item.views * 2 // 12)]
+        self.tests = iter(cropped_tests([item], CLASSES, rng=0, views=views))
+        self.shift, self.thresholds = 0.0, []
+
+    def detect(self, image, depth, reclassify=True, **overrides):
+        test = next(self.tests)
+        found = []
+        for truth in test.truth:
+            if not truth["difficult"]:
+                box = test.transform.to_target(np.asarray(truth["box"]))
+                found.append((truth["view"], box))
+        self.current = found
+        return [Detection(label=test.label, score=1.0, box=b, scale=1.0) for _, b in found]
+
+    def detections_json(self, detections):
+        return [
+            {"label": CLASSES[d.label - 1], "view": view, "score": d.score, "box": list(d.box)}
+            for d, (view, _) in zip(detections, self.current, strict=True)
+        ]
+
+
+def test_evaluate_cropped_groups_truth_views_like_the_detector():
+    item = _scan()
+    item.views = np.array([0, 7, 11, 3, 0])  # groups of 6 views: 0, 1, 1, 0, 0
+    report = evaluate_cropped(_MultiviewOracle(item), [item])
+    views = report["classes"]["chair"]["views"]
+    # Chair crops: A's and B's hold A (group 0) and B (group 1); C's holds C (group 1).
+    assert (views["0"]["n_truth"], views["1"]["n_truth"]) == (2, 3)
+    assert views["0"]["ap"] == pytest.approx(1.0) and views["1"]["ap"] == pytest.approx(1.0)
