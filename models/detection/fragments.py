@@ -9,10 +9,10 @@ the fragment's offset from the object centre, so a fragment found at ``(r, c)`` 
 ``(r - offset_r, c - offset_c)``, the centre of the object it was cut from. ``w_j`` is a
 ``(2 m + 1)`` square box around the offset with weights summing to 1 - each vote is the
 mean of the delta votes in the box (``m`` = the dictionary's ``mask_radius``; 0 is a
-delta): an object whose parts sit a pixel or two from where the
-training object had them still gets the vote (the masks of Torralba et al. are
-rectangles for that reason). The mask must sit inside the feature, before the boosted
-stumps threshold it; blurring the summed votes afterwards is not the same.
+delta, the narrowest mask): an object whose parts sit a pixel or two from where the
+training object had them still gets the vote. The mask must sit inside the feature,
+before the boosted stumps threshold it; blurring the summed votes afterwards is not
+the same.
 
 Conventions (all inside images are row/column, never x/y):
 
@@ -389,7 +389,7 @@ def _response(image: _FilteredImage, dictionary: FragmentDictionary, j: int) -> 
     half = int(dictionary.sizes[j]) // 2
     dr, dc = (int(v) for v in dictionary.offset[j])
     votes = _place_shifted(cubed, image.shape, dr - half, dc - half)
-    side = 2 * int(dictionary.mask_radius) + 1
+    side = 2 * dictionary.mask_radius + 1
     if side > 1:
         votes = cv2.blur(votes, (side, side), borderType=cv2.BORDER_CONSTANT)
     return votes

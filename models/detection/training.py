@@ -474,8 +474,6 @@ def fit_detector(
     use) and records the settings in ``training``.
     """
     classes = tuple(classes)
-    if int(mask_radius) != mask_radius or mask_radius < 0:
-        raise ValueError(f"mask_radius must be a whole number >= 0, got {mask_radius}")
     config = {
         "classes": list(classes),
         "n_fragments": n_fragments,
