@@ -101,7 +101,7 @@ def cropped_tests(
         raise ValueError(f"crop jitter must be >= 0 px, got {jitter}")
     if scale_tolerance < 1:
         raise ValueError(f"scale_tolerance is a ratio >= 1, got {scale_tolerance}")
-    rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    rng = np.random.default_rng(rng)  # a Generator passes through unchanged
     tests = []
     for i, item in enumerate(images):
         boxes = np.asarray(item.boxes, dtype=np.float64).reshape(-1, 4)
@@ -165,18 +165,15 @@ def evaluate_cropped(
     """
     if "scales" in overrides:
         raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")
-    views = None
-    if detector.n_views is not None:
-        source = detector.source_views if source_views is None else source_views
-        views = [view_group(item.views, source, detector.n_views) for item in images]
+    source = detector.source_views if source_views is None else source_views
     overrides = {"threshold": -np.inf, **overrides, "scales": (1.0,)}
-    rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
+    rng = np.random.default_rng(rng)  # a Generator passes through unchanged
     evaluated, crops = [], Counter()
-    for i, item in enumerate(images):
-        item_views = None if views is None else views[i : i + 1]
-        tests = cropped_tests(
-            [item], detector.classes, size, jitter, scale_tolerance, rng, item_views
-        )
+    for item in images:
+        views = None
+        if detector.n_views is not None:
+            views = [view_group(item.views, source, detector.n_views)]
+        tests = cropped_tests([item], detector.classes, size, jitter, scale_tolerance, rng, views)
         for test in tests:
             name = detector.classes[test.label - 1]
             found = detector.detections_json(detector.detect(test.image, None, **overrides))

@@ -465,7 +465,7 @@ def features_at(
     ):
         raise ValueError(f"points must lie inside the {n_rows} x {n_cols} image")
     selected = _selection(dictionary, indices)
-    radius = int(dictionary.mask_radius)
+    radius = dictionary.mask_radius
     if radius == 0:
         return _delta_features_at(image, dictionary, points, selected)
     # One pass per shift: a batch of all shifts at once gathers patches out of cache.

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from models.detection.cropped import CROP_SIZE, cropped_tests, evaluate_cropped
+from models.detection.detector import view_group
 from models.detection.hough import Detection
 from models.detection.training import LabelledImage
 
@@ -112,22 +113,25 @@ def test_crop_placement_is_seeded():
 class _Oracle:
     """Answers each crop, in order, with one box per object of the crop's class at
     the true place (in crop pixels) moved down by ``shift`` object heights, and a
-    better-scoring box of the other class on it (which must not count)."""
+    better-scoring box of the other class on it (which must not count). With
+    ``n_views`` (of 12 annotated views) it is a multiview detector reporting each box
+    with its truth's view group."""
 
     classes = CLASSES
-    n_views = None
+    source_views = 12
 
-    def __init__(self, item, shift: float):
-        self.tests = iter(cropped_tests([item], CLASSES, rng=0))
-        self.shift = shift
-        self.thresholds = []
+    def __init__(self, item, shift: float = 0.0, n_views: int | None = None):
+        views = None if n_views is None else [view_group(item.views, 12, n_views)]
+        self.tests = iter(cropped_tests([item], CLASSES, rng=0, views=views))
+        self.shift, self.n_views = shift, n_views
+        self.thresholds, self.views = [], []
 
     def detect(self, image, depth, reclassify=True, **overrides):
         assert overrides["scales"] == (1.0,) and depth is None
         self.thresholds.append(overrides["threshold"])
         test = next(self.tests)
         np.testing.assert_array_equal(image, test.image)
-        found = []
+        found, self.views = [], []
         for k, truth in enumerate(test.truth):
             if truth["difficult"]:
                 continue
@@ -135,12 +139,13 @@ class _Oracle:
             box = box + self.shift * (box[3] - box[1]) * np.array([0, 1, 0, 1])
             found.append(Detection(label=test.label, score=1.0 - 0.1 * k, box=box, scale=1.0))
             found.append(Detection(label=3 - test.label, score=2.0, box=box, scale=1.0))
+            self.views += [truth["view"]] * 2
         return found
 
     def detections_json(self, detections):
         return [
-            {"label": CLASSES[d.label - 1], "view": None, "score": d.score, "box": list(d.box)}
-            for d in detections
+            {"label": CLASSES[d.label - 1], "view": view, "score": d.score, "box": list(d.box)}
+            for d, view in zip(detections, self.views, strict=True)
         ]
 
 
@@ -169,39 +174,10 @@ def test_evaluate_cropped_scores_every_peak_unless_told():
         evaluate_cropped(_Oracle(item, 0.0), [item], scales=(1.0, 0.5))
 
 
-class _MultiviewOracle(_Oracle):
-    """The oracle as a 2-view detector (12 annotated views): it reports each truth with
-    the truth's own view group."""
-
-    n_views = 2
-    source_views = 12
-
-    def __init__(self, item):
-        views = [np.where(item.views < 0, -1, item.views * 2 // 12)]
-        self.tests = iter(cropped_tests([item], CLASSES, rng=0, views=views))
-        self.shift, self.thresholds = 0.0, []
-
-    def detect(self, image, depth, reclassify=True, **overrides):
-        test = next(self.tests)
-        found = []
-        for truth in test.truth:
-            if not truth["difficult"]:
-                box = test.transform.to_target(np.asarray(truth["box"]))
-                found.append((truth["view"], box))
-        self.current = found
-        return [Detection(label=test.label, score=1.0, box=b, scale=1.0) for _, b in found]
-
-    def detections_json(self, detections):
-        return [
-            {"label": CLASSES[d.label - 1], "view": view, "score": d.score, "box": list(d.box)}
-            for d, (view, _) in zip(detections, self.current, strict=True)
-        ]
-
-
 def test_evaluate_cropped_groups_truth_views_like_the_detector():
     item = _scan()
     item.views = np.array([0, 7, 11, 3, 0])  # groups of 6 views: 0, 1, 1, 0, 0
-    report = evaluate_cropped(_MultiviewOracle(item), [item])
+    report = evaluate_cropped(_Oracle(item, n_views=2), [item])
     views = report["classes"]["chair"]["views"]
     # Chair crops: A's and B's hold A (group 0) and B (group 1); C's holds C (group 1).
     assert (views["0"]["n_truth"], views["1"]["n_truth"]) == (2, 3)
