@@ -45,6 +45,7 @@ patches that matter (training, all 2400 fragments at ~31 points per object).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property, lru_cache
 
 import cv2
 import numpy as np
@@ -176,6 +177,18 @@ class FragmentDictionary:
         size = int(self.sizes[j])
         return self.patches[j, :size, :size]
 
+    @cached_property
+    def unit_templates(self) -> tuple[np.ndarray | None, ...]:
+        """Each fragment zero-mean and unit-norm (float32 ``(size, size)``, normalised in
+        float64), None for a flat one: what the correlations of every image share."""
+        out = []
+        for j in range(len(self)):
+            template = self.patch(j).astype(np.float64)
+            template -= template.mean()
+            flat = template.std() < FLAT_WINDOW_STD
+            out.append(None if flat else (template / np.linalg.norm(template)).astype(np.float32))
+        return tuple(out)
+
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Plain arrays for ``np.savez`` (no pickle needed to load them back)."""
         return {
@@ -298,26 +311,100 @@ def sample_fragments(
 def _power(ncc: np.ndarray) -> np.ndarray:
     """``ncc ** EXPONENT``; an odd exponent keeps the sign (anti-correlation stays
     negative). Three multiplications are ~5x faster than ``np.power`` here."""
-    return ncc * ncc * ncc if EXPONENT == 3 else np.power(ncc, EXPONENT)
+    if EXPONENT != 3:
+        return np.power(ncc, EXPONENT)
+    out = ncc * ncc
+    out *= ncc
+    return out
+
+
+def _float32_floor(value: float) -> np.float32:
+    """The largest float32 <= ``value``."""
+    rounded = np.float32(value)
+    if float(rounded) > value:
+        rounded = np.nextafter(rounded, np.float32(-np.inf))
+    return rounded
+
+
+@lru_cache(maxsize=1 << 14)  # a detector's few hundred thresholds, at every level and scan
+def vote_threshold(threshold: float, raw: bool = False) -> float:
+    """A float32 value ``w`` (returned as a float) such that for every float32 ``x``,
+    ``x > w`` exactly when ``vote(x) > threshold`` in float64 - the comparison a stump
+    makes on :func:`features_at` values - so a map can be compared in float32 (e.g. by
+    ``cv2.threshold``).
+
+    raw=False: ``x`` is a vote (``vote(x) = x``). raw=True: ``x`` is an NCC before
+    clipping to [-1, 1] and the exponent, ``vote(x) = clip(x) ** 3`` computed as
+    :func:`_power` does in float32. It is monotone, so the votes above ``threshold`` are
+    the NCCs above one float32 value, found by bisection over the float32 values in
+    [-1, 1] (a plain search near ``cbrt(threshold)`` would crawl through the millions
+    of tiny NCCs whose cube underflows to 0).
+    """
+    if not raw:
+        return float(_float32_floor(threshold))
+    if threshold >= 1.0:  # no vote exceeds 1
+        return float("inf")
+    if threshold < -1.0:  # every vote does
+        return float("-inf")
+
+    def vote(key: int) -> float:
+        return float(_power(np.array([_float32_of(key)], dtype=np.float32))[0])
+
+    low, high = _float32_key(-1.0), _float32_key(1.0)  # vote(low) <= t < vote(high)
+    while high - low > 1:
+        middle = (low + high) // 2
+        if vote(middle) > threshold:
+            high = middle
+        else:
+            low = middle
+    return float(_float32_of(low))
+
+
+def _float32_key(value: float) -> int:
+    """An integer that orders float32 values as they compare (-0 and 0 share one)."""
+    bits = int(np.array([value], dtype=np.float32).view(np.int32)[0])
+    return bits if bits >= 0 else -(bits & 0x7FFFFFFF)
+
+
+def _float32_of(key: int) -> np.float32:
+    """Inverse of :func:`_float32_key`."""
+    bits = key if key >= 0 else (-key) | 0x80000000
+    return np.array([bits], dtype=np.uint32).view(np.float32)[0]
+
+
+def shifted_overlap(shape, source_shape, row_shift: int, col_shift: int):
+    """``(target, source)`` slice pairs such that ``out[target] = source[source_slices]``
+    is ``out[r, c] = source[r + row_shift, c + col_shift]`` wherever that index exists
+    (an ``out`` of ``shape``); None when nothing overlaps."""
+    rows = (max(0, -row_shift), min(shape[0], source_shape[0] - row_shift))
+    cols = (max(0, -col_shift), min(shape[1], source_shape[1] - col_shift))
+    if rows[0] >= rows[1] or cols[0] >= cols[1]:
+        return None
+    target = (slice(*rows), slice(*cols))
+    source = (
+        slice(rows[0] + row_shift, rows[1] + row_shift),
+        slice(cols[0] + col_shift, cols[1] + col_shift),
+    )
+    return target, source
 
 
 def _place_shifted(source: np.ndarray, shape, row_shift: int, col_shift: int) -> np.ndarray:
     """An array of ``shape`` with ``out[r, c] = source[r + row_shift, c + col_shift]``
     where that index exists, 0 elsewhere."""
     out = np.zeros(shape, dtype=np.float32)
-    rows = (max(0, -row_shift), min(shape[0], source.shape[0] - row_shift))
-    cols = (max(0, -col_shift), min(shape[1], source.shape[1] - col_shift))
-    if rows[0] < rows[1] and cols[0] < cols[1]:
-        out[rows[0] : rows[1], cols[0] : cols[1]] = source[
-            rows[0] + row_shift : rows[1] + row_shift, cols[0] + col_shift : cols[1] + col_shift
-        ]
+    overlap = shifted_overlap(shape, source.shape, row_shift, col_shift)
+    if overlap is not None:
+        out[overlap[0]] = source[overlap[1]]
     return out
 
 
-def _is_flat(deviation2: np.ndarray, sum2: np.ndarray, n: int) -> np.ndarray:
-    """Windows of ``n`` pixels whose squared deviations sum to ``deviation2`` (and squares
-    to ``sum2``) are flat: std below :data:`FLAT_WINDOW_STD`, or OpenCV's relative test."""
-    return (deviation2 <= n * FLAT_WINDOW_STD**2) | (deviation2 <= 10 * _FLT_EPSILON * sum2)
+def _flat_limit(sum2: np.ndarray, n: int, out=None) -> np.ndarray:
+    """Windows of ``n`` pixels whose squares sum to ``sum2`` are flat when their squared
+    deviations sum to at most this: std below :data:`FLAT_WINDOW_STD`, or OpenCV's
+    relative test. (Float error can make a computed sum of squared deviations negative;
+    the limit is positive, so such windows count as flat.)"""
+    limit = np.multiply(sum2, 10 * _FLT_EPSILON, out=out)
+    return np.maximum(limit, n * FLAT_WINDOW_STD**2, out=limit)
 
 
 class _FilteredImage:
@@ -338,36 +425,39 @@ class _FilteredImage:
             k = size
 
             def window(table):
-                return table[k:, k:] - table[:-k, k:] - table[k:, :-k] + table[:-k, :-k]
+                # In place: four temporaries of this size cost more than the arithmetic.
+                out = table[k:, k:] - table[:-k, k:]
+                out -= table[k:, :-k]
+                out += table[:-k, :-k]
+                return out
 
             n = k * k
             window_sum, window_sum2 = window(self._sum), window(self._sum2)
-            deviation2 = np.maximum(window_sum2 - window_sum * window_sum / n, 0.0)
-            flat = _is_flat(deviation2, window_sum2, n)
+            deviation2 = np.multiply(window_sum, window_sum, out=window_sum)
+            deviation2 *= -1.0 / n
+            deviation2 += window_sum2
+            flat = deviation2 <= _flat_limit(window_sum2, n, out=window_sum2)
+            deviation2[flat] = np.inf  # 1 / sqrt(inf) = 0
             inverse = np.sqrt(deviation2, dtype=np.float32)
-            np.divide(1.0, inverse, out=inverse, where=~flat)
-            inverse[flat] = 0.0
-            self._inverse_norm[size] = inverse
+            self._inverse_norm[size] = np.divide(np.float32(1.0), inverse, out=inverse)
         return self._inverse_norm[size]
 
 
-def _ncc_valid(image: _FilteredImage, fragment: np.ndarray) -> np.ndarray | None:
-    """NCC of the fragment at every position where it fits, float32
-    ``(H - size + 1, W - size + 1)`` indexed by the fragment's top-left pixel; 0 on flat
-    windows; None for a flat fragment or an image smaller than the fragment.
+def _ncc_valid(image: _FilteredImage, template: np.ndarray | None) -> np.ndarray | None:
+    """NCC of a fragment (its :attr:`FragmentDictionary.unit_templates` entry) at every
+    position where it fits, float32 ``(H - size + 1, W - size + 1)`` indexed by the
+    fragment's top-left pixel; 0 on flat windows; None for a flat fragment or an image
+    smaller than the fragment. Not clipped: float error can take it just past +-1.
 
     Equal to ``cv2.matchTemplate(..., TM_CCOEFF_NORMED)``: the zero-mean, unit-norm
     fragment is correlated (``TM_CCORR``) and divided by the window norms, which are
     shared by all fragments of one size.
     """
-    size = fragment.shape[0]
-    half = size // 2
     n_rows, n_cols = image.shape
-    template = fragment.astype(np.float64)
-    template -= template.mean()
-    if n_rows < size or n_cols < size or template.std() < FLAT_WINDOW_STD:
+    if template is None or n_rows < template.shape[0] or n_cols < template.shape[0]:
         return None
-    template = (template / np.linalg.norm(template)).astype(np.float32)
+    size = template.shape[0]
+    half = size // 2
     if size <= _DIRECT_CORRELATION_MAX_SIZE:
         # filter2D correlates centred on each pixel; its valid region is matchTemplate's.
         same = cv2.filter2D(image.centred, cv2.CV_32F, template, borderType=cv2.BORDER_CONSTANT)
@@ -375,24 +465,45 @@ def _ncc_valid(image: _FilteredImage, fragment: np.ndarray) -> np.ndarray | None
     else:
         valid = cv2.matchTemplate(image.centred, template, cv2.TM_CCORR)
     valid *= image.inverse_norm(size)
-    return np.clip(valid, -1.0, 1.0, out=valid)
+    return valid
 
 
-def _response(image: _FilteredImage, dictionary: FragmentDictionary, j: int) -> np.ndarray:
-    """Eq. (6) map of fragment ``j``: ``out[r, c] = ncc_same[r + dr, c + dc] ** 3``, where
-    ``ncc_same[r', c'] = valid[r' - half, c' - half]`` is the NCC of the fragment centred
-    at ``(r', c')``; the 'same'-size map and the shift are one placement."""
-    valid = _ncc_valid(image, dictionary.patch(j))
+_NO_VOTES = np.zeros((0, 0), dtype=np.float32)
+
+
+def _votes(image: _FilteredImage, dictionary: FragmentDictionary, j: int, raw: bool = False):
+    """Eq. (6) map of fragment ``j`` unplaced: ``(source, row_shift, col_shift)`` with
+    ``map[r, c] = source[r + row_shift, c + col_shift]`` where that index exists, 0
+    elsewhere (:func:`shifted_overlap`).
+
+    With a delta mask ``source`` is the cubed valid NCC: ``map[r, c] =
+    ncc_same[r + dr, c + dc] ** 3``, where ``ncc_same[r', c'] = valid[r' - half, c' - half]``
+    is the NCC of the fragment centred at ``(r', c')``, so the 'same'-size map and the
+    offset are one shift; ``raw`` leaves the NCC unclipped and uncubed (see
+    :func:`vote_threshold`). With a box mask ``source`` is the placed map, blurred, and
+    ``raw`` is ignored.
+    """
+    valid = _ncc_valid(image, dictionary.unit_templates[j])
     if valid is None:
-        return np.zeros(image.shape, dtype=np.float32)
-    cubed = _power(valid)
+        return _NO_VOTES, 0, 0
     half = int(dictionary.sizes[j]) // 2
     dr, dc = (int(v) for v in dictionary.offset[j])
-    votes = _place_shifted(cubed, image.shape, dr - half, dc - half)
     side = 2 * dictionary.mask_radius + 1
-    if side > 1:
-        votes = cv2.blur(votes, (side, side), borderType=cv2.BORDER_CONSTANT)
-    return votes
+    if side == 1 and raw:
+        return valid, dr - half, dc - half
+    cubed = _power(np.clip(valid, -1.0, 1.0, out=valid))
+    if side == 1:
+        return cubed, dr - half, dc - half
+    placed = _place_shifted(cubed, image.shape, dr - half, dc - half)
+    return cv2.blur(placed, (side, side), borderType=cv2.BORDER_CONSTANT), 0, 0
+
+
+def _placed(votes, shape) -> np.ndarray:
+    """The ``(H, W)`` map of a :func:`_votes` triple."""
+    source, row_shift, col_shift = votes
+    if row_shift == col_shift == 0 and source.shape == tuple(shape):
+        return source
+    return _place_shifted(source, shape, row_shift, col_shift)
 
 
 def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
@@ -401,8 +512,8 @@ def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int)
     ``out[r, c]`` is the cubed NCC of fragment ``j`` centred at ``(r + offset_r,
     c + offset_c)``, i.e. the vote of that match for an object centred at ``(r, c)``.
     """
-    filtered = apply_filter(image, int(dictionary.filter_index[j]))
-    return _response(_FilteredImage(filtered), dictionary, j)
+    filtered = _FilteredImage(apply_filter(image, int(dictionary.filter_index[j])))
+    return _placed(_votes(filtered, dictionary, j), filtered.shape)
 
 
 def _selection(dictionary: FragmentDictionary, indices) -> np.ndarray:
@@ -414,19 +525,39 @@ def _selection(dictionary: FragmentDictionary, indices) -> np.ndarray:
     return indices % max(len(dictionary), 1)
 
 
-def iter_feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None):
-    """Yield ``(k, map)`` for the fragments ``indices`` (default all), ``map`` the float32
-    ``(H, W)`` Eq. (6) map of fragment ``indices[k]``, in filter order (not ``k`` order).
+def iter_shifted_votes(
+    image: np.ndarray, dictionary: FragmentDictionary, indices=None, raw: bool = False
+):
+    """Yield ``(k, source, row_shift, col_shift)`` for the fragments ``indices`` (default
+    all), in filter order (not ``k`` order): the Eq. (6) map of fragment ``indices[k]`` is
+    ``map[r, c] = source[r + row_shift, c + col_shift]`` where that index exists, 0
+    elsewhere (:func:`shifted_overlap`). ``source`` is float32 and may be smaller than the
+    image (the valid correlation) or empty (a flat fragment).
 
-    Lets a voter accumulate maps one at a time instead of holding all of them (150 maps
-    of a 361 x 400 image are 87 MB). Each filtered image is computed once.
+    raw : with a delta mask, yield the NCC before clipping and the exponent (compare it
+        with :func:`vote_threshold` ``(t, raw=True)``); ignored with a box mask.
+
+    The unplaced form lets a voter work on the part of the image a fragment reaches
+    without building the padded map; each filtered image is computed once.
     """
     image = _as_image(image)
     selected = _selection(dictionary, indices)
     for f in np.unique(dictionary.filter_index[selected]):
         filtered = _FilteredImage(apply_filter(image, int(f)))
         for k in np.flatnonzero(dictionary.filter_index[selected] == f):
-            yield int(k), _response(filtered, dictionary, int(selected[k]))
+            yield (int(k), *_votes(filtered, dictionary, int(selected[k]), raw))
+
+
+def iter_feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None):
+    """Yield ``(k, map)`` for the fragments ``indices`` (default all), ``map`` the float32
+    ``(H, W)`` Eq. (6) map of fragment ``indices[k]``, in filter order (not ``k`` order).
+
+    Lets a caller handle maps one at a time instead of holding all of them (150 maps of
+    a 361 x 400 image are 87 MB).
+    """
+    shape = _as_image(image).shape
+    for k, *votes in iter_shifted_votes(image, dictionary, indices):
+        yield k, _placed(votes, shape)
 
 
 def feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None) -> np.ndarray:
@@ -526,9 +657,9 @@ def _delta_features_at(
             n = size * size
             patch_sum = patches.sum(axis=1)
             patch_sum2 = np.einsum("ij,ij->i", patches, patches)
-            deviation2 = np.maximum(patch_sum2 - patch_sum * patch_sum / n, 0.0)
+            deviation2 = patch_sum2 - patch_sum * patch_sum / n
             numerator = np.einsum("ij,ij->i", patches, templates[g_idx])
-            flat = _is_flat(deviation2, patch_sum2, n)
+            flat = deviation2 <= _flat_limit(patch_sum2, n)
             ncc = np.where(flat, 0.0, numerator / np.sqrt(np.where(flat, 1.0, deviation2)))
             ncc = np.clip(ncc, -1.0, 1.0)
             out[p_idx, group[g_idx]] = _power(ncc)

@@ -20,7 +20,12 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from models.detection.fragments import FragmentDictionary, iter_feature_maps
+from models.detection.fragments import (
+    FragmentDictionary,
+    iter_shifted_votes,
+    shifted_overlap,
+    vote_threshold,
+)
 from models.detection.jointboost import JointBoostClassifier
 from models.evaluation.boxes import nms
 from models.scan.resample import PixelTransform, crop_and_scale
@@ -38,12 +43,16 @@ def score_maps(
     """``F(x, c)`` at every pixel: float32 ``(C, H, W)``, ``[c - 1]`` scoring class ``c``.
 
     Only the model's selected fragments are computed, streamed one map at a time with
-    :func:`~models.detection.fragments.iter_feature_maps` (``model.features_`` index the
+    :func:`~models.detection.fragments.iter_shifted_votes` (``model.features_`` index the
     dictionary). Round ``r`` (feature ``f``, threshold ``t``, ``a``, ``b``, subset ``S``,
     constants ``k``) adds ``a if map_f > t else b`` to the classes in ``S`` and ``k[c]``
     to the others, as ``model.decision_function`` does on ``features_at`` rows. Written
     as ``constant[c] + sum_r (a_r - b_r) [map_f > t_r]``: one comparison per round, the
     rest folded into a per-class constant; float32 sums (differences ~1e-5 of float64).
+    A map is 0 where its fragment cannot reach, so the comparison runs only on the part
+    it reaches and ``[0 > t_r]`` is folded into the constant for the rest. With a delta
+    vote mask the comparison is made on the NCC itself, against
+    :func:`~models.detection.fragments.vote_threshold` (exact, saves the exponent).
 
     labels : optional class indices ``1..C`` to score; the other maps stay 0 and rounds
         that touch none of them are skipped (with their fragments).
@@ -68,21 +77,38 @@ def score_maps(
         wanted[:] = False
         wanted[np.asarray(labels, dtype=np.int64).reshape(-1) - 1] = True
 
-    scores = np.zeros((n_classes,) + image.shape, dtype=np.float32)
-    constant = np.where(subsets, b_s[:, None], ks).sum(axis=0)
+    steps = a_s - b_s
+    negative = thresholds < 0
+    # Where a map is 0 (beyond its fragment's reach) round r adds [0 > t_r] * step_r.
+    constant = np.where(subsets, b_s[:, None] + (negative * steps)[:, None], ks).sum(axis=0)
     rounds = np.flatnonzero((subsets & wanted[None, :]).any(axis=1))
     selected = np.unique(features[rounds])
-    step = np.empty(image.shape, dtype=np.float32)
-    above = np.empty(image.shape, dtype=bool)
-    for k, response in iter_feature_maps(image, dictionary, selected):
+    # Steps are summed per sharing pattern (the wanted classes of a round's subset), then
+    # each pattern's sum is added to its classes: one addition per round, not one per
+    # class it shares with.
+    patterns, pattern_of = np.unique(subsets[rounds] & wanted, axis=0, return_inverse=True)
+    pattern_of = dict(zip(rounds.tolist(), pattern_of.reshape(-1).tolist(), strict=True))
+    sums = np.zeros((len(patterns),) + image.shape, dtype=np.float32)
+    raw = dictionary.mask_radius == 0
+    for k, source, row_shift, col_shift in iter_shifted_votes(image, dictionary, selected, raw):
+        overlap = shifted_overlap(image.shape, source.shape, row_shift, col_shift)
+        if overlap is None:
+            continue
+        target, reached = overlap[0], source[overlap[1]]
         for r in rounds[features[rounds] == selected[k]]:
-            # float32 map vs float64 threshold: the comparison decision_function makes.
-            np.greater(response, thresholds[r], out=above)
-            np.multiply(above, np.float32(a_s[r] - b_s[r]), out=step)
-            for c in np.flatnonzero(subsets[r] & wanted):
-                scores[c] += step
+            # Inside the reach add step [map > t], or for t < 0 (already in the constant)
+            # -step [map <= t]; cv2.threshold compares in float32 with vote_threshold's w.
+            threshold = vote_threshold(thresholds[r], raw)
+            if negative[r]:
+                step = cv2.threshold(reached, threshold, -steps[r], cv2.THRESH_BINARY_INV)[1]
+            else:
+                step = cv2.threshold(reached, threshold, steps[r], cv2.THRESH_BINARY)[1]
+            sums[pattern_of[r]][target] += step
+    scores = np.zeros((n_classes,) + image.shape, dtype=np.float32)
     for c in np.flatnonzero(wanted):
-        scores[c] += np.float32(constant[c])
+        scores[c] = np.float32(constant[c])
+        for p in np.flatnonzero(patterns[:, c]):
+            scores[c] += sums[p]
     return scores
 
 

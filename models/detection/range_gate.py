@@ -54,10 +54,22 @@ def box_ranges(boxes, depth: np.ndarray) -> np.ndarray:
     cols = np.floor(c0[:, None] + steps[None, :] * (c1 - c0)[:, None]).astype(np.int64)
     values = depth[rows[:, :, None], cols[:, None, :]].reshape(len(boxes), -1).astype(float)
     values[~(np.isfinite(values) & (values > 0))] = np.nan
-    out = np.full(len(boxes), np.nan)
-    some = ~np.all(np.isnan(values), axis=1)
-    if some.any():
-        out[some] = np.nanpercentile(values[some], RANGE_PERCENTILE, axis=1)
+    return _nan_percentile_rows(values, RANGE_PERCENTILE)
+
+
+def _nan_percentile_rows(values: np.ndarray, q: float) -> np.ndarray:
+    """``np.nanpercentile(values, q, axis=1)`` (linear interpolation) for a 2-D array,
+    NaN for an all-NaN row, without its per-row Python loop: sort once (NaN last) and
+    interpolate at ``q / 100 * (count - 1)``."""
+    ordered = np.sort(values, axis=1)
+    count = np.sum(~np.isnan(values), axis=1)
+    position = q / 100.0 * np.maximum(count - 1, 0)
+    below = np.floor(position).astype(np.int64)
+    above = np.minimum(below + 1, np.maximum(count - 1, 0))
+    rows = np.arange(len(values))
+    low, high = ordered[rows, below], ordered[rows, above]
+    out = low + (high - low) * (position - below)
+    out[count == 0] = np.nan
     return out
 
 

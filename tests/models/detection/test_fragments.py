@@ -21,6 +21,7 @@ from models.detection.fragments import (
     iter_feature_maps,
     sample_fragments,
     training_examples,
+    vote_threshold,
 )
 from models.scan.resample import scale_to_fit
 
@@ -321,3 +322,23 @@ def test_vote_mask_round_trips_and_old_arrays_mean_a_delta(dictionary):
     assert FragmentDictionary.from_arrays(old).mask_radius == 0
     with pytest.raises(ValueError, match="mask_radius"):
         _with_mask(dictionary, -1)
+
+
+def test_vote_threshold_selects_exactly_the_votes_above_a_threshold(rng):
+    # NCCs as float32 maps carry them: dense around the cube roots of the thresholds,
+    # at +-1 and just past it (float error), and uniform.
+    thresholds = np.concatenate(
+        [rng.uniform(-1, 1, 300), [-1.0, 0.0, 1.0, -1.5, 1.5, 0.125, -0.125, 1e-30]]
+    )
+    cube_roots = np.cbrt(thresholds[np.abs(thresholds) <= 1])
+    near = (cube_roots[:, None] + np.linspace(-1e-6, 1e-6, 41)[None, :]).ravel()
+    edges = np.array([-1.0, 1.0, -1.0000001, 1.0000001, 1.00001, -1.00001, 0.0])
+    x = np.concatenate([near, edges, rng.uniform(-1.1, 1.1, 2000)]).astype(np.float32)
+    clipped = np.clip(x, np.float32(-1), np.float32(1))
+    votes = clipped * clipped * clipped  # float32, as a map holds them
+    for t in thresholds:
+        w = vote_threshold(float(t), raw=True)
+        np.testing.assert_array_equal(x > np.float32(w), votes.astype(np.float64) > t)
+        w_vote = vote_threshold(float(t))
+        assert np.float32(w_vote) == w_vote  # a float32, so cv2 compares exactly
+        np.testing.assert_array_equal(votes > np.float32(w_vote), votes.astype(np.float64) > t)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from models.detection.fragments import (
+    FragmentDictionary,
     centre_pixel,
     features_at,
     sample_fragments,
@@ -91,6 +92,24 @@ def test_score_maps_equal_decision_function_at_points(trained):
     points = np.stack([rng.integers(0, SHAPE[0], 200), rng.integers(0, SHAPE[1], 200)], 1)
     points = np.concatenate([points, [[44, 44], [84, 88], [0, 0], [SHAPE[0] - 1, SHAPE[1] - 1]]])
     expected = model.decision_function(features_at(image, dictionary, points))
+    np.testing.assert_allclose(maps[:, points[:, 0], points[:, 1]].T, expected, atol=1e-5)
+
+
+def test_score_maps_with_a_vote_mask_equal_decision_function_at_points(trained):
+    # A box mask takes score_maps' other path (placed, blurred maps, not raw NCC).
+    textures, dictionary, _ = trained
+    masked = FragmentDictionary.from_arrays({**dictionary.to_arrays(), "mask_radius": 1})
+    rng = np.random.default_rng(3)
+    scenes = [_scene(rng, textures, layout) for layout in TRAIN_LAYOUTS[:2]]
+    X, y = training_examples(
+        [s[0] for s in scenes], [s[1] for s in scenes], [s[2] for s in scenes], masked, rng=rng
+    )
+    model = JointBoostClassifier(n_rounds=15, n_thresholds=40).fit(X, y)
+    image, _, _ = _scene(rng, textures, ((1, 30, 30), (2, 70, 60)))
+    maps = score_maps(image, masked, model)
+    points = np.stack([rng.integers(0, SHAPE[0], 200), rng.integers(0, SHAPE[1], 200)], 1)
+    points = np.concatenate([points, [[0, 0], [SHAPE[0] - 1, SHAPE[1] - 1]]])
+    expected = model.decision_function(features_at(image, masked, points))
     np.testing.assert_allclose(maps[:, points[:, 0], points[:, 1]].T, expected, atol=1e-5)
 
 

@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
 from models.detection.hough import LevelCandidates
-from models.detection.range_gate import box_ranges, fit_gates, gate, pyramid_margin
+from models.detection.range_gate import (
+    _nan_percentile_rows,
+    box_ranges,
+    fit_gates,
+    gate,
+    pyramid_margin,
+)
 
 
 def test_box_range_is_the_near_quartile_of_valid_returns():
@@ -57,3 +65,15 @@ def test_gate_keeps_sizes_that_fit_their_distance():
     # A box without any range is never dropped for it.
     depth[:, :] = np.nan
     assert keep(at(2.0)).tolist() == [True, True, True]
+
+
+def test_row_percentiles_equal_numpy_nanpercentile():
+    rng = np.random.default_rng(0)
+    values = rng.random((500, 64))
+    values[rng.random(values.shape) < 0.6] = np.nan
+    values[:3] = np.nan  # no valid value
+    values[3, 1:] = np.nan  # one
+    with np.errstate(all="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # numpy warns on all-NaN rows
+        expected = np.nanpercentile(values, 25.0, axis=1)
+    np.testing.assert_array_equal(_nan_percentile_rows(values, 25.0), expected)
