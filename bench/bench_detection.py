@@ -75,12 +75,21 @@ def matchtemplate_maps(image: np.ndarray, dictionary) -> np.ndarray:
     return out
 
 
+#: Each scan is timed this many times and its fastest run kept (as ``timeit`` advises:
+#: slower runs measure the other tenants of a shared machine, not the code).
+REPEATS = 3
+
+
 def _median_ms(function, items) -> float:
+    """Median over ``items`` of the fastest of :data:`REPEATS` runs, in ms."""
     times = []
     for item in items:
-        start = time.perf_counter()
-        function(item)
-        times.append(time.perf_counter() - start)
+        runs = []
+        for _ in range(REPEATS):
+            start = time.perf_counter()
+            function(item)
+            runs.append(time.perf_counter() - start)
+        times.append(min(runs))
     return float(np.median(times) * 1e3)
 
 
@@ -122,7 +131,8 @@ def main() -> int:
             f"on the dut3d train split ({len(train)} scans, {train_s:.0f} s, "
             f"{', '.join(f'{k}={v}' for k, v in config.items())}), "
             f"{len(detector.model.features_)} rounds on {len(detector.dictionary)} distinct "
-            f"fragments; median over {len(test)} test scans of {shape[0]} x {shape[1]} px.",
+            f"fragments; median over {len(test)} test scans of {shape[0]} x {shape[1]} px of "
+            f"the fastest of {REPEATS} runs per scan.",
             "",
             "| what | ms per scan |",
             "|---|---|",
