@@ -425,11 +425,10 @@ class _FilteredImage:
             k = size
 
             def window(table):
-                # In place: four temporaries of this size cost more than the arithmetic.
-                out = table[k:, k:] - table[:-k, k:]
-                out -= table[k:, :-k]
-                out += table[:-k, :-k]
-                return out
+                # Two differences (rows, then columns) instead of the textbook four
+                # corners: the time is memory traffic.
+                rows = table[k:] - table[:-k]
+                return rows[:, k:] - rows[:, :-k]
 
             n = k * k
             window_sum, window_sum2 = window(self._sum), window(self._sum2)
@@ -437,7 +436,7 @@ class _FilteredImage:
             deviation2 *= -1.0 / n
             deviation2 += window_sum2
             flat = deviation2 <= _flat_limit(window_sum2, n, out=window_sum2)
-            deviation2[flat] = np.inf  # 1 / sqrt(inf) = 0
+            np.copyto(deviation2, np.inf, where=flat)  # 1 / sqrt(inf) = 0
             inverse = np.sqrt(deviation2, dtype=np.float32)
             self._inverse_norm[size] = np.divide(np.float32(1.0), inverse, out=inverse)
         return self._inverse_norm[size]
