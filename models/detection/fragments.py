@@ -463,8 +463,7 @@ def _ncc_valid(image: _FilteredImage, template: np.ndarray | None) -> np.ndarray
         valid = same[half : n_rows - half, half : n_cols - half]
     else:
         valid = cv2.matchTemplate(image.centred, template, cv2.TM_CCORR)
-    valid *= image.inverse_norm(size)
-    return valid
+    return cv2.multiply(valid, image.inverse_norm(size), dst=valid)
 
 
 _NO_VOTES = np.zeros((0, 0), dtype=np.float32)

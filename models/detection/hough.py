@@ -103,7 +103,8 @@ def score_maps(
                 step = cv2.threshold(reached, threshold, -steps[r], cv2.THRESH_BINARY_INV)[1]
             else:
                 step = cv2.threshold(reached, threshold, steps[r], cv2.THRESH_BINARY)[1]
-            sums[pattern_of[r]][target] += step
+            total = sums[pattern_of[r]][target]
+            cv2.add(total, step, dst=total)  # in place on the view; faster than numpy's +=
     scores = np.zeros((n_classes,) + image.shape, dtype=np.float32)
     for c in np.flatnonzero(wanted):
         scores[c] = np.float32(constant[c])
