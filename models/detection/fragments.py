@@ -31,7 +31,8 @@ Conventions (all inside images are row/column, never x/y):
   fragments also give 0, never NaN. The shift by the offset fills
   with 0. So every map is NaN-free and 0 where the fragment cannot be evaluated.
 * Sign: the exponent is odd, ``np.power`` keeps the sign of the NCC (anti-correlation is
-  a strong negative feature value), as in the paper; nothing is clipped.
+  a strong negative feature value), as in the paper. The NCC is clipped to [-1, 1]
+  before the exponent only against float error.
 * ``w_j`` averages the shifted map over its box with 0 beyond the image (the same
   zero convention), so maps and point features agree everywhere.
 
@@ -45,7 +46,7 @@ patches that matter (training, all 2400 fragments at ~31 points per object).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -318,58 +319,54 @@ def _power(ncc: np.ndarray) -> np.ndarray:
     return out
 
 
-def _float32_floor(value: float) -> np.float32:
-    """The largest float32 <= ``value``."""
-    rounded = np.float32(value)
-    if float(rounded) > value:
-        rounded = np.nextafter(rounded, np.float32(-np.inf))
-    return rounded
+def vote_thresholds(thresholds, raw: bool = False) -> np.ndarray:
+    """Float32 values ``w`` (float64 array of ``thresholds``' shape) such that for every
+    float32 ``x``, ``x > w[i]`` exactly when ``vote(x) > thresholds[i]`` compared in
+    float64, as a stump compares a float32 map value with its float64 threshold; so a
+    map can be compared in float32 (``cv2.threshold`` casts to float32).
 
-
-@lru_cache(maxsize=1 << 14)  # a detector's few hundred thresholds, at every level and scan
-def vote_threshold(threshold: float, raw: bool = False) -> float:
-    """A float32 value ``w`` (returned as a float) such that for every float32 ``x``,
-    ``x > w`` exactly when ``vote(x) > threshold`` in float64 - the comparison a stump
-    makes on :func:`features_at` values - so a map can be compared in float32 (e.g. by
-    ``cv2.threshold``).
-
-    raw=False: ``x`` is a vote (``vote(x) = x``). raw=True: ``x`` is an NCC before
-    clipping to [-1, 1] and the exponent, ``vote(x) = clip(x) ** 3`` computed as
-    :func:`_power` does in float32. It is monotone, so the votes above ``threshold`` are
-    the NCCs above one float32 value, found by bisection over the float32 values in
-    [-1, 1] (a plain search near ``cbrt(threshold)`` would crawl through the millions
-    of tiny NCCs whose cube underflows to 0).
+    raw=False: ``x`` is a vote (``vote(x) = x``): ``w`` is the largest float32 <= t.
+    raw=True: ``x`` is an NCC before clipping to [-1, 1] and the exponent,
+    ``vote(x) = clip(x) ** 3`` computed in float32 as :func:`_power` does. That is
+    monotone (the exponent is odd), so the votes above ``t`` are the NCCs above one
+    float32 value, found by bisection over the float32 values in [-1, 1], all
+    thresholds at once (a search near ``cbrt(t)`` would crawl through the millions of
+    tiny NCCs whose cube underflows to 0). Thresholds must be finite.
     """
+    t = np.asarray(thresholds, dtype=np.float64)
+    if not np.all(np.isfinite(t)):
+        raise ValueError("stump thresholds must be finite")
     if not raw:
-        return float(_float32_floor(threshold))
-    if threshold >= 1.0:  # no vote exceeds 1
-        return float("inf")
-    if threshold < -1.0:  # every vote does
-        return float("-inf")
-
-    def vote(key: int) -> float:
-        return float(_power(np.array([_float32_of(key)], dtype=np.float32))[0])
-
-    low, high = _float32_key(-1.0), _float32_key(1.0)  # vote(low) <= t < vote(high)
-    while high - low > 1:
+        w = t.astype(np.float32)
+        rounded_up = w.astype(np.float64) > t
+        w[rounded_up] = np.nextafter(w[rounded_up], np.float32(-np.inf))
+        return w.astype(np.float64)
+    if EXPONENT % 2 != 1:
+        raise ValueError(f"raw thresholds need an odd exponent, not {EXPONENT}")
+    low = np.full(t.shape, _float32_key(np.float32(-1.0)))  # vote(low) <= t
+    high = np.full(t.shape, _float32_key(np.float32(1.0)))  # vote(high) > t, t < 1
+    while np.any(high - low > 1):
         middle = (low + high) // 2
-        if vote(middle) > threshold:
-            high = middle
-        else:
-            low = middle
-    return float(_float32_of(low))
+        above = _power(_float32_of(middle)).astype(np.float64) > t
+        high = np.where(above, middle, high)
+        low = np.where(above, low, middle)
+    w = _float32_of(low).astype(np.float64)
+    w[t >= 1.0] = np.inf  # no vote exceeds 1
+    w[t < -1.0] = -np.inf  # every vote does
+    return w
 
 
-def _float32_key(value: float) -> int:
-    """An integer that orders float32 values as they compare (-0 and 0 share one)."""
-    bits = int(np.array([value], dtype=np.float32).view(np.int32)[0])
-    return bits if bits >= 0 else -(bits & 0x7FFFFFFF)
+def _float32_key(values) -> np.ndarray:
+    """int64 keys that order float32 values as they compare (-0 and 0 share one)."""
+    bits = np.asarray(values, dtype=np.float32).view(np.int32).astype(np.int64)
+    return np.where(bits >= 0, bits, -(bits & 0x7FFFFFFF))
 
 
-def _float32_of(key: int) -> np.float32:
-    """Inverse of :func:`_float32_key`."""
-    bits = key if key >= 0 else (-key) | 0x80000000
-    return np.array([bits], dtype=np.uint32).view(np.float32)[0]
+def _float32_of(keys) -> np.ndarray:
+    """Inverse of :func:`_float32_key`: float32 values of ``keys``."""
+    keys = np.asarray(keys, dtype=np.int64)
+    bits = np.where(keys >= 0, keys, (-keys) | 0x80000000)
+    return bits.astype(np.uint32).view(np.float32)
 
 
 def shifted_overlap(shape, source_shape, row_shift: int, col_shift: int):
@@ -433,7 +430,7 @@ class _FilteredImage:
             n = k * k
             window_sum, window_sum2 = window(self._sum), window(self._sum2)
             deviation2 = np.multiply(window_sum, window_sum, out=window_sum)
-            deviation2 *= -1.0 / n
+            deviation2 /= -n  # rounds as sum2 - sum * sum / n does in features_at
             deviation2 += window_sum2
             flat = deviation2 <= _flat_limit(window_sum2, n, out=window_sum2)
             np.copyto(deviation2, np.inf, where=flat)  # 1 / sqrt(inf) = 0
@@ -466,9 +463,6 @@ def _ncc_valid(image: _FilteredImage, template: np.ndarray | None) -> np.ndarray
     return cv2.multiply(valid, image.inverse_norm(size), dst=valid)
 
 
-_NO_VOTES = np.zeros((0, 0), dtype=np.float32)
-
-
 def _votes(image: _FilteredImage, dictionary: FragmentDictionary, j: int, raw: bool = False):
     """Eq. (6) map of fragment ``j`` unplaced: ``(source, row_shift, col_shift)`` with
     ``map[r, c] = source[r + row_shift, c + col_shift]`` where that index exists, 0
@@ -478,12 +472,12 @@ def _votes(image: _FilteredImage, dictionary: FragmentDictionary, j: int, raw: b
     ncc_same[r + dr, c + dc] ** 3``, where ``ncc_same[r', c'] = valid[r' - half, c' - half]``
     is the NCC of the fragment centred at ``(r', c')``, so the 'same'-size map and the
     offset are one shift; ``raw`` leaves the NCC unclipped and uncubed (see
-    :func:`vote_threshold`). With a box mask ``source`` is the placed map, blurred, and
-    ``raw`` is ignored.
+    :func:`vote_thresholds`). With a box mask ``source`` is the placed map, blurred
+    (``raw`` is not possible there).
     """
     valid = _ncc_valid(image, dictionary.unit_templates[j])
     if valid is None:
-        return _NO_VOTES, 0, 0
+        return np.zeros((0, 0), dtype=np.float32), 0, 0
     half = int(dictionary.sizes[j]) // 2
     dr, dc = (int(v) for v in dictionary.offset[j])
     side = 2 * dictionary.mask_radius + 1
@@ -532,12 +526,15 @@ def iter_shifted_votes(
     elsewhere (:func:`shifted_overlap`). ``source`` is float32 and may be smaller than the
     image (the valid correlation) or empty (a flat fragment).
 
-    raw : with a delta mask, yield the NCC before clipping and the exponent (compare it
-        with :func:`vote_threshold` ``(t, raw=True)``); ignored with a box mask.
+    raw : yield the NCC before clipping and the exponent (compare it with
+        :func:`vote_thresholds` ``(t, raw=True)``); only with a delta mask (the box mask
+        averages cubed votes).
 
     The unplaced form lets a voter work on the part of the image a fragment reaches
     without building the padded map; each filtered image is computed once.
     """
+    if raw and dictionary.mask_radius:
+        raise ValueError("raw NCC maps need a delta vote mask (mask_radius 0)")
     image = _as_image(image)
     selected = _selection(dictionary, indices)
     for f in np.unique(dictionary.filter_index[selected]):

@@ -24,7 +24,7 @@ from models.detection.fragments import (
     FragmentDictionary,
     iter_shifted_votes,
     shifted_overlap,
-    vote_threshold,
+    vote_thresholds,
 )
 from models.detection.jointboost import JointBoostClassifier
 from models.evaluation.boxes import nms
@@ -52,7 +52,8 @@ def score_maps(
     A map is 0 where its fragment cannot reach, so the comparison runs only on the part
     it reaches and ``[0 > t_r]`` is folded into the constant for the rest. With a delta
     vote mask the comparison is made on the NCC itself, against
-    :func:`~models.detection.fragments.vote_threshold` (exact, saves the exponent).
+    :func:`~models.detection.fragments.vote_thresholds` (exact, saves the exponent).
+    Maps and thresholds are finite (NaN would compare differently in ``cv2.threshold``).
 
     labels : optional class indices ``1..C`` to score; the other maps stay 0 and rounds
         that touch none of them are skipped (with their fragments).
@@ -90,6 +91,7 @@ def score_maps(
     pattern_of = dict(zip(rounds.tolist(), pattern_of.reshape(-1).tolist(), strict=True))
     sums = np.zeros((len(patterns),) + image.shape, dtype=np.float32)
     raw = dictionary.mask_radius == 0
+    comparisons = vote_thresholds(thresholds, raw)
     for k, source, row_shift, col_shift in iter_shifted_votes(image, dictionary, selected, raw):
         overlap = shifted_overlap(image.shape, source.shape, row_shift, col_shift)
         if overlap is None:
@@ -97,12 +99,12 @@ def score_maps(
         target, reached = overlap[0], source[overlap[1]]
         for r in rounds[features[rounds] == selected[k]]:
             # Inside the reach add step [map > t], or for t < 0 (already in the constant)
-            # -step [map <= t]; cv2.threshold compares in float32 with vote_threshold's w.
-            threshold = vote_threshold(thresholds[r], raw)
+            # -step [map <= t]; cv2.threshold compares in float32 with vote_thresholds' w.
+            w = comparisons[r]
             if negative[r]:
-                step = cv2.threshold(reached, threshold, -steps[r], cv2.THRESH_BINARY_INV)[1]
+                step = cv2.threshold(reached, w, -steps[r], cv2.THRESH_BINARY_INV)[1]
             else:
-                step = cv2.threshold(reached, threshold, steps[r], cv2.THRESH_BINARY)[1]
+                step = cv2.threshold(reached, w, steps[r], cv2.THRESH_BINARY)[1]
             total = sums[pattern_of[r]][target]
             cv2.add(total, step, dst=total)  # in place on the view; faster than numpy's +=
     scores = np.zeros((n_classes,) + image.shape, dtype=np.float32)

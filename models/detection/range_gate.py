@@ -60,7 +60,8 @@ def box_ranges(boxes, depth: np.ndarray) -> np.ndarray:
 def _nan_percentile_rows(values: np.ndarray, q: float) -> np.ndarray:
     """``np.nanpercentile(values, q, axis=1)`` (linear interpolation) for a 2-D array,
     NaN for an all-NaN row, without its per-row Python loop: sort once (NaN last) and
-    interpolate at ``q / 100 * (count - 1)``."""
+    interpolate at ``q / 100 * (count - 1)``, from the nearer neighbour as numpy does
+    (so the result is numpy's to the bit)."""
     ordered = np.sort(values, axis=1)
     count = np.sum(~np.isnan(values), axis=1)
     position = q / 100.0 * np.maximum(count - 1, 0)
@@ -68,7 +69,10 @@ def _nan_percentile_rows(values: np.ndarray, q: float) -> np.ndarray:
     above = np.minimum(below + 1, np.maximum(count - 1, 0))
     rows = np.arange(len(values))
     low, high = ordered[rows, below], ordered[rows, above]
-    out = low + (high - low) * (position - below)
+    fraction = position - below
+    out = np.where(
+        fraction >= 0.5, high - (high - low) * (1 - fraction), low + (high - low) * fraction
+    )
     out[count == 0] = np.nan
     return out
 

@@ -21,7 +21,7 @@ from models.detection.fragments import (
     iter_feature_maps,
     sample_fragments,
     training_examples,
-    vote_threshold,
+    vote_thresholds,
 )
 from models.scan.resample import scale_to_fit
 
@@ -336,9 +336,10 @@ def test_vote_threshold_selects_exactly_the_votes_above_a_threshold(rng):
     x = np.concatenate([near, edges, rng.uniform(-1.1, 1.1, 2000)]).astype(np.float32)
     clipped = np.clip(x, np.float32(-1), np.float32(1))
     votes = clipped * clipped * clipped  # float32, as a map holds them
-    for t in thresholds:
-        w = vote_threshold(float(t), raw=True)
+    on_ncc, on_votes = vote_thresholds(thresholds, raw=True), vote_thresholds(thresholds)
+    for t, w, w_vote in zip(thresholds, on_ncc, on_votes, strict=True):
         np.testing.assert_array_equal(x > np.float32(w), votes.astype(np.float64) > t)
-        w_vote = vote_threshold(float(t))
         assert np.float32(w_vote) == w_vote  # a float32, so cv2 compares exactly
         np.testing.assert_array_equal(votes > np.float32(w_vote), votes.astype(np.float64) > t)
+    with pytest.raises(ValueError, match="finite"):
+        vote_thresholds([0.5, np.nan], raw=True)

@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
 from models.detection.fragments import (
     FragmentDictionary,
     centre_pixel,
+    feature_maps,
     features_at,
     sample_fragments,
     training_examples,
@@ -111,6 +114,52 @@ def test_score_maps_with_a_vote_mask_equal_decision_function_at_points(trained):
     points = np.concatenate([points, [[0, 0], [SHAPE[0] - 1, SHAPE[1] - 1]]])
     expected = model.decision_function(features_at(image, masked, points))
     np.testing.assert_allclose(maps[:, points[:, 0], points[:, 1]].T, expected, atol=1e-5)
+
+
+@pytest.mark.parametrize("radius", [0, 1])
+@pytest.mark.parametrize("shape", [SHAPE, (15, 40), (9, 9)])
+def test_score_maps_equal_the_stump_sum_for_any_threshold(trained, radius, shape):
+    # Synthetic rounds whose thresholds sit where comparisons can flip: exact map values
+    # and their float32 neighbours, 0, +-1, beyond +-1 and negatives (the fitted models
+    # above have only positive thresholds). Small shapes leave fragments that do not fit.
+    textures, dictionary, _ = trained
+    dictionary = FragmentDictionary.from_arrays({**dictionary.to_arrays(), "mask_radius": radius})
+    rng = np.random.default_rng(4)
+    image, _, _ = _scene(rng, textures, ((1, 30, 30), (2, 70, 60)))
+    image = image[: shape[0], : shape[1]]
+    maps = feature_maps(image, dictionary).astype(np.float64)
+    n_rounds, n_classes = 120, 3
+    features = rng.integers(0, len(dictionary), n_rounds)
+    picked = maps[
+        features, rng.integers(0, shape[0], n_rounds), rng.integers(0, shape[1], n_rounds)
+    ]
+    special = np.array([0.0, -0.0, 1.0, -1.0, 1.5, -1.5, -0.3, -1e-30, 1e-30])
+    thresholds = np.concatenate(
+        [
+            picked[:40],
+            np.nextafter(picked[40:60].astype(np.float32), np.float32(-np.inf)),
+            np.nextafter(picked[60:80].astype(np.float32), np.float32(np.inf)),
+            rng.choice(special, 20),
+            rng.uniform(-1, 1, 20),
+        ]
+    ).astype(np.float64)
+    subsets = rng.random((n_rounds, n_classes)) < 0.5
+    subsets[~subsets.any(axis=1), 0] = True
+    model = SimpleNamespace(
+        features_=features,
+        n_classes_=n_classes,
+        subsets_=subsets,
+        k_=rng.uniform(-1, 1, (n_rounds, n_classes)),
+        thresholds_=thresholds,
+        a_=rng.uniform(-1, 1, n_rounds),
+        b_=rng.uniform(-1, 1, n_rounds),
+    )
+    expected = np.zeros((n_classes,) + shape)
+    for r in range(n_rounds):
+        stump = np.where(maps[features[r]] > thresholds[r], model.a_[r], model.b_[r])
+        for c in range(n_classes):
+            expected[c] += stump if subsets[r, c] else model.k_[r, c]
+    np.testing.assert_allclose(score_maps(image, dictionary, model), expected, atol=1e-4)
 
 
 def test_score_maps_uses_only_selected_fragments(trained):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
+import pytest
 
 from models.detection.hough import LevelCandidates
 from models.detection.range_gate import (
@@ -67,7 +68,8 @@ def test_gate_keeps_sizes_that_fit_their_distance():
     assert keep(at(2.0)).tolist() == [True, True, True]
 
 
-def test_row_percentiles_equal_numpy_nanpercentile():
+@pytest.mark.parametrize("q", [0.0, 10.0, 25.0, 50.0, 62.5, 90.0, 100.0])
+def test_row_percentiles_equal_numpy_nanpercentile(q):
     rng = np.random.default_rng(0)
     values = rng.random((500, 64))
     values[rng.random(values.shape) < 0.6] = np.nan
@@ -75,5 +77,5 @@ def test_row_percentiles_equal_numpy_nanpercentile():
     values[3, 1:] = np.nan  # one
     with np.errstate(all="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # numpy warns on all-NaN rows
-        expected = np.nanpercentile(values, 25.0, axis=1)
-    np.testing.assert_array_equal(_nan_percentile_rows(values, 25.0), expected)
+        expected = np.nanpercentile(values, q, axis=1)
+    np.testing.assert_array_equal(_nan_percentile_rows(values, q), expected)
