@@ -42,6 +42,7 @@ import numpy as np
 from models.detection.detector import Detector, view_group
 from models.detection.fragments import scaled_for_object
 from models.detection.training import fit_factors
+from models.evaluation.boxes import box_area, intersection_area
 from models.evaluation.detection_metrics import evaluate_detections, is_small
 from models.scan.resample import PixelTransform, crop_and_scale
 
@@ -77,9 +78,8 @@ def _crop_origin(centre: float, extent: int, size: int, shift: float) -> int:
 
 def _inside_fraction(box: np.ndarray, region: np.ndarray) -> float:
     """Share of ``box``'s area inside ``region`` (both ``[x0, y0, x1, y1]``)."""
-    area = float(np.prod(box[2:] - box[:2]))
-    overlap = np.clip(np.minimum(box[2:], region[2:]) - np.maximum(box[:2], region[:2]), 0, None)
-    return float(np.prod(overlap)) / area if area > 0 else 0.0
+    area = float(box_area(box))
+    return float(intersection_area(box, region)) / area if area > 0 else 0.0
 
 
 def cropped_tests(

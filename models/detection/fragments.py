@@ -385,7 +385,7 @@ def shifted_overlap(shape, source_shape, row_shift: int, col_shift: int):
     return target, source
 
 
-def _place_shifted(source: np.ndarray, shape, row_shift: int, col_shift: int) -> np.ndarray:
+def _place_shifted(source: np.ndarray, row_shift: int, col_shift: int, shape) -> np.ndarray:
     """An array of ``shape`` with ``out[r, c] = source[r + row_shift, c + col_shift]``
     where that index exists, 0 elsewhere."""
     out = np.zeros(shape, dtype=np.float32)
@@ -486,16 +486,8 @@ def _votes(image: _FilteredImage, dictionary: FragmentDictionary, j: int, raw: b
     cubed = _power(np.clip(valid, -1.0, 1.0, out=valid))
     if side == 1:
         return cubed, dr - half, dc - half
-    placed = _place_shifted(cubed, image.shape, dr - half, dc - half)
+    placed = _place_shifted(cubed, dr - half, dc - half, image.shape)
     return cv2.blur(placed, (side, side), borderType=cv2.BORDER_CONSTANT), 0, 0
-
-
-def _placed(votes, shape) -> np.ndarray:
-    """The ``(H, W)`` map of a :func:`_votes` triple."""
-    source, row_shift, col_shift = votes
-    if row_shift == col_shift == 0 and source.shape == tuple(shape):
-        return source
-    return _place_shifted(source, shape, row_shift, col_shift)
 
 
 def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
@@ -505,7 +497,7 @@ def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int)
     c + offset_c)``, i.e. the vote of that match for an object centred at ``(r, c)``.
     """
     filtered = _FilteredImage(apply_filter(image, int(dictionary.filter_index[j])))
-    return _placed(_votes(filtered, dictionary, j), filtered.shape)
+    return _place_shifted(*_votes(filtered, dictionary, j), shape=filtered.shape)
 
 
 def _selection(dictionary: FragmentDictionary, indices) -> np.ndarray:
@@ -552,7 +544,7 @@ def iter_feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices
     """
     shape = _as_image(image).shape
     for k, *votes in iter_shifted_votes(image, dictionary, indices):
-        yield k, _placed(votes, shape)
+        yield k, _place_shifted(*votes, shape=shape)
 
 
 def feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None) -> np.ndarray:

@@ -31,6 +31,16 @@ def box_size(boxes) -> tuple[np.ndarray, np.ndarray]:
     return np.clip(b[..., 2] - b[..., 0], 0.0, None), np.clip(b[..., 3] - b[..., 1], 0.0, None)
 
 
+def intersection_area(a, b) -> np.ndarray:
+    """Element-wise area of the overlap of boxes ``a`` and ``b`` (shapes broadcast over
+    the leading axes; 0 where they do not overlap)."""
+    a = _as_boxes(a, "a")
+    b = _as_boxes(b, "b")
+    iw = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0.0, None)
+    ih = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0.0, None)
+    return iw * ih
+
+
 def iou(a, b) -> np.ndarray:
     """Element-wise IoU of boxes ``a`` and ``b`` (shapes broadcast over the leading axes).
 
@@ -38,9 +48,7 @@ def iou(a, b) -> np.ndarray:
     """
     a = _as_boxes(a, "a")
     b = _as_boxes(b, "b")
-    iw = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0.0, None)
-    ih = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0.0, None)
-    inter = iw * ih
+    inter = intersection_area(a, b)
     union = box_area(a) + box_area(b) - inter
     out = np.zeros(np.broadcast_shapes(inter.shape, union.shape), dtype=np.float64)
     np.divide(inter, union, out=out, where=union > 0)
