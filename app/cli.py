@@ -243,6 +243,7 @@ def _train(args: argparse.Namespace) -> int:
         seed=args.seed,
         settings=settings,
         reclassify=reclassify,
+        calibrate=args.calibrate,
         **options,
     )
     if args.json:
@@ -259,6 +260,8 @@ def _train(args: argparse.Namespace) -> int:
             stages = summary["reclassification"]["classes"]
             windows = (f"{name} {c['window'][0]}x{c['window'][1]}" for name, c in stages.items())
             print("reclassifiers: " + ", ".join(windows))
+        if summary["calibration"] is not None:
+            print("scores calibrated per (class, pyramid level)")
     return 0
 
 
@@ -267,6 +270,7 @@ def _detect(args: argparse.Namespace) -> int:
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
     overrides["reclassify"] = args.reclassify
+    overrides["calibrated"] = args.calibrated
     scans = [Path(s) for s in args.scans]
     for result in detect_files(Path(args.model), scans, segment=args.segment, **overrides):
         if args.json:
@@ -297,6 +301,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
     overrides["reclassify"] = args.reclassify
+    overrides["calibrated"] = args.calibrated
     with tqdm(unit="scan", disable=args.quiet or None, desc="evaluate") as bar:
         report = evaluate_detector(
             Path(args.model),
@@ -525,6 +530,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="training precision above which voting boxes skip the reclassifier "
         "(default %(default)s)",
     )
+    train.add_argument(
+        "--calibrate",
+        action="store_true",
+        help="rank detections by a per-(class, pyramid level) calibrated log-odds fitted on "
+        "the training scans (whole-scan AP up, one more detection pass at fit time; "
+        "docs/DETECTION.md)",
+    )
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--json", action="store_true", help="print the summary as JSON")
     train.add_argument("--quiet", action="store_true")
@@ -537,6 +549,12 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument("--json", action="store_true", help="one JSON result per scan per line")
     detect.add_argument(
         "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
+    )
+    detect.add_argument(
+        "--uncalibrated",
+        dest="calibrated",
+        action="store_false",
+        help="rank by the voting score even if the model is calibrated (train --calibrate)",
     )
     detect.add_argument(
         "--no-segment",
@@ -567,6 +585,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument(
         "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
+    )
+    evaluate.add_argument(
+        "--uncalibrated",
+        dest="calibrated",
+        action="store_false",
+        help="rank by the voting score even if the model is calibrated (train --calibrate)",
     )
     evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")
     evaluate.set_defaults(handler=_evaluate)

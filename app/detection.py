@@ -15,6 +15,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from models.detection.artifact import dataset_digest, sha256_bytes
+from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector
 from models.detection.training import (
@@ -65,13 +66,16 @@ def train_detector(
     seed: int = 0,
     settings: DetectionSettings | None = None,
     reclassify: dict | None = None,
+    calibrate: bool = False,
     **options,
 ) -> dict:
     """Fit a detector on ``dataset`` and save it to ``out`` (.npz + .json); ``options``
     override :data:`TRAINING_DEFAULTS`. ``reclassify`` (None: no second stage) overrides
     :data:`~models.reclassify.cascade.CASCADE_DEFAULTS` for the reclassifiers trained on
-    the same scans (:func:`~models.reclassify.cascade.fit_cascade`). Returns a summary
-    (also in the sidecar)."""
+    the same scans (:func:`~models.reclassify.cascade.fit_cascade`). ``calibrate`` fits
+    the per-level score calibration on them as well
+    (:func:`~models.detection.calibration.calibrate_detector`). Returns a summary (also
+    in the sidecar)."""
     dataset, out = Path(dataset), Path(out)
     if out.suffix != ".npz":
         raise ValueError(f"--out {out}: a detector file must end in .npz")
@@ -93,6 +97,8 @@ def train_detector(
     )
     if reclassify is not None:
         detector.cascade = fit_cascade(detector, images, rng=seed, **reclassify)
+    if calibrate:
+        detector.calibration = calibrate_detector(detector, images)
     used = [item.name for item in images]
     detector.training.update(
         {

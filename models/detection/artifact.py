@@ -26,10 +26,12 @@ from models.atomic_write import write_bytes_atomic
 
 #: ``metadata["format"]`` of a detector archive, and the version this code writes.
 #: Version 2 added ``fragments/mask_radius`` (features depend on it, so a reader that
-#: ignored it would compute other features); version 1 files read as radius 0.
+#: ignored it would compute other features); version 1 files read as radius 0. Version 3
+#: added the optional ``calibration/*`` members (they change what ``score`` means and
+#: how detections rank, so an older reader must refuse them, not ignore them).
 FORMAT = "scandet.detector"
-FORMAT_VERSION = 2
-READABLE_VERSIONS = (1, 2)
+FORMAT_VERSION = 3
+READABLE_VERSIONS = (1, 2, 3)
 
 #: Zip timestamps are fixed so that equal detectors give equal bytes.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)

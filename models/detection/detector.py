@@ -17,12 +17,13 @@ for 6, (1,1,1,2,2,2,...) for 4 and (1 x 6, 2 x 6) for 2 views.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from models.detection import artifact, hough, range_gate
+from models.detection.calibration import ScoreCalibration
 from models.detection.fragments import FragmentDictionary
 from models.detection.jointboost import JointBoostClassifier
 from models.reclassify.cascade import Cascade
@@ -79,6 +80,8 @@ class Detector:
     training : JSON-able description of how it was trained (config, dataset hash, ...)
     cascade : the reclassifiers of the second stage (:mod:`models.reclassify.cascade`),
         None for a voting-only detector
+    calibration : per-(label, level) score calibration
+        (:mod:`models.detection.calibration`), None to rank by the voting score
     """
 
     dictionary: FragmentDictionary
@@ -96,6 +99,7 @@ class Detector:
     settings: DetectionSettings = field(default_factory=DetectionSettings)
     training: dict = field(default_factory=dict)
     cascade: Cascade | None = None
+    calibration: ScoreCalibration | None = None
 
     def __post_init__(self) -> None:
         self.classes = tuple(self.classes)
@@ -113,6 +117,9 @@ class Detector:
             raise ValueError("label_classes, label_views and box_sizes differ in length")
         if self.range_gates is not None:
             self.range_gates = np.asarray(self.range_gates, dtype=np.float64).reshape(n_labels, 2)
+        levels = (n_labels, len(self.scales))
+        if self.calibration is not None and self.calibration.intercept.shape != levels:
+            raise ValueError(f"calibration must be for {levels[0]} labels x {levels[1]} levels")
         if n_labels and (
             self.label_classes.min() < 1 or self.label_classes.max() > len(self.classes)
         ):
@@ -129,6 +136,7 @@ class Detector:
         image: np.ndarray,
         depth: np.ndarray | None = None,
         reclassify: bool = True,
+        calibrated: bool = True,
         **overrides,
     ) -> list[hough.Detection]:
         """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
@@ -136,7 +144,10 @@ class Detector:
         (views) of one class. With the scan's ``depth`` (metres, same layout) the range
         gate applies. Then, with a :attr:`cascade` and ``reclassify``, the boxes below
         their class's precise score are re-judged (:meth:`Cascade.apply`; its per-class
-        band replaces ``settings.low_confidence`` for the classes it covers).
+        band replaces ``settings.low_confidence`` for the classes it covers). Last, with
+        a :attr:`calibration` and ``calibrated`` (and the trained ``scales``), every
+        score becomes its calibrated log-odds (the voting score moves to
+        ``vote_score``) and the detections are re-ranked by it.
         ``Detection.label`` is the model label: see :meth:`detections_json` for class
         and view."""
         if depth is not None and np.shape(depth) != np.shape(image):
@@ -149,11 +160,32 @@ class Detector:
         detections = hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
         if reclassify and self.cascade is not None:
             detections = self.cascade.apply(image, detections, self.label_classes)
+        if calibrated and self.calibration is not None and "scales" not in overrides:
+            detections = self._calibrated(detections)
         return detections
+
+    def _calibrated(self, detections: Sequence[hough.Detection]) -> list[hough.Detection]:
+        """``detections`` (voting scores, at the trained levels) with calibrated scores,
+        best first."""
+        if not detections:
+            return []
+        level_of = {scale: i for i, scale in enumerate(self.scales)}
+        scores = np.array([d.score for d in detections])
+        log_odds = self.calibration.log_odds(
+            [d.label for d in detections], [level_of[d.scale] for d in detections], scores
+        )
+        out = [
+            replace(d, score=float(value), vote_score=float(d.score))
+            for d, value in zip(detections, log_odds, strict=True)
+        ]
+        out.sort(key=lambda d: -d.score)
+        return out
 
     def detections_json(self, detections: Sequence[hough.Detection]) -> list[dict]:
         """The detection JSON items (DESIGN.md): ``label`` (class name), ``view`` (group
-        or None), ``score``, ``box``, ``stage`` ("vote" or "reclassified"),
+        or None), ``score`` (what detections are ranked by: the calibrated log-odds of a
+        calibrated detector, else the voting score), ``vote_score`` (the voting score
+        ``F(x, c)``), ``box``, ``stage`` ("vote" or "reclassified"),
         ``low_confidence``."""
         out = []
         for d in detections:
@@ -163,6 +195,7 @@ class Detector:
                     "label": self.classes[int(self.label_classes[d.label - 1]) - 1],
                     "view": None if view < 0 else view,
                     "score": float(d.score),
+                    "vote_score": float(d.score if d.vote_score is None else d.vote_score),
                     "box": [float(v) for v in d.box],
                     "stage": d.stage,
                     "low_confidence": bool(d.low_confidence),
@@ -207,7 +240,24 @@ class Detector:
             "reclassification": None
             if self.cascade is None
             else self.cascade.metadata(self.classes),
+            "calibration": None
+            if self.calibration is None
+            else {"training_detections": self._calibration_examples()},
         }
+
+    def _calibration_examples(self) -> list[dict]:
+        """Per label, the (true, false) training detections its calibration was fitted on."""
+        return [
+            {
+                "class": self.classes[int(c) - 1],
+                "view": None if v < 0 else int(v),
+                "true": int(t),
+                "false": int(f),
+            }
+            for c, v, (t, f) in zip(
+                self.label_classes, self.label_views, self.calibration.examples, strict=True
+            )
+        ]
 
     def save(self, path) -> str:
         """Write ``MODEL.npz`` + ``MODEL.json`` (:mod:`models.detection.artifact`);
@@ -224,6 +274,8 @@ class Detector:
         }
         if self.cascade is not None:
             arrays.update(artifact.prefixed(self.cascade.to_arrays(), "reclassify"))
+        if self.calibration is not None:
+            arrays.update(artifact.prefixed(self.calibration.to_arrays(), "calibration"))
         return artifact.write_artifact(path, arrays, self.metadata())
 
     @classmethod
@@ -237,6 +289,11 @@ class Detector:
                 cascade = Cascade.from_arrays(
                     artifact.unprefixed(arrays, "reclassify"),
                     meta["reclassification"].get("config", {}),
+                )
+            calibration = None
+            if meta.get("calibration") is not None:
+                calibration = ScoreCalibration.from_arrays(
+                    artifact.unprefixed(arrays, "calibration")
                 )
             detection = {
                 **meta["detection"],
@@ -258,6 +315,7 @@ class Detector:
                 settings=DetectionSettings(**detection),
                 training=meta.get("training", {}),
                 cascade=cascade,
+                calibration=calibration,
             )
         except (KeyError, TypeError, ValueError) as error:
             raise artifact.ArtifactError(f"{Path(path)}: incomplete detector ({error!r})") from None

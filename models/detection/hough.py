@@ -127,6 +127,8 @@ class Detection:
         passed to the reclassifier)
     stage : ``"vote"``, or ``"reclassified"`` once a reclassifier has accepted it
         (:mod:`models.reclassify.cascade`)
+    vote_score : ``F(x, label)`` once ``score`` has been replaced by a calibrated
+        log-odds (:mod:`models.detection.calibration`); None while ``score`` is it
     """
 
     label: int
@@ -135,6 +137,7 @@ class Detection:
     scale: float
     low_confidence: bool = False
     stage: str = "vote"
+    vote_score: float | None = None
 
     def __repr__(self) -> str:
         box = ", ".join(f"{v:.1f}" for v in self.box)

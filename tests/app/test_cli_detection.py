@@ -169,6 +169,20 @@ def test_train_voting_stage_only(dataset, tmp_path, capsys):
     assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert all(d["stage"] == "vote" for d in result["detections"])
+    assert all(d["vote_score"] == d["score"] for d in result["detections"])
+
+
+def test_train_calibrated_detector_ranks_by_calibrated_scores(dataset, tmp_path, capsys):
+    path = tmp_path / "calibrated.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--calibrate", *SMALL]
+    assert main(argv) == 0
+    assert "scores calibrated per (class, pyramid level)" in capsys.readouterr().out
+    counts = json.loads(path.with_suffix(".json").read_text())["calibration"]
+    assert len(counts["training_detections"]) == 4
+    assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
+    found = json.loads(capsys.readouterr().out)["detections"]
+    assert found and any(d["score"] != d["vote_score"] for d in found)
+    assert [d["score"] for d in found] == sorted((d["score"] for d in found), reverse=True)
 
 
 @pytest.mark.parametrize(

@@ -5,11 +5,13 @@ from __future__ import annotations
 import json
 import os
 import shutil
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from models.detection.artifact import ArtifactError, sidecar_path
+from models.detection.calibration import calibrate_detector
 from models.detection.detector import Detector, view_group
 from models.detection.fragments import OBJECT_WINDOW
 from models.detection.training import (
@@ -220,6 +222,39 @@ def test_artifact_refuses_a_changed_or_foreign_file(trained, tmp_path):
         Detector.load(tmp_path / "other.npz")
     with pytest.raises(ArtifactError, match="cannot read detector"):
         Detector.load(tmp_path / "missing.npz")
+
+
+def test_calibrated_detector_ranks_by_log_odds_and_round_trips(trained, tmp_path):
+    detector, test = trained
+    calibrated = replace(detector, calibration=calibrate_detector(detector, test))
+    assert calibrated.calibration.examples.sum() > 0
+    item = test[0]
+    raw = detector.detect(item.image, item.depth)
+    found = calibrated.detect(item.image, item.depth)
+    # The same detections, each scored slope * F + intercept of its label and level.
+    key = {(d.label, tuple(d.box)): d for d in raw}
+    assert sorted(key) == sorted((d.label, tuple(d.box)) for d in found)
+    level_of = {s: i for i, s in enumerate(detector.scales)}
+    for d in found:
+        original = key[(d.label, tuple(d.box))]
+        assert d.vote_score == original.score
+        expected = calibrated.calibration.log_odds([d.label], [level_of[d.scale]], [d.vote_score])
+        assert d.score == pytest.approx(expected[0])
+    assert [d.score for d in found] == sorted((d.score for d in found), reverse=True)
+    entries = calibrated.detections_json(found)
+    assert [e["vote_score"] for e in entries] == [d.vote_score for d in found]
+    # Other scales than the trained ones (the cropped protocol) and calibrated=False: raw.
+    assert all(d.vote_score is None for d in calibrated.detect(item.image, scales=(1.0,)))
+    _same_detections(calibrated.detect(item.image, item.depth, calibrated=False), raw)
+
+    digest = calibrated.save(tmp_path / "calibrated.npz")
+    sidecar = json.loads(sidecar_path(tmp_path / "calibrated.npz").read_text())
+    assert sidecar["format_version"] == 3
+    counts = sidecar["calibration"]["training_detections"]
+    assert [[c["true"], c["false"]] for c in counts] == calibrated.calibration.examples.tolist()
+    loaded = Detector.load(tmp_path / "calibrated.npz")
+    assert loaded.save(tmp_path / "again.npz") == digest
+    _same_detections(loaded.detect(item.image, item.depth), found)
 
 
 def test_view_groups_are_the_papers_label_sets():

@@ -1,0 +1,149 @@
+"""Scores that mean the same at every pyramid level (our addition to paper 000).
+
+A whole-scan detector ranks peaks from all its pyramid levels in one list, but the
+voting score ``F(x, c)`` of a peak means different things at different levels: an
+enlarged level sees blurred, up-sampled BA noise and fires more, a shrunken one sees few
+pixels per object. Ranked raw, the false peaks of the noisiest level crowd out the true
+ones of the others. Calibration turns each score into the log-odds that the peak is a
+true positive (the paper's rule, IoU > 0.5), per label ``k`` and level ``s``:
+
+    log_odds = slope[k] * F + intercept[k, s]
+
+one slope per label and one intercept per (label, level), fitted by L2-regularised
+logistic regression (scikit-learn's ``LogisticRegression``, ``C = 1``) on the
+voting-stage detections of the training scans. Sharing the slope keeps the fit stable
+on levels with few detections and keeps the order *within* a level: a single-scale
+test (the cropped protocol) ranks exactly as before. A label whose training detections
+are all true or all false, or whose fitted slope is not positive, keeps its raw score
+(slope 1, intercepts 0).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from sklearn.linear_model import LogisticRegression
+
+from models.evaluation.detection_metrics import IGNORED, TP, match_detections
+
+#: Inverse L2 strength of the logistic fit (scikit-learn's default).
+REGULARISATION_C = 1.0
+
+
+@dataclass(eq=False)
+class ScoreCalibration:
+    """``slope`` float64 ``(L,)`` and ``intercept`` float64 ``(L, S)`` of the module
+    docstring, for ``L`` model labels and ``S`` pyramid levels; ``examples`` int64
+    ``(L, 2)`` the (true, false) training detections each label was fitted on."""
+
+    slope: np.ndarray
+    intercept: np.ndarray
+    examples: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.slope = np.asarray(self.slope, dtype=np.float64).reshape(-1)
+        self.intercept = np.asarray(self.intercept, dtype=np.float64)
+        self.examples = np.asarray(self.examples, dtype=np.int64).reshape(-1, 2)
+        n_labels = len(self.slope)
+        if self.intercept.ndim != 2 or len(self.intercept) != n_labels:
+            raise ValueError(f"intercept must be ({n_labels}, levels), got {self.intercept.shape}")
+        if len(self.examples) != n_labels:
+            raise ValueError(f"examples must be ({n_labels}, 2), got {self.examples.shape}")
+        if not np.all(self.slope > 0):
+            raise ValueError("calibration slopes must be positive (they keep a level's order)")
+
+    def log_odds(self, labels, levels, scores) -> np.ndarray:
+        """float64 log-odds of detections with model ``labels`` (``1..L``), level indices
+        ``levels`` (``0..S-1``) and voting ``scores``."""
+        labels = np.asarray(labels, dtype=np.int64) - 1
+        levels = np.asarray(levels, dtype=np.int64)
+        return (
+            self.slope[labels] * np.asarray(scores, dtype=np.float64)
+            + self.intercept[labels, levels]
+        )
+
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        return {"slope": self.slope, "intercept": self.intercept, "examples": self.examples}
+
+    @classmethod
+    def from_arrays(cls, arrays) -> ScoreCalibration:
+        return cls(arrays["slope"], arrays["intercept"], arrays["examples"])
+
+
+def judge(detections, truth_boxes: np.ndarray, truth_labels: np.ndarray, label_classes):
+    """The paper's verdict on one scan's detections (``hough.Detection``, model labels):
+    int8 status per detection, TP / FP / IGNORED, matched against the annotated boxes of
+    its class (``truth_labels`` are classes ``1..C``; objects under 10 x 10 px are ignore
+    regions, as the evaluation has them)."""
+    label_classes = np.asarray(label_classes, dtype=np.int64)
+    truth_boxes = np.asarray(truth_boxes, dtype=np.float64).reshape(-1, 4)
+    truth_labels = np.asarray(truth_labels, dtype=np.int64).reshape(-1)
+    classes = np.array([label_classes[d.label - 1] for d in detections], dtype=np.int64)
+    status = np.full(len(detections), IGNORED, dtype=np.int8)
+    for c in np.unique(classes):
+        mine = np.flatnonzero(classes == c)
+        boxes = np.array([detections[i].box for i in mine], dtype=np.float64).reshape(-1, 4)
+        scores = np.array([detections[i].score for i in mine], dtype=np.float64)
+        status[mine] = match_detections(boxes, scores, truth_boxes[truth_labels == c]).status
+    return status
+
+
+def fit_score_calibration(
+    labels: np.ndarray,
+    levels: np.ndarray,
+    scores: np.ndarray,
+    status: np.ndarray,
+    n_labels: int,
+    n_levels: int,
+) -> ScoreCalibration:
+    """The calibration of the module docstring from training detections: model
+    ``labels`` ``1..n_labels``, level indices, voting ``scores`` and :func:`judge`
+    ``status`` (IGNORED ones are left out), all ``(n,)``."""
+    labels = np.asarray(labels, dtype=np.int64).reshape(-1)
+    levels = np.asarray(levels, dtype=np.int64).reshape(-1)
+    scores = np.asarray(scores, dtype=np.float64).reshape(-1)
+    status = np.asarray(status).reshape(-1)
+    if not (len(labels) == len(levels) == len(scores) == len(status)):
+        raise ValueError("labels, levels, scores and status differ in length")
+    slope = np.ones(n_labels)
+    intercept = np.zeros((n_labels, n_levels))
+    examples = np.zeros((n_labels, 2), dtype=np.int64)
+    for k in range(n_labels):
+        mine = (labels == k + 1) & (status != IGNORED)
+        y = status[mine] == TP
+        examples[k] = y.sum(), (~y).sum()
+        if y.all() or not y.any():
+            continue
+        # Columns: the score, then one indicator per level (the level's intercept).
+        X = np.zeros((int(mine.sum()), 1 + n_levels))
+        X[:, 0] = scores[mine]
+        X[np.arange(len(X)), 1 + levels[mine]] = 1.0
+        fit = LogisticRegression(C=REGULARISATION_C, max_iter=1000).fit(X, y)
+        if fit.coef_[0, 0] > 0:
+            slope[k] = fit.coef_[0, 0]
+            intercept[k] = fit.coef_[0, 1:] + fit.intercept_[0]
+    return ScoreCalibration(slope, intercept, examples)
+
+
+def calibrate_detector(detector, images: Sequence) -> ScoreCalibration:
+    """:func:`fit_score_calibration` on the voting stage of ``detector`` (its cascade and
+    calibration ignored) over its training ``images`` (``LabelledImage`` with depth), at
+    its own pyramid levels and peak threshold."""
+    labels, levels, scores, status = [], [], [], []
+    level_of = {scale: i for i, scale in enumerate(detector.scales)}
+    for item in images:
+        found = detector.detect(item.image, item.depth, reclassify=False, calibrated=False)
+        labels.extend(d.label for d in found)
+        levels.extend(level_of[d.scale] for d in found)
+        scores.extend(d.score for d in found)
+        status.append(judge(found, item.boxes, item.labels, detector.label_classes))
+    return fit_score_calibration(
+        np.array(labels, dtype=np.int64),
+        np.array(levels, dtype=np.int64),
+        np.array(scores, dtype=np.float64),
+        np.concatenate(status) if status else np.zeros(0, dtype=np.int8),
+        len(detector.label_classes),
+        len(detector.scales),
+    )

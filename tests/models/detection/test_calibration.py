@@ -1,0 +1,83 @@
+"""Per-(label, level) score calibration: the fit against known log-odds, the paper's verdict."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from models.detection.calibration import ScoreCalibration, fit_score_calibration, judge
+from models.detection.hough import Detection
+from models.evaluation.detection_metrics import FP, IGNORED, TP
+
+
+def test_fit_recovers_known_log_odds(rng):
+    # Two labels, three levels; the truth is a logistic model of exactly the fitted form.
+    slope = np.array([2.0, 0.7])
+    intercept = np.array([[-1.0, 0.5, -2.0], [0.0, -1.5, 1.0]])
+    n = 40000
+    labels = rng.integers(1, 3, n)
+    levels = rng.integers(0, 3, n)
+    scores = rng.normal(0.0, 1.5, n)
+    log_odds = slope[labels - 1] * scores + intercept[labels - 1, levels]
+    status = np.where(rng.random(n) < 1 / (1 + np.exp(-log_odds)), TP, FP).astype(np.int8)
+    # Ignored detections must not count: give them scores that would wreck the fit.
+    ignored = np.arange(500)
+    scores[ignored], status[ignored] = 50.0, IGNORED
+    fitted = fit_score_calibration(labels, levels, scores, status, n_labels=2, n_levels=3)
+    np.testing.assert_allclose(fitted.slope, slope, atol=0.08)
+    np.testing.assert_allclose(fitted.intercept, intercept, atol=0.12)
+    kept = status != IGNORED
+    for k in (1, 2):
+        mine = kept & (labels == k)
+        assert fitted.examples[k - 1].tolist() == [
+            int(np.sum(status[mine] == TP)),
+            int(np.sum(status[mine] == FP)),
+        ]
+
+
+def test_label_without_both_kinds_keeps_its_raw_score():
+    labels = np.array([1, 1, 1, 2, 2, 2])
+    levels = np.array([0, 1, 0, 0, 1, 1])
+    scores = np.array([0.5, 1.0, -0.2, 3.0, 2.0, 1.0])
+    status = np.array([FP, FP, FP, TP, FP, TP], dtype=np.int8)
+    fitted = fit_score_calibration(labels, levels, scores, status, n_labels=3, n_levels=2)
+    # Label 1 is all false, label 3 has no detections: identity.
+    assert fitted.slope[0] == 1 and fitted.slope[2] == 1
+    np.testing.assert_array_equal(fitted.intercept[[0, 2]], 0.0)
+    assert fitted.examples.tolist() == [[0, 3], [2, 1], [0, 0]]
+    np.testing.assert_array_equal(fitted.log_odds([1, 1], [0, 1], [0.5, 1.0]), [0.5, 1.0])
+
+
+def test_calibration_keeps_the_order_within_a_level():
+    calibration = ScoreCalibration([1.5], [[0.0, -3.0]], [[1, 1]])
+    scores = np.array([-1.0, 0.2, 0.3, 2.0])
+    for level in (0, 1):
+        values = calibration.log_odds([1] * 4, [level] * 4, scores)
+        assert np.all(np.diff(values) > 0)
+    # Across levels it is the intercepts that decide.
+    assert calibration.log_odds([1], [0], [0.0])[0] > calibration.log_odds([1], [1], [1.0])[0]
+    with pytest.raises(ValueError, match="positive"):
+        ScoreCalibration([-1.0], [[0.0]], [[1, 1]])
+    with pytest.raises(ValueError, match="intercept"):
+        ScoreCalibration([1.0, 1.0], [[0.0]], [[1, 1], [1, 1]])
+
+
+def _detection(label, score, box):
+    return Detection(label, score, np.asarray(box, dtype=np.float64), 1.0)
+
+
+def test_judge_follows_the_papers_rule_per_class():
+    # Labels 1 and 2 are two views of class 1, label 3 is class 2 (a multiview detector).
+    label_classes = [1, 1, 2]
+    truth_boxes = np.array([[0, 0, 20, 20], [40, 0, 60, 20], [100, 100, 105, 130]])
+    truth_labels = np.array([1, 2, 1])
+    detections = [
+        _detection(1, 2.0, [0, 0, 20, 20]),  # class 1 truth 0: TP
+        _detection(2, 1.0, [1, 1, 21, 21]),  # the same truth, already taken: FP
+        _detection(3, 3.0, [0, 0, 20, 20]),  # class 2 has no truth here: FP
+        _detection(3, 0.5, [41, 0, 61, 20]),  # IoU 0.9 with class 2's truth: TP
+        _detection(2, 0.1, [100, 100, 105, 130]),  # on a 5 px wide truth: ignored
+        _detection(1, 0.2, [200, 200, 205, 205]),  # a detection under 10 x 10 px: ignored
+    ]
+    status = judge(detections, truth_boxes, truth_labels, label_classes)
+    assert status.tolist() == [TP, FP, FP, TP, IGNORED, IGNORED]
