@@ -28,7 +28,8 @@ from models.atomic_write import write_bytes_atomic
 #: Version 2 added ``fragments/mask_radius`` (features depend on it, so a reader that
 #: ignored it would compute other features); version 1 files read as radius 0. Version 3
 #: added the optional ``calibration/*`` members (they change what ``score`` means and
-#: how detections rank, so an older reader must refuse them, not ignore them).
+#: how detections rank, so an older reader must refuse them, not ignore them); a
+#: detector without them is still written as version 2.
 FORMAT = "scandet.detector"
 FORMAT_VERSION = 3
 READABLE_VERSIONS = (1, 2, 3)
@@ -66,13 +67,18 @@ def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
-def write_artifact(path, arrays: dict[str, np.ndarray], metadata: dict) -> str:
-    """Write ``path`` (.npz: ``arrays`` + ``metadata`` as JSON) and its sidecar JSON
-    (``metadata`` + ``npz_sha256``), each atomically; returns the archive's SHA-256."""
+def write_artifact(
+    path, arrays: dict[str, np.ndarray], metadata: dict, version: int = FORMAT_VERSION
+) -> str:
+    """Write ``path`` (.npz: ``arrays`` + ``metadata`` as JSON, format ``version``) and
+    its sidecar JSON (``metadata`` + ``npz_sha256``), each atomically; returns the
+    archive's SHA-256."""
     path = Path(path)
     if path.suffix != ".npz":
         raise ValueError(f"a detector file must end in .npz, got {path.name!r}")
-    metadata = {"format": FORMAT, "format_version": FORMAT_VERSION, **metadata}
+    if version not in READABLE_VERSIONS:
+        raise ValueError(f"unknown detector format version {version}")
+    metadata = {"format": FORMAT, "format_version": version, **metadata}
     document = json.dumps(metadata, sort_keys=True)
     data = npz_bytes({**arrays, "metadata": np.array(document)})
     digest = sha256_bytes(data)

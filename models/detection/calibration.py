@@ -12,10 +12,13 @@ true positive (the paper's rule, IoU > 0.5), per label ``k`` and level ``s``:
 one slope per label and one intercept per (label, level), fitted by L2-regularised
 logistic regression (scikit-learn's ``LogisticRegression``, ``C = 1``) on the
 voting-stage detections of the training scans. Sharing the slope keeps the fit stable
-on levels with few detections and keeps the order *within* a level: a single-scale
-test (the cropped protocol) ranks exactly as before. A label whose training detections
-are all true or all false, or whose fitted slope is not positive, keeps its raw score
-(slope 1, intercepts 0).
+on levels with few detections and keeps a label's order *within* a level. A label
+that cannot be fitted on its own (its training detections all true, all false or none,
+or a slope that is not positive) gets the fit of all labels' detections pooled, so that
+every score is a log-odds and they rank together; only when that fails too do scores
+stay raw (slope 1, intercepts 0). The fit uses the scans the detector was trained on,
+so its probabilities are optimistic; what matters for ranking is how the levels
+compare.
 """
 
 from __future__ import annotations
@@ -107,24 +110,38 @@ def fit_score_calibration(
     status = np.asarray(status).reshape(-1)
     if not (len(labels) == len(levels) == len(scores) == len(status)):
         raise ValueError("labels, levels, scores and status differ in length")
+    counted = status != IGNORED
+    # Every label's detections together: the fallback for labels that cannot be fitted
+    # alone, so that all scores stay in one unit (log-odds) and rank together.
+    pooled = _logistic(scores[counted], levels[counted], status[counted] == TP, n_levels)
     slope = np.ones(n_labels)
     intercept = np.zeros((n_labels, n_levels))
+    if pooled is not None:
+        slope[:], intercept[:] = pooled
     examples = np.zeros((n_labels, 2), dtype=np.int64)
     for k in range(n_labels):
-        mine = (labels == k + 1) & (status != IGNORED)
+        mine = counted & (labels == k + 1)
         y = status[mine] == TP
         examples[k] = y.sum(), (~y).sum()
-        if y.all() or not y.any():
-            continue
-        # Columns: the score, then one indicator per level (the level's intercept).
-        X = np.zeros((int(mine.sum()), 1 + n_levels))
-        X[:, 0] = scores[mine]
-        X[np.arange(len(X)), 1 + levels[mine]] = 1.0
-        fit = LogisticRegression(C=REGULARISATION_C, max_iter=1000).fit(X, y)
-        if fit.coef_[0, 0] > 0:
-            slope[k] = fit.coef_[0, 0]
-            intercept[k] = fit.coef_[0, 1:] + fit.intercept_[0]
+        fitted = _logistic(scores[mine], levels[mine], y, n_levels)
+        if fitted is not None:
+            slope[k], intercept[k] = fitted
     return ScoreCalibration(slope, intercept, examples)
+
+
+def _logistic(scores, levels, is_true, n_levels) -> tuple[float, np.ndarray] | None:
+    """(slope, intercept per level) of the L2-regularised logistic fit of ``is_true`` on
+    the score and one indicator per level; None without both kinds of example or when
+    the slope is not positive."""
+    if is_true.all() or not is_true.any():
+        return None
+    X = np.zeros((len(scores), 1 + n_levels))
+    X[:, 0] = scores
+    X[np.arange(len(X)), 1 + levels] = 1.0
+    fit = LogisticRegression(C=REGULARISATION_C, max_iter=1000).fit(X, is_true)
+    if not fit.coef_[0, 0] > 0:
+        return None
+    return float(fit.coef_[0, 0]), fit.coef_[0, 1:] + fit.intercept_[0]
 
 
 def calibrate_detector(detector, images: Sequence) -> ScoreCalibration:

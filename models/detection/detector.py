@@ -107,6 +107,8 @@ class Detector:
         self.label_views = np.asarray(self.label_views, dtype=np.int64).reshape(-1)
         self.box_sizes = np.asarray(self.box_sizes, dtype=np.float64).reshape(-1, 2)
         self.scales = tuple(float(s) for s in self.scales)
+        if len(set(self.scales)) != len(self.scales):
+            raise ValueError(f"pyramid scales must be distinct, got {self.scales}")
         n_labels = len(self.label_classes)
         if self.label_levels is None:
             self.label_levels = np.ones((n_labels, len(self.scales)), dtype=bool)
@@ -274,9 +276,11 @@ class Detector:
         }
         if self.cascade is not None:
             arrays.update(artifact.prefixed(self.cascade.to_arrays(), "reclassify"))
+        version = 2  # what a reader without calibration understands
         if self.calibration is not None:
             arrays.update(artifact.prefixed(self.calibration.to_arrays(), "calibration"))
-        return artifact.write_artifact(path, arrays, self.metadata())
+            version = 3
+        return artifact.write_artifact(path, arrays, self.metadata(), version)
 
     @classmethod
     def load(cls, path) -> Detector:

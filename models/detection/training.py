@@ -371,8 +371,9 @@ def evaluate_on(
     """Detect on each image (with its depth: the range gate; ``overrides`` replace the
     detection settings) and compare with its annotations by the paper's rule
     (``evaluate_detections``; truth views grouped like the detector's); ``progress(1)``
-    after each image. Returns the report, with ``protocol`` (name "full" and the peak
-    threshold), ``detections_per_image`` and ``detect_ms_median`` added."""
+    after each image. Returns the report, with ``protocol`` (name "full", the peak
+    threshold in voting units, whether the scores were ``calibrated``),
+    ``detections_per_image`` and ``detect_ms_median`` added."""
     evaluated, seconds = [], []
     for item in images:
         start = time.perf_counter()
@@ -391,7 +392,12 @@ def evaluate_on(
         )
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
     threshold = overrides.get("threshold", detector.settings.threshold)
-    report["protocol"] = {"name": "full", "threshold": float(threshold)}
+    calibrated = detector.calibration is not None and overrides.get("calibrated", True)
+    report["protocol"] = {
+        "name": "full",
+        "threshold": float(threshold),
+        "calibrated": bool(calibrated and "scales" not in overrides),
+    }
     report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
     report["detect_ms_median"] = round(float(np.median(seconds)) * 1e3, 1)
     return report

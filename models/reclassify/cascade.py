@@ -304,7 +304,8 @@ def fit_cascade(
     rng: np.random.Generator | int | None = None,
 ) -> Cascade:
     """Train the reclassifiers of ``detector`` (a ``models.detection.detector.Detector``,
-    its cascade ignored) on its training ``images`` (``LabelledImage`` with depth).
+    its cascade and score calibration ignored) on its training ``images``
+    (``LabelledImage`` with depth).
 
     1. The voting stage runs on every training image; its detections of each class are
        matched to the annotations (the paper's rule, IoU > 0.5).
@@ -321,7 +322,7 @@ def fit_cascade(
     classes = list(range(1, n_classes + 1)) if classes is None else [int(c) for c in classes]
     per_image = []
     for item in images:
-        detections = detector.detect(item.image, item.depth, reclassify=False)
+        detections = detector.detect(item.image, item.depth, reclassify=False, calibrated=False)
         labels = np.array([detector.label_classes[d.label - 1] for d in detections], dtype=int)
         per_image.append((detections, labels))
     config = {

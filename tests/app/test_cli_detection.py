@@ -91,7 +91,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     for entry in report["classes"].values():
         assert entry["ap"] is None or 0.0 <= entry["ap"] <= 1.0
     assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert report["protocol"] == {"name": "full", "threshold": 0.0}
+    assert report["protocol"] == {"name": "full", "threshold": 0.0, "calibrated": False}
 
 
 def test_evaluate_cropped_protocol_counts_one_crop_per_object(dataset, model, tmp_path, capsys):
@@ -183,6 +183,17 @@ def test_train_calibrated_detector_ranks_by_calibrated_scores(dataset, tmp_path,
     found = json.loads(capsys.readouterr().out)["detections"]
     assert found and any(d["score"] != d["vote_score"] for d in found)
     assert [d["score"] for d in found] == sorted((d["score"] for d in found), reverse=True)
+    scan = str(dataset / "scan0010.npz")
+    assert main(["detect", str(path), scan, "--json", "--uncalibrated"]) == 0
+    raw = json.loads(capsys.readouterr().out)["detections"]
+    assert all(d["score"] == d["vote_score"] for d in raw)
+    assert sorted(d["vote_score"] for d in raw) == sorted(d["vote_score"] for d in found)
+    for flag, calibrated in (([], True), (["--uncalibrated"], False)):
+        out = tmp_path / f"report{len(flag)}"
+        argv = ["evaluate", str(path), str(dataset), "--out", str(out), "--quiet", *flag]
+        assert main(argv) == 0
+        report = json.loads((out / "report.json").read_text())
+        assert report["protocol"]["calibrated"] is calibrated
 
 
 @pytest.mark.parametrize(

@@ -35,17 +35,35 @@ def test_fit_recovers_known_log_odds(rng):
         ]
 
 
-def test_label_without_both_kinds_keeps_its_raw_score():
-    labels = np.array([1, 1, 1, 2, 2, 2])
-    levels = np.array([0, 1, 0, 0, 1, 1])
-    scores = np.array([0.5, 1.0, -0.2, 3.0, 2.0, 1.0])
-    status = np.array([FP, FP, FP, TP, FP, TP], dtype=np.int8)
+def test_scores_stay_raw_when_nothing_can_be_fitted():
+    labels = np.array([1, 1, 1, 2, 2])
+    levels = np.array([0, 1, 0, 0, 1])
+    scores = np.array([0.5, 1.0, -0.2, 3.0, 2.0])
+    status = np.array([FP, FP, FP, FP, IGNORED], dtype=np.int8)
     fitted = fit_score_calibration(labels, levels, scores, status, n_labels=3, n_levels=2)
-    # Label 1 is all false, label 3 has no detections: identity.
-    assert fitted.slope[0] == 1 and fitted.slope[2] == 1
-    np.testing.assert_array_equal(fitted.intercept[[0, 2]], 0.0)
-    assert fitted.examples.tolist() == [[0, 3], [2, 1], [0, 0]]
-    np.testing.assert_array_equal(fitted.log_odds([1, 1], [0, 1], [0.5, 1.0]), [0.5, 1.0])
+    # No true detection anywhere: identity for every label.
+    np.testing.assert_array_equal(fitted.slope, 1.0)
+    np.testing.assert_array_equal(fitted.intercept, 0.0)
+    assert fitted.examples.tolist() == [[0, 3], [0, 1], [0, 0]]
+    np.testing.assert_array_equal(fitted.log_odds([1, 2], [0, 1], [0.5, 1.0]), [0.5, 1.0])
+    empty = fit_score_calibration([], [], [], [], n_labels=2, n_levels=1)
+    np.testing.assert_array_equal(empty.slope, 1.0)
+
+
+def test_labels_that_cannot_be_fitted_alone_get_the_pooled_fit(rng):
+    # Label 1 follows a known logistic model; label 2 has only false detections, label 3
+    # none. Both get (nearly) label 1's fit: the pooled one, dominated by label 1.
+    n = 30000
+    levels = rng.integers(0, 2, n)
+    scores = rng.normal(0.0, 1.5, n)
+    log_odds = 1.5 * scores + np.array([-1.0, 1.0])[levels]
+    status = np.where(rng.random(n) < 1 / (1 + np.exp(-log_odds)), TP, FP).astype(np.int8)
+    labels = np.ones(n, dtype=np.int64)
+    labels[:20], status[:20] = 2, FP
+    fitted = fit_score_calibration(labels, levels, scores, status, n_labels=3, n_levels=2)
+    np.testing.assert_allclose(fitted.slope, 1.5, atol=0.08)
+    np.testing.assert_allclose(fitted.intercept, [[-1.0, 1.0]] * 3, atol=0.12)
+    assert fitted.examples.tolist()[1:] == [[0, 20], [0, 0]]
 
 
 def test_calibration_keeps_the_order_within_a_level():

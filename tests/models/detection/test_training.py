@@ -194,6 +194,8 @@ def test_artifact_round_trips_bit_for_bit(trained, tmp_path):
     sidecar = json.loads(sidecar_path(tmp_path / "model.npz").read_text())
     assert sidecar["npz_sha256"] == digest
     assert sidecar["classes"] == list(CLASSES) and sidecar["n_views"] is None
+    # Without calibration the archive stays readable by format-2 readers.
+    assert sidecar["format_version"] == 2 and sidecar["calibration"] is None
     loaded = Detector.load(tmp_path / "model.npz")
     # Saving the loaded detector reproduces the archive byte for byte.
     assert loaded.save(tmp_path / "again.npz") == digest
@@ -235,11 +237,15 @@ def test_calibrated_detector_ranks_by_log_odds_and_round_trips(trained, tmp_path
     key = {(d.label, tuple(d.box)): d for d in raw}
     assert sorted(key) == sorted((d.label, tuple(d.box)) for d in found)
     level_of = {s: i for i, s in enumerate(detector.scales)}
+    slope, intercept = calibrated.calibration.slope, calibrated.calibration.intercept
     for d in found:
         original = key[(d.label, tuple(d.box))]
         assert d.vote_score == original.score
-        expected = calibrated.calibration.log_odds([d.label], [level_of[d.scale]], [d.vote_score])
-        assert d.score == pytest.approx(expected[0])
+        level = level_of[d.scale]
+        assert d.score == pytest.approx(
+            slope[d.label - 1] * d.vote_score + intercept[d.label - 1, level]
+        )
+    assert any(d.score != d.vote_score for d in found)
     assert [d.score for d in found] == sorted((d.score for d in found), reverse=True)
     entries = calibrated.detections_json(found)
     assert [e["vote_score"] for e in entries] == [d.vote_score for d in found]
@@ -255,6 +261,13 @@ def test_calibrated_detector_ranks_by_log_odds_and_round_trips(trained, tmp_path
     loaded = Detector.load(tmp_path / "calibrated.npz")
     assert loaded.save(tmp_path / "again.npz") == digest
     _same_detections(loaded.detect(item.image, item.depth), found)
+    assert loaded.compacted().calibration is loaded.calibration
+
+
+def test_pyramid_scales_must_be_distinct(trained):
+    detector, _ = trained
+    with pytest.raises(ValueError, match="distinct"):
+        replace(detector, scales=(detector.scales[0],) * len(detector.scales))
 
 
 def test_view_groups_are_the_papers_label_sets():
