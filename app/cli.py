@@ -217,6 +217,7 @@ def _train(args: argparse.Namespace) -> int:
             "n_rounds",
             "n_thresholds",
             "search",
+            "learning_rate",
             "bootstrap_rounds",
             "mask_radius",
             "use_range",
@@ -457,6 +458,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train.add_argument("--rounds", dest="n_rounds", type=_positive(int), default=None)
     train.add_argument("--thresholds", dest="n_thresholds", type=_positive(int), default=None)
+    train.add_argument(
+        "--learning-rate",
+        dest="learning_rate",
+        type=_fraction(closed=True),
+        default=None,
+        help="JointBoost shrinkage in (0, 1] (default 1, the paper's; 0.25 with --rounds 600 "
+        "generalises better, docs/DETECTION.md)",
+    )
     train.add_argument("--fragments", dest="n_fragments", type=_positive(int), default=None)
     train.add_argument(
         "--bootstrap",

@@ -264,6 +264,9 @@ class JointBoostClassifier(BaseEstimator):
     n_thresholds : candidate thresholds per feature, evenly spaced between the
         feature's training minimum and maximum.
     search : subset search, one of ``SEARCHES`` (see the module docstring).
+    learning_rate : shrinkage ``nu`` in (0, 1]: each round adds ``nu * f(x, c)`` to
+        ``F`` and updates the weights with it (Friedman's shrinkage; 1 = the paper's
+        JointBoost). Smaller values need more rounds and generalise better.
     random_state : accepted for the scikit-learn interface; the fit is deterministic
         (ties go to the first subset / feature / threshold).
 
@@ -272,16 +275,25 @@ class JointBoostClassifier(BaseEstimator):
     n_classes_ (C), classes_ (``0..C``), n_features_in_, and per round ``r``:
     features_[r], thresholds_[r], a_[r], b_[r], subsets_[r] (boolean (C,) over the
     classes 1..C), k_[r] ((C,) the class constants; only the entries outside the subset
-    are used), errors_[r] (the training error J of Eq. 2 of the chosen stump); and
+    are used; ``a_``, ``b_``, ``k_`` include the learning rate), errors_[r] (the
+    training error J of Eq. 2 of the chosen stump, before shrinkage); and
     weights_ (n_samples, C), the training weights after the last round (Eq. 5; divided
     by a common factor past 1e100 and floored at 1e-250, neither of which changes a fit).
     Column ``c - 1`` of every (n, C) array belongs to class label ``c``.
     """
 
-    def __init__(self, n_rounds=150, n_thresholds=400, search="exhaustive", random_state=None):
+    def __init__(
+        self,
+        n_rounds=150,
+        n_thresholds=400,
+        search="exhaustive",
+        learning_rate=1.0,
+        random_state=None,
+    ):
         self.n_rounds = n_rounds
         self.n_thresholds = n_thresholds
         self.search = search
+        self.learning_rate = learning_rate
         self.random_state = random_state
 
     # -- fitting --------------------------------------------------------------------
@@ -290,6 +302,8 @@ class JointBoostClassifier(BaseEstimator):
             raise ValueError(f"search must be one of {SEARCHES}, got {self.search!r}")
         if int(self.n_rounds) < 0:
             raise ValueError(f"n_rounds must be >= 0, got {self.n_rounds}")
+        if not 0 < float(self.learning_rate) <= 1:
+            raise ValueError(f"learning_rate must be in (0, 1], got {self.learning_rate}")
         if not 1 <= int(self.n_thresholds) < 2**16 - 1:
             raise ValueError(f"n_thresholds must be in 1..65534, got {self.n_thresholds}")
         if self.search == "exhaustive" and n_classes > MAX_EXHAUSTIVE_CLASSES:
@@ -317,6 +331,7 @@ class JointBoostClassifier(BaseEstimator):
             raise ValueError("Y has no object class (every label is 0 = background)")
         self._check_params(n_classes)
         n_rounds, n_thr = int(self.n_rounds), int(self.n_thresholds)
+        nu = float(self.learning_rate)
 
         grid = threshold_grid(X, n_thr)
         sums = _SplitSums(_bin_indices(X, grid), n_thr, 2 * n_classes)
@@ -336,6 +351,7 @@ class JointBoostClassifier(BaseEstimator):
             mask[list(subset)] = True
             f, t = divmod(cell, n_thr)
             a, b, k = stats.stump(mask, cell)
+            a, b, k = nu * a, nu * b, nu * k  # exact for nu = 1
             feats[r], thrs[r], a_s[r], b_s[r] = f, grid[f, t], a, b
             subsets[r], ks[r], errors[r] = mask, k, err
             h = _stump_values(X[:, f] > grid[f, t], a, b, mask, k)
@@ -432,6 +448,7 @@ class JointBoostClassifier(BaseEstimator):
         out["n_rounds"] = np.array(int(self.n_rounds))
         out["n_thresholds"] = np.array(int(self.n_thresholds))
         out["search"] = np.array(str(self.search))
+        out["learning_rate"] = np.array(float(self.learning_rate))
         return out
 
     @classmethod
@@ -441,6 +458,8 @@ class JointBoostClassifier(BaseEstimator):
             n_rounds=int(arrays["n_rounds"]),
             n_thresholds=int(arrays["n_thresholds"]),
             search=str(arrays["search"]),
+            # Archives before the learning rate existed were fitted with nu = 1.
+            learning_rate=float(arrays["learning_rate"]) if "learning_rate" in arrays else 1.0,
         )
         model.n_classes_ = int(arrays["n_classes"])
         model.classes_ = np.arange(model.n_classes_ + 1)

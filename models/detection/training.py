@@ -53,6 +53,7 @@ TRAINING_DEFAULTS = {
     "n_rounds": 150,
     "n_thresholds": 400,
     "search": "exhaustive",
+    "learning_rate": 1.0,
     "n_negatives": 30,
     "jitter": 1,
     "mask_radius": 0,
@@ -439,6 +440,7 @@ def fit_detector(
     search: str = "exhaustive",
     n_negatives: int = 30,
     rng: np.random.Generator | int | None = None,
+    learning_rate: float = 1.0,
     scale_quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES,
     bootstrap_rounds: int = 0,
     mined_per_image: int = 100,
@@ -464,7 +466,8 @@ def fit_detector(
        its neighbours within ``jitter``), ``n_negatives`` background pixels and
        ``part_negatives`` pixels on objects of other scales; Eq. (6) features of all
        fragments.
-    3. JointBoost with ``n_rounds`` shared stumps, ``n_thresholds`` and ``search``.
+    3. JointBoost with ``n_rounds`` shared stumps, ``n_thresholds``, ``search`` and
+       the shrinkage ``learning_rate`` (1 = the paper's).
     4. ``box_sizes``: :func:`box_sizes_for` (per-label median normalised box);
        ``scales``: :func:`pyramid_scales` over all training boxes (``scale_quantiles``,
        ``scale_step``); ``label_levels``: :func:`active_levels`.
@@ -486,6 +489,7 @@ def fit_detector(
         "n_rounds": n_rounds,
         "n_thresholds": n_thresholds,
         "search": search,
+        "learning_rate": learning_rate,
         "n_negatives": n_negatives,
         "scale_quantiles": list(scale_quantiles),
         "bootstrap_rounds": bootstrap_rounds,
@@ -533,6 +537,7 @@ def fit_detector(
             n_rounds=n_rounds,
             n_thresholds=n_thresholds,
             search=search,
+            learning_rate=learning_rate,
             random_state=int(rng.integers(2**31)),
         )
         return model.fit(X, y)

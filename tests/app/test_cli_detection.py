@@ -164,8 +164,9 @@ def test_train_multiview_without_range_gate(dataset, tmp_path, capsys):
 def test_train_voting_stage_only(dataset, tmp_path, capsys):
     path = tmp_path / "votes.npz"
     argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json", *SMALL]
-    assert main(argv) == 0
-    assert json.loads(capsys.readouterr().out)["reclassification"] is None
+    assert main([*argv, "--learning-rate", "0.5"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["reclassification"] is None and summary["training"]["learning_rate"] == 0.5
     assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert all(d["stage"] == "vote" for d in result["detections"])
@@ -204,9 +205,11 @@ def test_train_calibrated_detector_ranks_by_calibrated_scores(dataset, tmp_path,
         (["--rus", "x"], "(0, 1)"),
         (["--precision", "0"], "(0, 1]"),
         (["--precision", "1.01"], "(0, 1]"),
+        (["--learning-rate", "0"], "(0, 1]"),
+        (["--learning-rate", "2"], "(0, 1]"),
     ],
 )
-def test_bad_reclassifier_options_exit_2(dataset, tmp_path, capsys, argv, message):
+def test_bad_fractions_exit_2(dataset, tmp_path, capsys, argv, message):
     with pytest.raises(SystemExit) as exit_info:
         main(["train", str(dataset), "--out", str(tmp_path / "m.npz"), *argv])
     assert exit_info.value.code == 2

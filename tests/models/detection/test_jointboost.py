@@ -84,10 +84,12 @@ def _closed_form(gt, y, w, subset):
     return a, b, (w * y).sum(axis=0) / w.sum(axis=0)
 
 
-def test_exhaustive_equals_brute_force_refit(rng):
+@pytest.mark.parametrize("nu", [1.0, 0.3])
+def test_exhaustive_equals_brute_force_refit(rng, nu):
     X, Y = _problem(rng, n=50, n_features=3, n_classes=3)
     n_thr, n_rounds = 9, 4
-    model = JointBoostClassifier(n_rounds=n_rounds, n_thresholds=n_thr).fit(X, Y)
+    model = JointBoostClassifier(n_rounds=n_rounds, n_thresholds=n_thr, learning_rate=nu)
+    model.fit(X, Y)
     grid = threshold_grid(X, n_thr)
     y = _signs(Y, 3)
     w = np.ones_like(y)
@@ -97,6 +99,8 @@ def test_exhaustive_equals_brute_force_refit(rng):
         assert model.features_[r] == f
         np.testing.assert_array_equal(np.flatnonzero(model.subsets_[r]), subset)
         np.testing.assert_array_equal(X[:, f] > model.thresholds_[r], X[:, f] > grid[f, t])
+        # Shrinkage scales the stump that is added (and the weight update), not the fit.
+        a, b, k = nu * a, nu * b, nu * k
         assert model.a_[r] == pytest.approx(a, rel=1e-10)
         assert model.b_[r] == pytest.approx(b, rel=1e-10)
         np.testing.assert_allclose(model.k_[r], k, rtol=1e-10)
@@ -235,6 +239,9 @@ def test_parameter_checks_and_sklearn_clone(rng):
     with pytest.raises(ValueError, match="exhaustive search over 9 classes"):
         JointBoostClassifier(n_rounds=1).fit(X, Y9)
     JointBoostClassifier(n_rounds=1, n_thresholds=4, search="best_first").fit(X, Y9)
+    for nu in (0.0, 1.5):
+        with pytest.raises(ValueError, match="learning_rate"):
+            JointBoostClassifier(learning_rate=nu).fit(X, Y)
     with pytest.raises(ValueError, match="no object class"):
         JointBoostClassifier().fit(X, np.zeros(40, dtype=int))
     with pytest.raises(ValueError, match="0..C"):
