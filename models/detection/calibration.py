@@ -149,11 +149,10 @@ def calibrate_detector(detector, images: Sequence) -> ScoreCalibration:
     calibration ignored) over its training ``images`` (``LabelledImage`` with depth), at
     its own pyramid levels and peak threshold."""
     labels, levels, scores, status = [], [], [], []
-    level_of = {scale: i for i, scale in enumerate(detector.scales)}
     for item in images:
         found = detector.detect(item.image, item.depth, reclassify=False, calibrated=False)
         labels.extend(d.label for d in found)
-        levels.extend(level_of[d.scale] for d in found)
+        levels.extend(detector.level_indices(found))
         scores.extend(d.score for d in found)
         status.append(judge(found, item.boxes, item.labels, detector.label_classes))
     return fit_score_calibration(

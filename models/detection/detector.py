@@ -171,10 +171,9 @@ class Detector:
         best first."""
         if not detections:
             return []
-        level_of = {scale: i for i, scale in enumerate(self.scales)}
         scores = np.array([d.score for d in detections])
         log_odds = self.calibration.log_odds(
-            [d.label for d in detections], [level_of[d.scale] for d in detections], scores
+            [d.label for d in detections], self.level_indices(detections), scores
         )
         out = [
             replace(d, score=float(value), vote_score=float(d.score))
@@ -182,6 +181,11 @@ class Detector:
         ]
         out.sort(key=lambda d: -d.score)
         return out
+
+    def level_indices(self, detections: Sequence[hough.Detection]) -> np.ndarray:
+        """int64 index into :attr:`scales` of each detection's pyramid level."""
+        index = {scale: i for i, scale in enumerate(self.scales)}
+        return np.array([index[d.scale] for d in detections], dtype=np.int64)
 
     def detections_json(self, detections: Sequence[hough.Detection]) -> list[dict]:
         """The detection JSON items (DESIGN.md): ``label`` (class name), ``view`` (group

@@ -236,12 +236,11 @@ def test_calibrated_detector_ranks_by_log_odds_and_round_trips(trained, tmp_path
     # The same detections, each scored slope * F + intercept of its label and level.
     key = {(d.label, tuple(d.box)): d for d in raw}
     assert sorted(key) == sorted((d.label, tuple(d.box)) for d in found)
-    level_of = {s: i for i, s in enumerate(detector.scales)}
     slope, intercept = calibrated.calibration.slope, calibrated.calibration.intercept
     for d in found:
         original = key[(d.label, tuple(d.box))]
         assert d.vote_score == original.score
-        level = level_of[d.scale]
+        level = detector.scales.index(d.scale)
         assert d.score == pytest.approx(
             slope[d.label - 1] * d.vote_score + intercept[d.label - 1, level]
         )
