@@ -95,10 +95,12 @@ def train_detector(
         settings=settings,
         **config,
     )
+    # One voting pass over the training scans serves both the second stage and calibration.
+    voted = detector.voting_detections(images) if reclassify is not None or calibrate else None
     if reclassify is not None:
-        detector.cascade = fit_cascade(detector, images, rng=seed, **reclassify)
+        detector.cascade = fit_cascade(detector, images, rng=seed, voted=voted, **reclassify)
     if calibrate:
-        detector.calibration = calibrate_detector(detector, images)
+        detector.calibration = calibrate_detector(detector, images, voted)
     used = [item.name for item in images]
     detector.training.update(
         {

@@ -144,13 +144,16 @@ def _logistic(scores, levels, is_true, n_levels) -> tuple[float, np.ndarray] | N
     return float(fit.coef_[0, 0]), fit.coef_[0, 1:] + fit.intercept_[0]
 
 
-def calibrate_detector(detector, images: Sequence) -> ScoreCalibration:
-    """:func:`fit_score_calibration` on the voting stage of ``detector`` (its cascade and
-    calibration ignored) over its training ``images`` (``LabelledImage`` with depth), at
-    its own pyramid levels and peak threshold."""
+def calibrate_detector(detector, images: Sequence, voted: Sequence | None = None):
+    """The :class:`ScoreCalibration` (:func:`fit_score_calibration`) of the voting stage of
+    ``detector`` (its cascade and calibration ignored) over its training ``images``
+    (``LabelledImage`` with depth), at its own pyramid levels and peak threshold;
+    ``voted`` the voting detections per image when already computed
+    (``detector.voting_detections(images)``)."""
+    if voted is None:
+        voted = detector.voting_detections(images)
     labels, levels, scores, status = [], [], [], []
-    for item in images:
-        found = detector.detect(item.image, item.depth, reclassify=False, calibrated=False)
+    for item, found in zip(images, voted, strict=True):
         labels.extend(d.label for d in found)
         levels.extend(detector.level_indices(found))
         scores.extend(d.score for d in found)

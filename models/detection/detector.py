@@ -166,6 +166,15 @@ class Detector:
             detections = self._calibrated(detections)
         return detections
 
+    def voting_detections(self, images) -> list[list[hough.Detection]]:
+        """The voting stage alone (no reclassifier, no calibration) on each of ``images``
+        (``LabelledImage``, with depth): what the second stage and the calibration are
+        fitted on."""
+        return [
+            self.detect(item.image, item.depth, reclassify=False, calibrated=False)
+            for item in images
+        ]
+
     def _calibrated(self, detections: Sequence[hough.Detection]) -> list[hough.Detection]:
         """``detections`` (voting scores, at the trained levels) with calibrated scores,
         best first."""

@@ -302,6 +302,7 @@ def fit_cascade(
     detector_examples: bool = CASCADE_DEFAULTS["detector_examples"],
     features: str = CASCADE_DEFAULTS["features"],
     rng: np.random.Generator | int | None = None,
+    voted: Sequence | None = None,
 ) -> Cascade:
     """Train the reclassifiers of ``detector`` (a ``models.detection.detector.Detector``,
     its cascade and score calibration ignored) on its training ``images``
@@ -316,13 +317,16 @@ def fit_cascade(
        ``features`` (default: HOG-LBP and the cells' mean BA, our addition).
 
     ``classes``: class indices ``1..C`` to train (default all with training objects).
+    ``voted``: the voting stage's detections on each image when already computed
+    (``detector.voting_detections(images)``).
     """
     rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
     n_classes = len(detector.classes)
     classes = list(range(1, n_classes + 1)) if classes is None else [int(c) for c in classes]
+    if voted is None:
+        voted = detector.voting_detections(images)
     per_image = []
-    for item in images:
-        detections = detector.detect(item.image, item.depth, reclassify=False, calibrated=False)
+    for detections in voted:  # one scan's detections, model labels
         labels = np.array([detector.label_classes[d.label - 1] for d in detections], dtype=int)
         per_image.append((detections, labels))
     config = {
@@ -342,20 +346,20 @@ def fit_cascade(
         if not sum(len(t) for t in truths):
             continue
         name = detector.classes[c - 1]
-        voted = [
+        judged = [
             _judged_detections(detections, labels == c, truth)
             for (detections, labels), truth in zip(per_image, truths, strict=True)
         ]
         # The band from the paper's matching rule; detections on ignored truths do not count.
-        counted = np.concatenate([v.status != IGNORED for v in voted])
+        counted = np.concatenate([v.status != IGNORED for v in judged])
         threshold = precise_score(
-            np.concatenate([v.scores for v in voted])[counted],
-            np.concatenate([v.status == TP for v in voted])[counted],
+            np.concatenate([v.scores for v in judged])[counted],
+            np.concatenate([v.status == TP for v in judged])[counted],
             precision,
         )
         extra = None
         if detector_examples:
-            extra = [v.examples(threshold) for v in voted]
+            extra = [v.examples(threshold) for v in judged]
         window = window_shape(np.concatenate(truths))
         windows, y = class_windows(images, c, window, n_background, rng, extra)
         X = window_features(windows, features)

@@ -175,7 +175,7 @@ def test_train_voting_stage_only(dataset, tmp_path, capsys):
 
 def test_train_calibrated_detector_ranks_by_calibrated_scores(dataset, tmp_path, capsys):
     path = tmp_path / "calibrated.npz"
-    argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--calibrate", *SMALL]
+    argv = ["train", str(dataset), "--out", str(path), "--calibrate", *SMALL]  # both stages
     assert main(argv) == 0
     assert "scores calibrated per (class, pyramid level)" in capsys.readouterr().out
     counts = json.loads(path.with_suffix(".json").read_text())["calibration"]
