@@ -101,6 +101,7 @@ def compare_classifiers(train, test, classes, settings, rng) -> dict:
         n_rounds=settings["n_rounds"],
         n_thresholds=settings["n_thresholds"],
         search=settings["search"],
+        learning_rate=settings["learning_rate"],
         random_state=0,
     ).fit(X_train, y_train)
     joint_s = time.perf_counter() - start
@@ -190,7 +191,8 @@ def ours_settings(settings: dict) -> str:
     lo, hi = settings["scale_quantiles"]
     return (
         f"{settings['n_fragments']} fragments, {settings['n_rounds']} rounds, "
-        f"{settings['n_thresholds']} thresholds, {settings['search']} search; per object "
+        f"{settings['n_thresholds']} thresholds, {settings['search']} search, learning "
+        f"rate {settings['learning_rate']:g}; per object "
         f"the positives at its centre and within {settings['jitter']} pixel, "
         f"{settings['n_negatives']} background and {settings['part_negatives']} part "
         f"negatives; pyramid step {settings['scale_step']:g} between the {lo * 100:g} % and "

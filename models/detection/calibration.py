@@ -144,7 +144,9 @@ def _logistic(scores, levels, is_true, n_levels) -> tuple[float, np.ndarray] | N
     return float(fit.coef_[0, 0]), fit.coef_[0, 1:] + fit.intercept_[0]
 
 
-def calibrate_detector(detector, images: Sequence, voted: Sequence | None = None):
+def calibrate_detector(
+    detector, images: Sequence, voted: Sequence | None = None
+) -> ScoreCalibration:
     """The :class:`ScoreCalibration` (:func:`fit_score_calibration`) of the voting stage of
     ``detector`` (its cascade and calibration ignored) over its training ``images``
     (``LabelledImage`` with depth), at its own pyramid levels and peak threshold;

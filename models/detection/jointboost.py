@@ -13,7 +13,8 @@ At every round a shared stump is fitted for a subset ``S`` of the classes (Eq. 3
 
 with ``a_S, b_S, k^c`` the weighted least-squares solutions, and the
 ``(S, f, theta)`` with the smallest error ``J(S)`` (Eq. 2) is added to ``F(x, c)``
-(Eq. 4); the weights become ``w_i^c exp(-y_i^c f(x_i, c))`` (Eq. 5).
+(Eq. 4); the weights become ``w_i^c exp(-y_i^c f(x_i, c))`` (Eq. 5). With shrinkage
+(``learning_rate`` nu < 1, not in the paper) ``nu * f`` is added and used in Eq. 5.
 
 The error is never computed by refitting: with per-class sums over the examples above
 (``A_c = sum w y [x_f > theta]``, ``B_c = sum w [x_f > theta]``) and below

@@ -440,7 +440,6 @@ def fit_detector(
     search: str = "exhaustive",
     n_negatives: int = 30,
     rng: np.random.Generator | int | None = None,
-    learning_rate: float = 1.0,
     scale_quantiles: Sequence[float] = DEFAULT_SCALE_QUANTILES,
     bootstrap_rounds: int = 0,
     mined_per_image: int = 100,
@@ -453,6 +452,7 @@ def fit_detector(
     source_views: int = DEFAULT_SOURCE_VIEWS,
     settings: DetectionSettings | None = None,
     image_kind: str = "bearing_angle",
+    learning_rate: float = 1.0,
 ) -> Detector:
     """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
 
@@ -482,6 +482,8 @@ def fit_detector(
     :meth:`~models.detection.detector.Detector.compacted` (only the fragments its stumps
     use) and records the settings in ``training``.
     """
+    # JointBoost checks its parameters too, but only after the features are computed.
+    JointBoostClassifier(n_rounds, n_thresholds, search, learning_rate)._check_params(1)
     classes = tuple(classes)
     config = {
         "classes": list(classes),

@@ -325,6 +325,8 @@ def fit_cascade(
     classes = list(range(1, n_classes + 1)) if classes is None else [int(c) for c in classes]
     if voted is None:
         voted = detector.voting_detections(images)
+    if len(voted) != len(images):
+        raise ValueError(f"{len(voted)} voting results for {len(images)} images")
     per_image = []
     for detections in voted:  # one scan's detections, model labels
         labels = np.array([detector.label_classes[d.label - 1] for d in detections], dtype=int)

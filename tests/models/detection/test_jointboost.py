@@ -242,6 +242,14 @@ def test_parameter_checks_and_sklearn_clone(rng):
     for nu in (0.0, 1.5):
         with pytest.raises(ValueError, match="learning_rate"):
             JointBoostClassifier(learning_rate=nu).fit(X, Y)
+    # An archive from before the learning rate existed reads as nu = 1.
+    shrunk = JointBoostClassifier(n_rounds=2, n_thresholds=4, learning_rate=0.5).fit(X, Y)
+    arrays = shrunk.to_arrays()
+    assert JointBoostClassifier.from_arrays(arrays).learning_rate == 0.5
+    del arrays["learning_rate"]
+    old = JointBoostClassifier.from_arrays(arrays)
+    assert old.learning_rate == 1.0
+    np.testing.assert_array_equal(old.decision_function(X), shrunk.decision_function(X))
     with pytest.raises(ValueError, match="no object class"):
         JointBoostClassifier().fit(X, np.zeros(40, dtype=int))
     with pytest.raises(ValueError, match="0..C"):
