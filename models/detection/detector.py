@@ -162,9 +162,14 @@ class Detector:
         detections = hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
         if reclassify and self.cascade is not None:
             detections = self.cascade.apply(image, detections, self.label_classes)
-        if calibrated and self.calibration is not None and "scales" not in overrides:
+        if self.calibrates(calibrated, overrides):
             detections = self._calibrated(detections)
         return detections
+
+    def calibrates(self, calibrated: bool = True, overrides=()) -> bool:
+        """Whether :meth:`detect` with ``calibrated`` and ``overrides`` calibrates: only
+        with a calibration, and at the trained pyramid levels."""
+        return calibrated and self.calibration is not None and "scales" not in overrides
 
     def voting_detections(self, images) -> list[list[hough.Detection]]:
         """The voting stage alone (no reclassifier, no calibration) on each of ``images``

@@ -393,12 +393,8 @@ def evaluate_on(
         )
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
     threshold = overrides.get("threshold", detector.settings.threshold)
-    calibrated = detector.calibration is not None and overrides.get("calibrated", True)
-    report["protocol"] = {
-        "name": "full",
-        "threshold": float(threshold),
-        "calibrated": bool(calibrated and "scales" not in overrides),
-    }
+    calibrated = detector.calibrates(overrides.get("calibrated", True), overrides)
+    report["protocol"] = {"name": "full", "threshold": float(threshold), "calibrated": calibrated}
     report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
     report["detect_ms_median"] = round(float(np.median(seconds)) * 1e3, 1)
     return report
