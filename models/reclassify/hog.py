@@ -20,7 +20,8 @@ window:
 Pixels beyond the last whole cell are ignored, as in scikit-image. Every pixel lands in
 the same bin as in scikit-image (exact, see ``_orientation_bins``); magnitudes are
 float32 and summed in float64, where scikit-image sums them in a C ``float``: the
-features agree to ~1e-7 (tested at 1e-6).
+features agree to ~1e-7 (tested at 1e-6). The same windows always give the same bits,
+whatever the number of threads.
 
 Speed (why it looks the way it does): windows are processed in chunks of ~64k pixels so
 that every intermediate array stays in the L2 cache; the angle is a SIMD float32
@@ -34,7 +35,6 @@ from __future__ import annotations
 
 import functools
 
-import cv2
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
@@ -194,9 +194,11 @@ def cell_histograms(windows, orientations: int = 9, cell: int = 8) -> np.ndarray
         bins, missing = _orientation_bins(
             row32[:, :rows, :cols], col32[:, :rows, :cols], orientations, exact, height
         )
-        # cv2.magnitude (SIMD sqrt(x^2 + y^2)) is ~10x faster than float32 np.hypot.
-        magnitude = cv2.magnitude(col32.reshape(-1, width), row32.reshape(-1, width))
-        magnitude = magnitude.reshape(k, height, width)[:, :rows, :cols]
+        # sqrt(x^2 + y^2) in float32: 5x faster than np.hypot and correctly rounded.
+        # Not cv2.magnitude: its result depends on how OpenCV's threads split the array.
+        magnitude = np.multiply(col32, col32)
+        magnitude += row32 * row32
+        magnitude = np.sqrt(magnitude, out=magnitude)[:, :rows, :cols]
         if missing:  # in no bin: counted nowhere (rare, see _exact_bins)
             magnitude = np.where(bins < 0, 0, magnitude)
             bins[bins < 0] = 0

@@ -220,6 +220,22 @@ def test_fit_cascade_trains_a_reclassifier_per_class(two_stage, small_dataset):
         assert examples["negatives"] >= 20 * len(train) - 5
 
 
+def test_fit_cascade_on_given_voting_results_equals_its_own_pass(two_stage, small_dataset):
+    """``voted=`` (the voting pass shared with calibration) changes nothing."""
+    train, _ = small_dataset
+    own = fit_cascade(two_stage, train, n_rounds=15, rng=0)
+    given = fit_cascade(
+        two_stage, train, n_rounds=15, rng=0, voted=two_stage.voting_detections(train)
+    )
+    own_arrays, given_arrays = own.to_arrays(), given.to_arrays()
+    assert sorted(own_arrays) == sorted(given_arrays)
+    for name, array in own_arrays.items():
+        np.testing.assert_array_equal(given_arrays[name], array, err_msg=name)
+    assert given.config == own.config
+    with pytest.raises(ValueError, match="voting results for"):
+        fit_cascade(two_stage, train, n_rounds=15, rng=0, voted=[[]])
+
+
 def test_two_stage_detector_marks_stages_and_round_trips(two_stage, small_dataset, tmp_path):
     _, test = small_dataset
     item = test[0]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 from skimage.feature import hog as skimage_hog
@@ -50,6 +51,25 @@ def test_inexact_bin_edges_and_many_chunks(rng):
     windows = rng.random((150, 40, 61))
     windows[::7] = rng.integers(-3, 4, (len(windows[::7]), 40, 61))
     np.testing.assert_allclose(hog(windows, orientations=7), _skimage(windows, 7), atol=1e-6)
+
+
+def test_same_windows_same_bits_with_threads(rng):
+    """Training is reproducible: the features do not depend on how OpenCV's threads
+    split the work (cv2.magnitude's did, by an ulp here and there)."""
+    windows = (rng.random((600, 32, 32)) * np.pi).astype(np.float32)
+    threads = cv2.getNumThreads()
+    cv2.setNumThreads(4)
+    try:
+        first = hog(windows)
+        for _ in range(3):
+            np.testing.assert_array_equal(hog(windows), first)
+    finally:
+        cv2.setNumThreads(threads)
+    cv2.setNumThreads(1)
+    try:
+        np.testing.assert_array_equal(hog(windows), first)
+    finally:
+        cv2.setNumThreads(threads)
 
 
 def test_orientation_rounding_to_180_is_in_no_bin():
