@@ -255,7 +255,7 @@ def _train(args: argparse.Namespace) -> int:
             f"{args.out}: {len(summary['labels'])} labels ({', '.join(summary['classes'])}"
             f"{f', {args.views} views' if args.views else ''}), {summary['n_rounds']} rounds "
             f"on {summary['n_fragments']} fragments, {training['dataset']['names']} scans "
-            f"({training['dataset']['split']}), {training['seconds']} s"
+            f"({training['dataset']['split']}), {summary['seconds']} s"
         )
         if summary["reclassification"] is not None:
             stages = summary["reclassification"]["classes"]

@@ -105,7 +105,6 @@ def train_detector(
     detector.training.update(
         {
             "seed": seed,
-            "seconds": round(time.perf_counter() - start, 1),
             "dataset": {
                 "path": str(dataset.resolve()),
                 "split": split,
@@ -118,7 +117,9 @@ def train_detector(
         }
     )
     digest = detector.save(out)
-    return {"model": str(out), "npz_sha256": digest, **detector.metadata()}
+    # The time is reported, not stored: the same data and seed give the same file.
+    seconds = round(time.perf_counter() - start, 1)
+    return {"model": str(out), "npz_sha256": digest, "seconds": seconds, **detector.metadata()}
 
 
 def load_named(model: Path) -> tuple[Detector, str]:

@@ -49,6 +49,24 @@ def test_train_writes_archive_and_sidecar(dataset, model):
         assert len(entry["window"]) == 2 and 1 <= entry["n_rounds"] <= 10
 
 
+def test_training_again_writes_the_same_bytes(dataset, model, tmp_path, capsys):
+    """Same files, seed and settings: the same detector file, both stages included."""
+    again = tmp_path / "again.npz"
+    assert main(["train", str(dataset), "--out", str(again), "--json", *SMALL]) == 0
+    assert again.read_bytes() == model.read_bytes()
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["seconds"] > 0 and "seconds" not in summary["training"]
+    other = tmp_path / "other.npz"
+    assert main(["train", str(dataset), "--out", str(other), "--quiet", "--seed", "1", *SMALL]) == 0
+    assert other.read_bytes() != model.read_bytes()
+    calibrated = [tmp_path / "calibrated1.npz", tmp_path / "calibrated2.npz"]
+    for path in calibrated:
+        assert (
+            main(["train", str(dataset), "--out", str(path), "--quiet", "--calibrate", *SMALL]) == 0
+        )
+    assert calibrated[0].read_bytes() == calibrated[1].read_bytes()
+
+
 def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
     scans = [str(dataset / "scan0009.npz"), str(dataset / "scan0010.npz")]
     assert main(["detect", str(model), *scans, "--json", "--threshold", "0.5"]) == 0
