@@ -194,8 +194,8 @@ def cell_histograms(windows, orientations: int = 9, cell: int = 8) -> np.ndarray
         bins, missing = _orientation_bins(
             row32[:, :rows, :cols], col32[:, :rows, :cols], orientations, exact, height
         )
-        # sqrt(x^2 + y^2) in float32: 5x faster than np.hypot and correctly rounded.
-        # Not cv2.magnitude: its result depends on how OpenCV's threads split the array.
+        # sqrt(x^2 + y^2) in float32, 5x faster than np.hypot. Not cv2.magnitude: its
+        # last bits depend on how OpenCV's threads split the array.
         magnitude = np.multiply(col32, col32)
         magnitude += row32 * row32
         magnitude = np.sqrt(magnitude, out=magnitude)[:, :rows, :cols]
