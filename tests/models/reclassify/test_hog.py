@@ -58,15 +58,12 @@ def test_same_windows_same_bits_with_threads(rng):
     split the work (cv2.magnitude's did, by an ulp here and there)."""
     windows = (rng.random((600, 32, 32)) * np.pi).astype(np.float32)
     threads = cv2.getNumThreads()
-    cv2.setNumThreads(4)
     try:
+        cv2.setNumThreads(4)
         first = hog(windows)
         for _ in range(3):
             np.testing.assert_array_equal(hog(windows), first)
-    finally:
-        cv2.setNumThreads(threads)
-    cv2.setNumThreads(1)
-    try:
+        cv2.setNumThreads(1)
         np.testing.assert_array_equal(hog(windows), first)
     finally:
         cv2.setNumThreads(threads)
