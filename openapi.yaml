@@ -3,7 +3,11 @@ info:
   title: scandet
   description: |
     Detection service for indoor 3-D laser scans: upload polar scans (.npz) and get their
-    bearing-angle, depth, reflectance and mask images and their point clouds.
+    bearing-angle, depth, reflectance and mask images and their point clouds; detect chairs,
+    monitors, desks and sofas in them with stored, versioned detectors. Detection runs in a
+    worker pool (a local Dask cluster, or the one SCANDET_DASK_SCHEDULER names). At its first
+    start the service trains the `default` detector on a simulated dataset (a few minutes;
+    see GET /v1/jobs); detection requests get 503 with Retry-After until it is ready.
 
     Errors are JSON `{"detail": ...}`. A rejected scan upload (422) has
     `{"detail": {"field": "<npz key or 'file'>", "message": "<key>: <what is wrong>"}}`;
@@ -28,7 +32,8 @@ paths:
     get:
       tags:
       - health
-      summary: The database is reachable and migrated, and the blob store is writable
+      summary: The database is reachable and migrated, the blob store is writable
+        and the worker pool has workers
       operationId: health-ready
       responses:
         '200':
@@ -96,7 +101,7 @@ paths:
       requestBody:
         required: true
         description: The scan archive (.npz with range, theta, phi and optional reflectance,
-          c, epsilon, min_range, max_range), as the raw body or as the 'file' part
+          c, epsilon, min_range, max_range). As the raw body or as the 'file' part
           of a form. The body's size is limited while it streams (413).
         content:
           application/octet-stream:
@@ -299,6 +304,403 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/HTTPValidationError'
+  /v1/scans/{scan_id}/detections:
+    post:
+      tags:
+      - detections
+      summary: Detect objects in a stored scan
+      description: Runs the detector on the scan in the worker pool (both stages and
+        the object's points, mask and 3-D box for each detection) and stores the result.
+      operationId: detections-detect_in_scan
+      parameters:
+      - name: scan_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-fA-F]{64}$
+          description: 'Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.'
+          title: Scan Id
+        description: 'Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.'
+      - name: detector
+        in: query
+        required: false
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:[1-9][0-9]{0,8})?$
+          description: NAME (its highest version) or NAME:VERSION of the detector
+            to run.
+          default: default
+          title: Detector
+        description: NAME (its highest version) or NAME:VERSION of the detector to
+          run.
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectionPublic'
+        '404':
+          description: No such scan or detector.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '500':
+          description: A stored file no longer reads.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The default detector is still being trained (Retry-After),
+            its training failed, or the worker running the task died.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '504':
+          description: Detection outran SCANDET_DETECT_TIMEOUT_S.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+    get:
+      tags:
+      - detections
+      summary: The detection results stored for a scan, oldest first
+      operationId: detections-list_detections
+      parameters:
+      - name: scan_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-fA-F]{64}$
+          description: 'Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.'
+          title: Scan Id
+        description: 'Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.'
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectionsPublic'
+        '404':
+          description: No scan with this id.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/detect:
+    post:
+      tags:
+      - detections
+      summary: Upload a scan and detect objects in it
+      description: Stores the scan (as POST /v1/scans does, same id for the same bytes),
+        then detects as POST /v1/scans/{scan_id}/detections does.
+      operationId: detections-upload_and_detect
+      parameters:
+      - name: detector
+        in: query
+        required: false
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:[1-9][0-9]{0,8})?$
+          description: NAME (its highest version) or NAME:VERSION of the detector
+            to run.
+          default: default
+          title: Detector
+        description: NAME (its highest version) or NAME:VERSION of the detector to
+          run.
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectionPublic'
+        '404':
+          description: No such scan or detector.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '500':
+          description: A stored file no longer reads.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The default detector is still being trained (Retry-After),
+            its training failed, or the worker running the task died.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '504':
+          description: Detection outran SCANDET_DETECT_TIMEOUT_S.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '400':
+          description: Malformed multipart body.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '413':
+          description: Body over the upload limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '415':
+          description: Neither octet-stream nor multipart.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Not a valid scan; nothing stored.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ScanRejected'
+      requestBody:
+        required: true
+        description: The scan archive (.npz with range, theta, phi and optional reflectance,
+          c, epsilon, min_range, max_range). As the raw body or as the 'file' part
+          of a form. The body's size is limited while it streams (413).
+        content:
+          application/octet-stream:
+            schema:
+              type: string
+              format: binary
+          multipart/form-data:
+            schema:
+              type: object
+              required:
+              - file
+              properties:
+                file:
+                  type: string
+                  format: binary
+  /v1/detectors:
+    get:
+      tags:
+      - detectors
+      summary: Every detector version, by name, then version
+      operationId: detectors-list_detectors
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorsPublic'
+  /v1/detectors/{name}/versions/{version}:
+    get:
+      tags:
+      - detectors
+      summary: One detector version
+      operationId: detectors-get_detector
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Detector name.
+          title: Name
+        description: Detector name.
+      - name: version
+        in: path
+        required: true
+        schema:
+          type: integer
+          minimum: 1
+          description: Version, from 1.
+          title: Version
+        description: Version, from 1.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorPublic'
+        '404':
+          description: No such version.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/detectors/{name}/versions:
+    post:
+      tags:
+      - detectors
+      summary: Upload a detector as the next version of NAME
+      description: Loads the whole archive (format, SHA-256, every member) before
+        registering it; versions are immutable. Location names the new version.
+      operationId: detectors-upload_detector_version
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Detector name.
+          title: Name
+        description: Detector name.
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorPublic'
+          headers:
+            Location:
+              schema:
+                type: string
+        '413':
+          description: Body over the upload limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '415':
+          description: Neither octet-stream nor multipart.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Not a loadable detector; nothing stored.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+      requestBody:
+        required: true
+        description: The detector archive (MODEL.npz as `scandet train` writes it;
+          the sidecar JSON is rebuilt from it). As the raw body or as the 'file' part
+          of a form. The body's size is limited while it streams (413).
+        content:
+          application/octet-stream:
+            schema:
+              type: string
+              format: binary
+          multipart/form-data:
+            schema:
+              type: object
+              required:
+              - file
+              properties:
+                file:
+                  type: string
+                  format: binary
+  /v1/jobs:
+    get:
+      tags:
+      - jobs
+      summary: List jobs, newest first
+      operationId: jobs-list_jobs
+      parameters:
+      - name: limit
+        in: query
+        required: false
+        schema:
+          type: integer
+          maximum: 1000
+          minimum: 1
+          description: Page size.
+          default: 100
+          title: Limit
+        description: Page size.
+      - name: offset
+        in: query
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+          description: Jobs to skip.
+          default: 0
+          title: Offset
+        description: Jobs to skip.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobsPublic'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}:
+    get:
+      tags:
+      - jobs
+      summary: A job's status, result or error
+      operationId: jobs-get_job
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-f]{32}$
+          description: Job id.
+          title: Job Id
+        description: Job id.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobPublic'
+        '404':
+          description: No job with this id.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
     AngleSpan:
@@ -320,6 +722,32 @@ components:
       - step_deg
       title: AngleSpan
       description: Extent of one scan axis, degrees.
+    Box3D:
+      properties:
+        center:
+          items:
+            type: number
+          type: array
+          title: Center
+          description: x, y, z of the centre, metres.
+        extent:
+          items:
+            type: number
+          type: array
+          title: Extent
+          description: Sizes along the box's own x, y, z, metres.
+        yaw:
+          type: number
+          title: Yaw
+          description: Rotation about the vertical axis, radians.
+      type: object
+      required:
+      - center
+      - extent
+      - yaw
+      title: Box3D
+      description: 'An oriented 3-D box in the sensor frame: centre and extent (metres),
+        yaw (rad).'
     DepthBits:
       type: integer
       enum:
@@ -327,6 +755,221 @@ components:
       - 16
       title: DepthBits
       description: Bit depth of the depth PNG.
+    DetectedObject:
+      properties:
+        label:
+          type: string
+          title: Label
+          description: Class name (chair, monitor, desk, sofa, ...).
+        view:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: View
+          description: View group of a multiview detector, else null.
+        score:
+          type: number
+          title: Score
+          description: What detections are ranked by (calibrated or voting).
+        vote_score:
+          type: number
+          title: Vote Score
+          description: The Hough voting score F(x, c).
+        box:
+          items:
+            type: number
+          type: array
+          title: Box
+          description: '[x0, y0, x1, y1] in full-image pixels (x = column).'
+        stage:
+          type: string
+          enum:
+          - vote
+          - reclassified
+          title: Stage
+        low_confidence:
+          type: boolean
+          title: Low Confidence
+          description: Inside the band sent to the reclassifier.
+        points:
+          type: integer
+          title: Points
+          description: 3-D points segmented as the object.
+        mask:
+          $ref: '#/components/schemas/RLEMask'
+        centroid:
+          anyOf:
+          - items:
+              type: number
+            type: array
+          - type: 'null'
+          title: Centroid
+          description: Mean of the object's points, metres.
+        box3d:
+          anyOf:
+          - $ref: '#/components/schemas/Box3D'
+          - type: 'null'
+      type: object
+      required:
+      - label
+      - view
+      - score
+      - vote_score
+      - box
+      - stage
+      - low_confidence
+      - points
+      - mask
+      - centroid
+      - box3d
+      title: DetectedObject
+      description: 'One detection: DESIGN.md''s detection item.'
+    DetectionPublic:
+      properties:
+        id:
+          type: integer
+          title: Id
+        scan_id:
+          type: string
+          title: Scan Id
+        detector:
+          type: string
+          title: Detector
+          description: NAME:VERSION of the detector that ran.
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        image_size:
+          items:
+            type: integer
+          type: array
+          title: Image Size
+          description: '[width, height] of the scan''s images, pixels.'
+        detections:
+          items:
+            $ref: '#/components/schemas/DetectedObject'
+          type: array
+          title: Detections
+        timings_ms:
+          additionalProperties:
+            type: number
+          type: object
+          title: Timings Ms
+          description: image, detect and segment times, ms.
+      type: object
+      required:
+      - id
+      - scan_id
+      - detector
+      - created_at
+      - image_size
+      - detections
+      - timings_ms
+      title: DetectionPublic
+      description: A stored detection result of one detector version on one scan.
+    DetectionsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/DetectionPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: DetectionsPublic
+      description: The detection results stored for a scan, oldest first.
+    DetectorPublic:
+      properties:
+        name:
+          type: string
+          title: Name
+        version:
+          type: integer
+          title: Version
+        reference:
+          type: string
+          title: Reference
+          description: NAME:VERSION, as detection requests name it.
+        npz_sha256:
+          type: string
+          title: Npz Sha256
+          description: SHA-256 of the detector archive.
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        job_id:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Job Id
+          description: The job that trained it, if the service did.
+        classes:
+          items:
+            type: string
+          type: array
+          title: Classes
+        n_views:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: N Views
+          description: Views per class of a multiview detector.
+        image_kind:
+          type: string
+          title: Image Kind
+          description: The scan image it detects on (bearing_angle, depth).
+        two_stage:
+          type: boolean
+          title: Two Stage
+          description: Whether it reclassifies low-confidence boxes.
+        calibrated:
+          type: boolean
+          title: Calibrated
+          description: Whether its scores are calibrated log-odds.
+        metadata:
+          additionalProperties: true
+          type: object
+          title: Metadata
+          description: The whole sidecar JSON of the archive.
+      type: object
+      required:
+      - name
+      - version
+      - reference
+      - npz_sha256
+      - created_at
+      - job_id
+      - classes
+      - n_views
+      - image_kind
+      - two_stage
+      - calibrated
+      - metadata
+      title: DetectorPublic
+      description: A detector version.
+    DetectorsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/DetectorPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: DetectorsPublic
+      description: Every detector version, by name, then version.
     Direction:
       type: string
       enum:
@@ -389,6 +1032,98 @@ components:
       - mask
       title: ImageKind
       description: Which image of a scan to render.
+    JobPublic:
+      properties:
+        id:
+          type: string
+          title: Id
+        kind:
+          type: string
+          title: Kind
+          description: What it does, e.g. bootstrap-default-detector.
+        status:
+          type: string
+          enum:
+          - running
+          - succeeded
+          - failed
+          title: Status
+        params:
+          additionalProperties: true
+          type: object
+          title: Params
+        result:
+          anyOf:
+          - additionalProperties: true
+            type: object
+          - type: 'null'
+          title: Result
+          description: What it returned, once succeeded.
+        error:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Error
+          description: Why it failed.
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        finished_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Finished At
+      type: object
+      required:
+      - id
+      - kind
+      - status
+      - params
+      - result
+      - error
+      - created_at
+      - finished_at
+      title: JobPublic
+      description: A long task run by the worker pool.
+    JobsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/JobPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+          description: Number of jobs in total, over all pages.
+      type: object
+      required:
+      - data
+      - count
+      title: JobsPublic
+      description: A page of jobs, newest first.
+    RLEMask:
+      properties:
+        size:
+          items:
+            type: integer
+          type: array
+          title: Size
+          description: '[rows, columns] of the full image.'
+        counts:
+          items:
+            type: integer
+          type: array
+          title: Counts
+      type: object
+      required:
+      - size
+      - counts
+      title: RLEMask
+      description: 'COCO uncompressed RLE: runs over the column-major mask, starting
+        with zeros.'
     RangeSpan:
       properties:
         min:

@@ -93,6 +93,15 @@ def _resolution(text: str) -> tuple[float, float]:
     return (values[0], values[-1])
 
 
+def _worker(args: argparse.Namespace) -> int:
+    from workers.pool import run_worker
+
+    if args.nthreads < 1:
+        raise BadInput(f"--nthreads must be at least 1, got {args.nthreads}")
+    run_worker(args.scheduler, args.nthreads)
+    return 0
+
+
 def _serve(args: argparse.Namespace) -> int:
     from pydantic import ValidationError
 
@@ -207,8 +216,8 @@ def _fraction(closed: bool):
 
 
 def _train(args: argparse.Namespace) -> int:
-    from app.detection import train_detector
     from models.detection.detector import DetectionSettings
+    from workers.detectors import train_detector
 
     options = {
         key: getattr(args, key)
@@ -267,7 +276,7 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _detect(args: argparse.Namespace) -> int:
-    from app.detection import detect_files
+    from workers.detectors import detect_files
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
     overrides["reclassify"] = args.reclassify
@@ -298,7 +307,7 @@ def _ap(value) -> str:
 def _evaluate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from app.detection import evaluate_detector
+    from workers.detectors import evaluate_detector
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
     overrides["reclassify"] = args.reclassify
@@ -346,6 +355,15 @@ def build_parser() -> argparse.ArgumentParser:
     serve.add_argument("--port", type=int, default=None, help="port (default 8000)")
     serve.add_argument("--data-dir", default=None, help="SQLite file and blobs (default ./data)")
     serve.set_defaults(handler=_serve)
+
+    worker = verbs.add_parser(
+        "worker", help="join a Dask cluster as a worker for the service's tasks"
+    )
+    worker.add_argument("scheduler", help="the scheduler's address, e.g. tcp://scheduler:8786")
+    worker.add_argument(
+        "--nthreads", type=int, default=1, help="tasks run at once (default 1; one per core)"
+    )
+    worker.set_defaults(handler=_worker)
 
     convert = verbs.add_parser(
         "convert",

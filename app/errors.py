@@ -7,3 +7,24 @@ class NotFoundError(LookupError):
 
 class StorageIntegrityError(RuntimeError):
     """Stored data is missing, damaged or unreadable (500); it is never served."""
+
+
+class NotReadyError(RuntimeError):
+    """What was asked for is being prepared (503); ``retry_after_s`` is a hint or None."""
+
+    def __init__(self, message: str, retry_after_s: int | None = None):
+        super().__init__(message)
+        self.retry_after_s = retry_after_s
+
+
+class TaskFailedError(RuntimeError):
+    """A task of the worker pool failed or did not finish in time; ``status_code`` is
+    503 (the worker died, retry) or 504 (timeout). The message is shown to the client."""
+
+    def __init__(self, message: str, status_code: int):
+        super().__init__(message)
+        self.status_code = status_code
+
+
+class DetectorRejectedError(ValueError):
+    """An uploaded detector archive cannot be loaded (422); nothing was registered."""

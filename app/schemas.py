@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 from datetime import datetime
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.tables import ScanRow
+from app.tables import DetectionRow, DetectorRow, ScanRow
 
 
 class AngleSpan(BaseModel):
@@ -77,6 +77,124 @@ class ScansPublic(BaseModel):
 
     data: list[ScanSummary]
     count: int = Field(description="Number of stored scans in total, over all pages.")
+
+
+class Box3D(BaseModel):
+    """An oriented 3-D box in the sensor frame: centre and extent (metres), yaw (rad)."""
+
+    center: list[float] = Field(description="x, y, z of the centre, metres.")
+    extent: list[float] = Field(description="Sizes along the box's own x, y, z, metres.")
+    yaw: float = Field(description="Rotation about the vertical axis, radians.")
+
+
+class RLEMask(BaseModel):
+    """COCO uncompressed RLE: runs over the column-major mask, starting with zeros."""
+
+    size: list[int] = Field(description="[rows, columns] of the full image.")
+    counts: list[int]
+
+
+class DetectedObject(BaseModel):
+    """One detection: DESIGN.md's detection item."""
+
+    label: str = Field(description="Class name (chair, monitor, desk, sofa, ...).")
+    view: int | None = Field(description="View group of a multiview detector, else null.")
+    score: float = Field(description="What detections are ranked by (calibrated or voting).")
+    vote_score: float = Field(description="The Hough voting score F(x, c).")
+    box: list[float] = Field(description="[x0, y0, x1, y1] in full-image pixels (x = column).")
+    stage: Literal["vote", "reclassified"]
+    low_confidence: bool = Field(description="Inside the band sent to the reclassifier.")
+    points: int = Field(description="3-D points segmented as the object.")
+    mask: RLEMask
+    centroid: list[float] | None = Field(description="Mean of the object's points, metres.")
+    box3d: Box3D | None
+
+
+class DetectionPublic(BaseModel):
+    """A stored detection result of one detector version on one scan."""
+
+    id: int
+    scan_id: str
+    detector: str = Field(description="NAME:VERSION of the detector that ran.")
+    created_at: datetime
+    image_size: list[int] = Field(description="[width, height] of the scan's images, pixels.")
+    detections: list[DetectedObject]
+    timings_ms: dict[str, float] = Field(description="image, detect and segment times, ms.")
+
+    @classmethod
+    def from_row(cls, row: DetectionRow) -> DetectionPublic:
+        return cls(id=row.id, scan_id=row.scan_id, created_at=row.created_at, **row.result)
+
+
+class DetectionsPublic(BaseModel):
+    """The detection results stored for a scan, oldest first."""
+
+    data: list[DetectionPublic]
+    count: int
+
+
+class DetectorPublic(BaseModel):
+    """A detector version."""
+
+    name: str
+    version: int
+    reference: str = Field(description="NAME:VERSION, as detection requests name it.")
+    npz_sha256: str = Field(description="SHA-256 of the detector archive.")
+    created_at: datetime
+    job_id: str | None = Field(description="The job that trained it, if the service did.")
+    classes: list[str]
+    n_views: int | None = Field(description="Views per class of a multiview detector.")
+    image_kind: str = Field(description="The scan image it detects on (bearing_angle, depth).")
+    two_stage: bool = Field(description="Whether it reclassifies low-confidence boxes.")
+    calibrated: bool = Field(description="Whether its scores are calibrated log-odds.")
+    metadata: dict[str, Any] = Field(description="The whole sidecar JSON of the archive.")
+
+    @classmethod
+    def from_row(cls, row: DetectorRow) -> DetectorPublic:
+        meta = row.metadata_json
+        return cls(
+            name=row.name,
+            version=row.version,
+            reference=f"{row.name}:{row.version}",
+            npz_sha256=row.npz_sha256,
+            created_at=row.created_at,
+            job_id=row.job_id,
+            classes=meta["classes"],
+            n_views=meta.get("n_views"),
+            image_kind=meta["image_kind"],
+            two_stage=meta.get("reclassification") is not None,
+            calibrated=meta.get("calibration") is not None,
+            metadata=meta,
+        )
+
+
+class DetectorsPublic(BaseModel):
+    """Every detector version, by name, then version."""
+
+    data: list[DetectorPublic]
+    count: int
+
+
+class JobPublic(BaseModel):
+    """A long task run by the worker pool."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    id: str
+    kind: str = Field(description="What it does, e.g. bootstrap-default-detector.")
+    status: Literal["running", "succeeded", "failed"]
+    params: dict[str, Any]
+    result: dict[str, Any] | None = Field(description="What it returned, once succeeded.")
+    error: str | None = Field(description="Why it failed.")
+    created_at: datetime
+    finished_at: datetime | None
+
+
+class JobsPublic(BaseModel):
+    """A page of jobs, newest first."""
+
+    data: list[JobPublic]
+    count: int = Field(description="Number of jobs in total, over all pages.")
 
 
 class HealthStatus(BaseModel):

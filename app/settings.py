@@ -10,11 +10,15 @@ from __future__ import annotations
 
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
-from pydantic import Field, NonNegativeInt, PositiveInt, field_validator
+from pydantic import Field, NonNegativeInt, PositiveFloat, PositiveInt, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError
+
+from models.detection.training import TRAINING_DEFAULTS
+from models.reclassify.cascade import CASCADE_DEFAULTS
 
 MIB = 1 << 20
 GIB = 1 << 30
@@ -58,8 +62,39 @@ class Settings(BaseSettings):
     sqlite_busy_timeout_ms: NonNegativeInt = Field(
         default=5000, description="How long SQLite waits for a lock before failing, ms."
     )
+    dask_scheduler: str | None = Field(
+        default=None,
+        description="Address of a Dask scheduler (tcp://host:8786) to run tasks on; its "
+        "workers must mount the data folder at the same path. Unset: a local pool.",
+    )
+    pool_workers: PositiveInt = Field(
+        default=2, description="Worker processes of the local pool (without dask_scheduler)."
+    )
+    detect_timeout_s: PositiveFloat = Field(
+        default=300.0, description="How long a detection request waits for its task, s (504)."
+    )
+    detector_dir: Path = Field(
+        default_factory=lambda data: data["data_dir"] / "detectors",
+        description="Stored detector files; defaults to <data_dir>/detectors.",
+    )
+    bootstrap_detector: bool = Field(
+        default=True,
+        description="At start-up, train the 'default' detector on a simulated dut3d dataset "
+        "when there is none (a few minutes, in the worker pool).",
+    )
+    bootstrap_scenes: PositiveInt = Field(
+        default=400, description="Scans of the simulated dataset the default detector uses."
+    )
+    bootstrap_seed: NonNegativeInt = Field(
+        default=0, description="Seed of the simulated dataset and of the default's training."
+    )
+    bootstrap_training: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Training options of the default detector (JSON object), overriding "
+        'the paper\'s defaults, e.g. {"n_rounds": 150, "reclassify": {"n_rounds": 300}}.',
+    )
 
-    @field_validator("data_dir", "blob_dir", mode="before")
+    @field_validator("data_dir", "blob_dir", "detector_dir", mode="before")
     @classmethod
     def _reject_empty_path(cls, value: object) -> object:
         # Path("") silently means the working directory; an empty variable is a mistake.
@@ -67,12 +102,29 @@ class Settings(BaseSettings):
             raise ValueError("must not be empty")
         return value
 
-    @field_validator("data_dir", "blob_dir")
+    @field_validator("data_dir", "blob_dir", "detector_dir")
     @classmethod
     def _resolve_directory(cls, value: Path) -> Path:
         value = value.expanduser().resolve()
         if value.exists() and not value.is_dir():
             raise ValueError(f"{value} exists and is not a directory")
+        return value
+
+    @field_validator("dask_scheduler", mode="before")
+    @classmethod
+    def _empty_scheduler_is_local(cls, value: object) -> object:
+        return None if isinstance(value, str) and not value.strip() else value
+
+    @field_validator("bootstrap_training")
+    @classmethod
+    def _check_training_options(cls, value: dict[str, Any]) -> dict[str, Any]:
+        # Checked here, not minutes into the first start's training.
+        unknown = set(value) - set(TRAINING_DEFAULTS) - {"reclassify", "calibrate"}
+        unknown |= {f"reclassify.{key}" for key in value.get("reclassify", {})} - {
+            f"reclassify.{key}" for key in CASCADE_DEFAULTS
+        }
+        if unknown:
+            raise ValueError(f"unknown training options {sorted(unknown)}")
         return value
 
     @field_validator("database_url")

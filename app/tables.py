@@ -13,10 +13,13 @@ from sqlalchemy import (
     BigInteger,
     DateTime,
     Float,
+    ForeignKey,
     Integer,
     MetaData,
     String,
+    Text,
     TypeDecorator,
+    UniqueConstraint,
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
@@ -70,3 +73,50 @@ class ScanRow(Base):
     valid_fraction: Mapped[float] = mapped_column(Float)
     metadata_json: Mapped[dict] = mapped_column("metadata", JSON)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, index=True)
+
+
+class JobRow(Base):
+    """A long task run by the worker pool (training the default detector, ...).
+
+    ``status`` goes ``running`` -> ``succeeded`` | ``failed``; a job found ``running``
+    when the service starts was cut off by a stop and is marked ``failed``.
+    """
+
+    __tablename__ = "jobs"
+
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    kind: Mapped[str] = mapped_column(String(32))
+    status: Mapped[str] = mapped_column(String(16), index=True)
+    params: Mapped[dict] = mapped_column(JSON)
+    result: Mapped[dict | None] = mapped_column(JSON, nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, index=True)
+    finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
+
+
+class DetectorRow(Base):
+    """An immutable detector version: ``NAME:VERSION`` and its files
+    (``<detector_dir>/<npz_sha256>.npz`` + ``.json``)."""
+
+    __tablename__ = "detectors"
+    __table_args__ = (UniqueConstraint("name", "version"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    name: Mapped[str] = mapped_column(String(64), index=True)
+    version: Mapped[int] = mapped_column(Integer)
+    npz_sha256: Mapped[str] = mapped_column(String(SHA256_HEX_LENGTH))
+    metadata_json: Mapped[dict] = mapped_column("metadata", JSON)
+    job_id: Mapped[str | None] = mapped_column(ForeignKey("jobs.id"), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)
+
+
+class DetectionRow(Base):
+    """The stored result of one detector version on one scan (DESIGN.md's JSON)."""
+
+    __tablename__ = "detections"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    scan_id: Mapped[str] = mapped_column(ForeignKey("scans.id"), index=True)
+    detector_id: Mapped[int] = mapped_column(ForeignKey("detectors.id"))
+    result: Mapped[dict] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)

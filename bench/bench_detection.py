@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/bench_detection.py [--quick] [--no-write]
 
-Trains once (``app.detection.TRAINING_DEFAULTS``, or a small configuration with
+Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configuration with
 ``--quick``) on the preset's train split, then times ``Detector.detect`` on test scans:
 
 * the trained detector as ``scandet detect`` runs it (its own pyramid, active levels per

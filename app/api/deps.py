@@ -1,4 +1,4 @@
-"""Request dependencies: the session, settings, engine and blob store of the app.
+"""Request dependencies: the session, settings, engine, blob store and dispatcher.
 
 The resources are built once by the app's lifespan (:func:`app.main.create_app`) and
 kept on ``app.state``; these functions hand them to the endpoints.
@@ -14,6 +14,7 @@ from sqlalchemy.orm import Session
 
 from app.blobstore import BlobStore
 from app.db import get_db
+from app.dispatcher import Dispatcher
 from app.settings import Settings
 
 
@@ -29,9 +30,14 @@ async def get_blob_store(request: Request) -> BlobStore:
     return request.app.state.blobs
 
 
+async def get_dispatcher(request: Request) -> Dispatcher:
+    return request.app.state.dispatcher
+
+
 # scope="function": the commit runs when the endpoint returns, before the response is
 # sent, so the client never sees a success that was not committed.
 SessionDep = Annotated[Session, Depends(get_db, scope="function")]
 SettingsDep = Annotated[Settings, Depends(get_app_settings)]
 EngineDep = Annotated[Engine, Depends(get_engine)]
 BlobStoreDep = Annotated[BlobStore, Depends(get_blob_store)]
+DispatcherDep = Annotated[Dispatcher, Depends(get_dispatcher)]

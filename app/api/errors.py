@@ -3,9 +3,10 @@
 Shapes (also in the OpenAPI description):
 
 * a rejected scan upload, 422: ``{"detail": {"field": "<key>", "message": "<key>: ..."}}``
+* a rejected detector upload, 422: ``{"detail": "<what is wrong>"}``
 * a request parameter that fails validation, 422: FastAPI's
   ``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}``
-* everything else (400, 404, 413, 415, 500, 503): ``{"detail": "<sentence>"}``
+* everything else (400, 404, 413, 415, 500, 503, 504): ``{"detail": "<sentence>"}``
 """
 
 from __future__ import annotations
@@ -15,7 +16,13 @@ import logging
 from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
-from app.errors import NotFoundError, StorageIntegrityError
+from app.errors import (
+    DetectorRejectedError,
+    NotFoundError,
+    NotReadyError,
+    StorageIntegrityError,
+    TaskFailedError,
+)
 from models.scan.polar import ScanValidationError
 
 logger = logging.getLogger(__name__)
@@ -27,8 +34,22 @@ async def _scan_rejected(_request: Request, exc: ScanValidationError) -> JSONRes
     )
 
 
+async def _detector_rejected(_request: Request, exc: DetectorRejectedError) -> JSONResponse:
+    return JSONResponse(status_code=422, content={"detail": str(exc)})
+
+
 async def _not_found(_request: Request, exc: NotFoundError) -> JSONResponse:
     return JSONResponse(status_code=404, content={"detail": str(exc)})
+
+
+async def _not_ready(_request: Request, exc: NotReadyError) -> JSONResponse:
+    headers = None if exc.retry_after_s is None else {"Retry-After": str(exc.retry_after_s)}
+    return JSONResponse(status_code=503, content={"detail": str(exc)}, headers=headers)
+
+
+async def _task_failed(request: Request, exc: TaskFailedError) -> JSONResponse:
+    logger.warning("%s %s: %s", request.method, request.url.path, exc)
+    return JSONResponse(status_code=exc.status_code, content={"detail": str(exc)})
 
 
 async def _storage_fault(request: Request, exc: StorageIntegrityError) -> JSONResponse:
@@ -43,6 +64,9 @@ async def _unexpected(_request: Request, _exc: Exception) -> JSONResponse:
 
 def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ScanValidationError, _scan_rejected)
+    app.add_exception_handler(DetectorRejectedError, _detector_rejected)
     app.add_exception_handler(NotFoundError, _not_found)
+    app.add_exception_handler(NotReadyError, _not_ready)
+    app.add_exception_handler(TaskFailedError, _task_failed)
     app.add_exception_handler(StorageIntegrityError, _storage_fault)
     app.add_exception_handler(Exception, _unexpected)

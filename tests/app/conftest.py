@@ -1,5 +1,6 @@
 """Fixtures for the service tests: fresh settings in tmp_path, a database built by the
-real migrations, a live TestClient, and small scans written with ``np.savez``."""
+real migrations, a shared worker pool, a live TestClient, small scans written with
+``np.savez``, and a small simulated dataset with a detector trained on it."""
 
 from __future__ import annotations
 
@@ -11,14 +12,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from distributed import Client
 from fastapi.testclient import TestClient
 from sqlalchemy import func, select
 
+from app.cli import main
 from app.db import create_db_engine
 from app.main import create_app
 from app.migrate import upgrade_database
 from app.settings import Settings, get_settings
 from app.tables import ScanRow
+from models.sim.presets import generate
+from workers.pool import start_pool, stop_pool
 
 
 @pytest.fixture(autouse=True)
@@ -34,12 +39,21 @@ def _isolated_environment(monkeypatch: pytest.MonkeyPatch) -> Iterator[None]:
 
 @pytest.fixture
 def make_settings(tmp_path: Path) -> Callable[..., Settings]:
-    """Settings rooted in this test's tmp_path; keyword arguments override fields."""
+    """Settings rooted in this test's tmp_path, without the start-up training of the
+    default detector; keyword arguments override fields."""
 
     def make(**overrides) -> Settings:
-        return Settings(data_dir=tmp_path / "data", **overrides)
+        return Settings(data_dir=tmp_path / "data", **{"bootstrap_detector": False, **overrides})
 
     return make
+
+
+@pytest.fixture(scope="session")
+def pool() -> Iterator[Client]:
+    """One local worker pool (a worker process) shared by the service tests."""
+    client = start_pool(n_workers=1)
+    yield client
+    stop_pool(client)
 
 
 @pytest.fixture
@@ -48,7 +62,7 @@ def settings(make_settings) -> Settings:
 
 
 @pytest.fixture
-def make_client(make_settings) -> Iterator[Callable[..., TestClient]]:
+def make_client(make_settings, pool) -> Iterator[Callable[..., TestClient]]:
     """A started TestClient on a database built by the real migrations."""
     with ExitStack() as started:
 
@@ -56,7 +70,7 @@ def make_client(make_settings) -> Iterator[Callable[..., TestClient]]:
             settings = make_settings(**overrides)
             upgrade_database(settings.database_url)
             # Entering the client runs the app's lifespan (startup, then shutdown).
-            return started.enter_context(TestClient(create_app(settings)))
+            return started.enter_context(TestClient(create_app(settings, pool=pool)))
 
         yield make
 
@@ -118,3 +132,39 @@ def scan_arrays() -> dict[str, np.ndarray]:
 @pytest.fixture
 def scan_bytes(scan_arrays) -> bytes:
     return npz_bytes(**scan_arrays)
+
+
+#: A detector small enough to train in seconds: ``scandet train`` options and the same
+#: as ``train_detector`` options (``SCANDET_BOOTSTRAP_TRAINING``).
+SMALL_TRAINING_ARGS = ["--fragments", "200", "--rounds", "20", "--thresholds", "32"]
+SMALL_TRAINING_ARGS += ["--bootstrap", "0", "--reclassify-rounds", "10"]
+SMALL_TRAINING = {"n_fragments": 200, "n_rounds": 20, "n_thresholds": 32, "bootstrap_rounds": 0}
+SMALL_TRAINING["reclassify"] = {"n_rounds": 10}
+
+
+@pytest.fixture(scope="session")
+def small_args() -> list[str]:
+    return list(SMALL_TRAINING_ARGS)
+
+
+@pytest.fixture(scope="session")
+def small_training() -> dict:
+    return {**SMALL_TRAINING, "reclassify": dict(SMALL_TRAINING["reclassify"])}
+
+
+@pytest.fixture(scope="session")
+def dataset(tmp_path_factory) -> Path:
+    """12 simulated dut3d scans: scan0000-0008 to train, scan0009-0011 to test."""
+    folder = tmp_path_factory.mktemp("dut3d")
+    generate("dut3d", folder, seed=4, n_scenes=12, workers=1)
+    (folder / "train.txt").write_text("".join(f"scan{i:04d}\n" for i in range(9)))
+    (folder / "test.txt").write_text("".join(f"scan{i:04d}\n" for i in range(9, 12)))
+    return folder
+
+
+@pytest.fixture(scope="session")
+def model(dataset, tmp_path_factory) -> Path:
+    """A small two-stage detector trained on ``dataset`` by ``scandet train``."""
+    path = tmp_path_factory.mktemp("model") / "model.npz"
+    assert main(["train", str(dataset), "--out", str(path), "--quiet", *SMALL_TRAINING_ARGS]) == 0
+    return path

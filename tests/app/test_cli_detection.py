@@ -9,26 +9,6 @@ import pytest
 
 from app.cli import main
 from models.detection.artifact import dataset_digest, sha256_bytes
-from models.sim.presets import generate
-
-SMALL = ["--fragments", "200", "--rounds", "20", "--thresholds", "32", "--bootstrap", "0"]
-SMALL += ["--reclassify-rounds", "10"]
-
-
-@pytest.fixture(scope="module")
-def dataset(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("dut3d")
-    generate("dut3d", folder, seed=4, n_scenes=12, workers=1)
-    (folder / "train.txt").write_text("".join(f"scan{i:04d}\n" for i in range(9)))
-    (folder / "test.txt").write_text("".join(f"scan{i:04d}\n" for i in range(9, 12)))
-    return folder
-
-
-@pytest.fixture(scope="module")
-def model(dataset, tmp_path_factory):
-    path = tmp_path_factory.mktemp("model") / "model.npz"
-    assert main(["train", str(dataset), "--out", str(path), "--quiet", *SMALL]) == 0
-    return path
 
 
 def test_train_writes_archive_and_sidecar(dataset, model):
@@ -49,20 +29,24 @@ def test_train_writes_archive_and_sidecar(dataset, model):
         assert len(entry["window"]) == 2 and 1 <= entry["n_rounds"] <= 10
 
 
-def test_training_again_writes_the_same_bytes(dataset, model, tmp_path, capsys):
+def test_training_again_writes_the_same_bytes(small_args, dataset, model, tmp_path, capsys):
     """Same files, seed and settings: the same detector file, both stages included."""
     again = tmp_path / "again.npz"
-    assert main(["train", str(dataset), "--out", str(again), "--json", *SMALL]) == 0
+    assert main(["train", str(dataset), "--out", str(again), "--json", *small_args]) == 0
     assert again.read_bytes() == model.read_bytes()
     summary = json.loads(capsys.readouterr().out)
     assert summary["seconds"] > 0 and "seconds" not in summary["training"]
     other = tmp_path / "other.npz"
-    assert main(["train", str(dataset), "--out", str(other), "--quiet", "--seed", "1", *SMALL]) == 0
+    assert (
+        main(["train", str(dataset), "--out", str(other), "--quiet", "--seed", "1", *small_args])
+        == 0
+    )
     assert other.read_bytes() != model.read_bytes()
     calibrated = [tmp_path / "calibrated1.npz", tmp_path / "calibrated2.npz"]
     for path in calibrated:
         assert (
-            main(["train", str(dataset), "--out", str(path), "--quiet", "--calibrate", *SMALL]) == 0
+            main(["train", str(dataset), "--out", str(path), "--quiet", "--calibrate", *small_args])
+            == 0
         )
     assert calibrated[0].read_bytes() == calibrated[1].read_bytes()
 
@@ -158,17 +142,17 @@ def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
         (["detect", "{tmp}/none.npz", "{dataset}/scan0000.npz"], "cannot read detector"),
     ],
 )
-def test_bad_input_exits_2_naming_the_problem(dataset, tmp_path, capsys, argv, message):
+def test_bad_input_exits_2_naming_the_problem(small_args, dataset, tmp_path, capsys, argv, message):
     argv = [a.format(missing=tmp_path / "nope", tmp=tmp_path, dataset=dataset) for a in argv]
-    assert main([*argv, *SMALL] if argv[0] == "train" else argv) == 2
+    assert main([*argv, *small_args] if argv[0] == "train" else argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1
 
 
-def test_train_multiview_without_range_gate(dataset, tmp_path, capsys):
+def test_train_multiview_without_range_gate(small_args, dataset, tmp_path, capsys):
     path = tmp_path / "chair2.npz"
     argv = ["train", str(dataset), "--out", str(path), "--classes", "chair", "--views", "2"]
-    assert main([*argv, "--no-range-gate", "--json", *SMALL]) == 0
+    assert main([*argv, "--no-range-gate", "--json", *small_args]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["n_views"] == 2 and summary["source_views"] == 12
     assert summary["labels"] == [{"class": "chair", "view": 0}, {"class": "chair", "view": 1}]
@@ -179,9 +163,9 @@ def test_train_multiview_without_range_gate(dataset, tmp_path, capsys):
     assert all(d["view"] in (0, 1) and d["label"] == "chair" for d in result["detections"])
 
 
-def test_train_voting_stage_only(dataset, tmp_path, capsys):
+def test_train_voting_stage_only(small_args, dataset, tmp_path, capsys):
     path = tmp_path / "votes.npz"
-    argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json", *SMALL]
+    argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json", *small_args]
     assert main([*argv, "--learning-rate", "0.5"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["reclassification"] is None and summary["training"]["learning_rate"] == 0.5
@@ -191,9 +175,11 @@ def test_train_voting_stage_only(dataset, tmp_path, capsys):
     assert all(d["vote_score"] == d["score"] for d in result["detections"])
 
 
-def test_train_calibrated_detector_ranks_by_calibrated_scores(dataset, tmp_path, capsys):
+def test_train_calibrated_detector_ranks_by_calibrated_scores(
+    small_args, dataset, tmp_path, capsys
+):
     path = tmp_path / "calibrated.npz"
-    argv = ["train", str(dataset), "--out", str(path), "--calibrate", *SMALL]  # both stages
+    argv = ["train", str(dataset), "--out", str(path), "--calibrate", *small_args]  # both stages
     assert main(argv) == 0
     assert "scores calibrated per (class, pyramid level)" in capsys.readouterr().out
     counts = json.loads(path.with_suffix(".json").read_text())["calibration"]
@@ -234,8 +220,8 @@ def test_bad_fractions_exit_2(dataset, tmp_path, capsys, argv, message):
     assert f"expected a number in {message}" in capsys.readouterr().err
 
 
-def test_views_must_divide_the_annotated_views(dataset, tmp_path, capsys):
-    argv = ["train", str(dataset), "--out", str(tmp_path / "m.npz"), "--views", "5", *SMALL]
+def test_views_must_divide_the_annotated_views(small_args, dataset, tmp_path, capsys):
+    argv = ["train", str(dataset), "--out", str(tmp_path / "m.npz"), "--views", "5", *small_args]
     assert main(argv) == 2
     assert "5 views must divide the 12 annotated views" in capsys.readouterr().err
 

@@ -10,8 +10,8 @@ OCTET = {"Content-Type": "application/octet-stream"}
 
 
 @pytest.fixture
-def unraising_client(settings):
-    with TestClient(create_app(settings), raise_server_exceptions=False) as client:
+def unraising_client(settings, pool):
+    with TestClient(create_app(settings, pool=pool), raise_server_exceptions=False) as client:
         yield client
 
 

@@ -5,6 +5,7 @@ from fastapi.testclient import TestClient
 
 from app.main import create_app
 from app.migrate import alembic_config
+from workers.pool import pool_workers
 
 
 def test_live(client):
@@ -23,7 +24,7 @@ def test_not_ready_when_the_database_is_behind(client, settings):
     command.downgrade(alembic_config(settings.database_url), "base")
     response = client.get("/v1/health/ready")
     assert response.status_code == 503
-    assert "database schema is at revision none, expected ['0001']" in response.json()["detail"]
+    assert "database schema is at revision none, expected ['0002']" in response.json()["detail"]
 
 
 def test_not_ready_when_blobs_cannot_be_written(client, settings):
@@ -34,9 +35,19 @@ def test_not_ready_when_blobs_cannot_be_written(client, settings):
     assert f"blob store {settings.blob_dir} is not writable" in response.json()["detail"]
 
 
-def test_startup_migrates_and_creates_the_blob_folder(make_settings):
-    settings = make_settings()
+def test_startup_migrates_creates_the_blob_folder_and_starts_a_pool(make_settings):
+    settings = make_settings(pool_workers=1)
     assert not settings.data_dir.exists()
     with TestClient(create_app(settings)) as client:
         assert client.get("/v1/health/ready").status_code == 200
+        pool = client.app.state.dispatcher.client
+        assert pool_workers(pool) == 1
     assert settings.blob_dir.is_dir()
+    assert pool.status == "closed"
+
+
+def test_not_ready_without_workers(client, monkeypatch):
+    monkeypatch.setattr("app.services.readiness.pool_workers", lambda _client: 0)
+    response = client.get("/v1/health/ready")
+    assert response.status_code == 503
+    assert response.json()["detail"] == "the worker pool has no workers"

@@ -37,17 +37,19 @@ def test_the_comparison_does_see_a_difference(engine):
 def test_database_is_at_head_and_upgrading_again_is_a_no_op(settings, engine):
     upgrade_database(settings.database_url)
     with engine.connect() as connection:
-        assert current_revisions(connection) == head_revisions() == {"0001"}
+        assert current_revisions(connection) == head_revisions() == {"0002"}
 
 
 def test_downgrade_to_base_and_back(settings, engine):
     command.downgrade(alembic_config(settings.database_url), "base")
     with engine.connect() as connection:
         assert current_revisions(connection) == set()
-        assert not engine.dialect.has_table(connection, "scans")
+        for table in Base.metadata.tables:
+            assert not engine.dialect.has_table(connection, table)
     upgrade_database(settings.database_url)
     with engine.connect() as connection:
-        assert engine.dialect.has_table(connection, "scans")
+        for table in ("scans", "jobs", "detectors", "detections"):
+            assert engine.dialect.has_table(connection, table)
 
 
 def test_naming_convention_names_the_constraints(engine):

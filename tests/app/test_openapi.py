@@ -26,4 +26,12 @@ def test_operation_ids_are_tag_and_function_name():
         "scans-get_scan",
         "scans-get_scan_image",
         "scans-get_scan_points",
+        "detections-detect_in_scan",
+        "detections-upload_and_detect",
+        "detections-list_detections",
+        "detectors-list_detectors",
+        "detectors-get_detector",
+        "detectors-upload_detector_version",
+        "jobs-list_jobs",
+        "jobs-get_job",
     }

@@ -67,3 +67,18 @@ def test_data_dir_that_is_a_file_is_refused(tmp_path):
 def test_building_settings_touches_nothing_on_disk(tmp_path):
     Settings(data_dir=tmp_path / "new")
     assert not Path(tmp_path / "new").exists()
+
+
+def test_unknown_default_training_options_are_refused_at_once(make_settings):
+    with pytest.raises(
+        ValidationError, match=r"unknown training options \['bogus', 'reclassify.x'\]"
+    ):
+        make_settings(bootstrap_training={"bogus": 1, "n_rounds": 5, "reclassify": {"x": 1}})
+    assert make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training == {"n_rounds": 5}
+
+
+def test_an_empty_scheduler_address_means_the_local_pool(monkeypatch):
+    monkeypatch.setenv("SCANDET_DASK_SCHEDULER", " ")
+    assert Settings().dask_scheduler is None
+    monkeypatch.setenv("SCANDET_BOOTSTRAP_TRAINING", '{"n_rounds": 40}')
+    assert Settings().bootstrap_training == {"n_rounds": 40}

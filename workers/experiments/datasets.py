@@ -34,13 +34,21 @@ def _complete(folder: Path, preset: str, seed: int, count: int) -> bool:
     )
 
 
-def ensure_preset(preset: str, seed: int = 0, n_scenes: int | None = None, workers: int = 2):
+def ensure_preset(
+    preset: str,
+    seed: int = 0,
+    n_scenes: int | None = None,
+    workers: int = 2,
+    root: Path | None = None,
+) -> Path:
     """The folder of ``preset`` generated with ``seed`` and ``n_scenes`` samples (default:
-    the preset's size), generating it first when it is not cached."""
+    the preset's size), generating it first when it is not cached. Folders live under
+    ``root`` (default: ``cache_dir() / "datasets"``)."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
     count = PRESETS[preset].default_scenes if n_scenes is None else int(n_scenes)
-    folder = cache_dir() / "datasets" / f"{preset}-seed{seed}-n{count}"
+    root = cache_dir() / "datasets" if root is None else Path(root)
+    folder = root / f"{preset}-seed{seed}-n{count}"
     if _complete(folder, preset, seed, count):
         return folder
     partial = folder.with_name(folder.name + ".partial")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
 
-from app.api.deps import BlobStoreDep, EngineDep
+from app.api.deps import BlobStoreDep, DispatcherDep, EngineDep
 from app.schemas import ErrorMessage, HealthStatus
 from app.services.readiness import readiness_problems
 
@@ -18,11 +18,12 @@ async def live() -> HealthStatus:
 
 @router.get(
     "/ready",
-    summary="The database is reachable and migrated, and the blob store is writable",
+    summary="The database is reachable and migrated, the blob store is writable and the "
+    "worker pool has workers",
     responses={503: {"model": ErrorMessage, "description": "Not ready; detail says why."}},
 )
-def ready(engine: EngineDep, blobs: BlobStoreDep) -> HealthStatus:
-    problems = readiness_problems(engine, blobs)
+def ready(engine: EngineDep, blobs: BlobStoreDep, dispatcher: DispatcherDep) -> HealthStatus:
+    problems = readiness_problems(engine, blobs, dispatcher)
     if problems:
         raise HTTPException(status_code=503, detail="; ".join(problems))
     return HealthStatus()

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response
-from pydantic import AfterValidator
+from fastapi import APIRouter, Depends, Query, Request, Response
 
 from app.api.deps import BlobStoreDep, SessionDep, SettingsDep
+from app.api.params import BINARY_SCHEMA, SCAN_UPLOAD_BODY, ScanId, uploaded_file
 from app.repositories import scans as scans_repo
 from app.schemas import ErrorMessage, ScanPublic, ScanRejected, ScansPublic, ScanSummary
 from app.services.renderings import DepthBits, ImageKind, points_ply, render_image
 from app.services.scans import get_scan_row, load_scan, store_scan
-from app.upload import FILE_FIELD, MULTIPART_FORM, OCTET_STREAM, read_upload
 from models.scan.bearing_angle import Direction
 
 router = APIRouter(prefix="/scans", tags=["scans"])
@@ -24,39 +23,7 @@ router = APIRouter(prefix="/scans", tags=["scans"])
 PNG_MEDIA_TYPE = "image/png"
 PLY_MEDIA_TYPE = "application/x-ply"
 
-ScanId = Annotated[
-    str,
-    Path(
-        pattern="^[0-9a-fA-F]{64}$",
-        description="Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.",
-    ),
-    AfterValidator(str.lower),
-]
-
-_BINARY = {"type": "string", "format": "binary"}
 _NOT_FOUND = {404: {"model": ErrorMessage, "description": "No scan with this id."}}
-_UPLOAD_BODY = {
-    "required": True,
-    "description": (
-        "The scan archive (.npz with range, theta, phi and optional reflectance, c, "
-        f"epsilon, min_range, max_range), as the raw body or as the '{FILE_FIELD}' part "
-        "of a form. The body's size is limited while it streams (413)."
-    ),
-    "content": {
-        OCTET_STREAM: {"schema": _BINARY},
-        MULTIPART_FORM: {
-            "schema": {
-                "type": "object",
-                "required": [FILE_FIELD],
-                "properties": {FILE_FIELD: _BINARY},
-            }
-        },
-    },
-}
-
-
-async def _uploaded_file(request: Request, settings: SettingsDep) -> bytes:
-    return await read_upload(request, settings.max_upload_bytes)
 
 
 @router.post(
@@ -76,10 +43,10 @@ async def _uploaded_file(request: Request, settings: SettingsDep) -> bytes:
         415: {"model": ErrorMessage, "description": "Neither octet-stream nor multipart."},
         422: {"model": ScanRejected, "description": "Not a valid scan; nothing stored."},
     },
-    openapi_extra={"requestBody": _UPLOAD_BODY},
+    openapi_extra={"requestBody": SCAN_UPLOAD_BODY},
 )
 def upload_scan(
-    data: Annotated[bytes, Depends(_uploaded_file)],
+    data: Annotated[bytes, Depends(uploaded_file)],
     request: Request,
     response: Response,
     session: SessionDep,
@@ -124,7 +91,7 @@ def get_scan(scan_id: ScanId, session: SessionDep) -> ScanPublic:
     response_class=Response,
     responses={
         200: {
-            "content": {PNG_MEDIA_TYPE: {"schema": _BINARY}},
+            "content": {PNG_MEDIA_TYPE: {"schema": BINARY_SCHEMA}},
             "description": "The PNG.",
             "headers": {
                 "X-Hole-Fill-Passes": {
@@ -163,7 +130,7 @@ def get_scan_image(
     summary="The scan's valid returns as a binary PLY point cloud (metres)",
     response_class=Response,
     responses={
-        200: {"content": {PLY_MEDIA_TYPE: {"schema": _BINARY}}, "description": "The PLY."},
+        200: {"content": {PLY_MEDIA_TYPE: {"schema": BINARY_SCHEMA}}, "description": "The PLY."},
         **_NOT_FOUND,
     },
 )

@@ -1,5 +1,5 @@
 """Training, running and evaluating detectors on files: what ``scandet train``,
-``detect`` and ``evaluate`` do (and what the service's jobs will call).
+``detect`` and ``evaluate`` do, and what the service's tasks (:mod:`workers.tasks`) call.
 
 A dataset is a folder of DESIGN.md: ``NAME.npz`` + ``NAME.json`` (LabelMe) pairs, an
 optional ``dataset.json`` (its ``n_views`` is the number of annotated views) and
@@ -32,6 +32,7 @@ from models.reclassify.cascade import fit_cascade
 from models.reclassify.foreground import background_mask, segment_box, segment_json
 from models.scan.formats import read_scan
 from models.scan.geometry import organized_points
+from models.scan.polar import PolarScan
 
 
 def split_names(folder: Path, split: str | None, default: str) -> tuple[str, list[str] | None]:
@@ -134,41 +135,51 @@ def detect_files(
     model: Path, scans: Sequence[Path], segment: bool = True, **overrides
 ) -> list[dict]:
     """Run the detector saved at ``model`` on each scan file (any format ``read_scan``
-    takes); one detection result (DESIGN.md) per scan, ``overrides`` replacing the
-    detector's detection settings. With ``segment`` every detection also gets its
-    object's points (:func:`~models.reclassify.foreground.segment_box`): ``points``,
-    ``mask`` (COCO RLE), ``centroid`` and ``box3d`` in the sensor frame (metres)."""
+    takes); one detection result (:func:`detect_scan`) per scan, with its ``scan`` path."""
     detector, name = load_named(model)
     results = []
     for path in scans:
         start = time.perf_counter()
         scan = read_scan(path)
-        image, depth = detection_images(scan, detector.image_kind)
-        loaded = time.perf_counter()
-        detections = detector.detect(image, depth, **overrides)
-        done = time.perf_counter()
-        items = detector.detections_json(detections)
-        timings = {
-            "image": round((loaded - start) * 1e3, 1),
-            "detect": round((done - loaded) * 1e3, 1),
-        }
-        if segment:
-            points = organized_points(scan)
-            background = background_mask(points)
-            for item, detection in zip(items, detections, strict=True):
-                found = segment_box(points, detection.box, background=background)
-                item.update(segment_json(found))
-            timings["segment"] = round((time.perf_counter() - done) * 1e3, 1)
-        results.append(
-            {
-                "scan": str(path),
-                "image_size": list(image.shape[::-1]),
-                "detections": items,
-                "detector": name,
-                "timings_ms": timings,
-            }
-        )
+        read_ms = (time.perf_counter() - start) * 1e3
+        result = detect_scan(detector, name, scan, segment, **overrides)
+        result["timings_ms"]["image"] = round(result["timings_ms"]["image"] + read_ms, 1)
+        results.append({"scan": str(path), **result})
     return results
+
+
+def detect_scan(
+    detector: Detector, name: str, scan: PolarScan, segment: bool = True, **overrides
+) -> dict:
+    """One detection result (DESIGN.md) for ``scan``: ``image_size`` [width, height],
+    ``detections``, ``detector`` (``name``) and ``timings_ms`` (``image``, ``detect``,
+    ``segment``). ``overrides`` replace the detector's detection settings. With
+    ``segment`` every detection also gets its object's points
+    (:func:`~models.reclassify.foreground.segment_box`): ``points``, ``mask`` (COCO RLE),
+    ``centroid`` and ``box3d`` in the sensor frame (metres)."""
+    start = time.perf_counter()
+    image, depth = detection_images(scan, detector.image_kind)
+    loaded = time.perf_counter()
+    detections = detector.detect(image, depth, **overrides)
+    done = time.perf_counter()
+    items = detector.detections_json(detections)
+    timings = {
+        "image": round((loaded - start) * 1e3, 1),
+        "detect": round((done - loaded) * 1e3, 1),
+    }
+    if segment:
+        points = organized_points(scan)
+        background = background_mask(points)
+        for item, detection in zip(items, detections, strict=True):
+            found = segment_box(points, detection.box, background=background)
+            item.update(segment_json(found))
+        timings["segment"] = round((time.perf_counter() - done) * 1e3, 1)
+    return {
+        "image_size": list(image.shape[::-1]),
+        "detections": items,
+        "detector": name,
+        "timings_ms": timings,
+    }
 
 
 #: ``scandet evaluate --protocol``: whole scans, or the paper's cropped-and-scaled objects.

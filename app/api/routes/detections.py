@@ -1,0 +1,108 @@
+"""Detection on stored scans: ``/v1/scans/{id}/detections`` and, for a scan not yet
+uploaded, ``/v1/detect``. Detection runs in the worker pool; the request waits for it
+(plain ``def`` endpoints, in FastAPI's thread pool) and the result is stored."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Depends, Query, Request, Response
+
+from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
+from app.api.params import SCAN_UPLOAD_BODY, ScanId, uploaded_file
+from app.repositories import detections as detections_repo
+from app.schemas import DetectionPublic, DetectionsPublic, ErrorMessage, ScanRejected
+from app.services.detections import detect_on_scan
+from app.services.detectors import DEFAULT_DETECTOR, REFERENCE_PATTERN
+from app.services.scans import get_scan_row, store_scan
+
+router = APIRouter(tags=["detections"])
+
+DetectorReference = Annotated[
+    str,
+    Query(
+        pattern=REFERENCE_PATTERN,
+        description="NAME (its highest version) or NAME:VERSION of the detector to run.",
+    ),
+]
+
+_DETECTION_ERRORS = {
+    404: {"model": ErrorMessage, "description": "No such scan or detector."},
+    500: {"model": ErrorMessage, "description": "A stored file no longer reads."},
+    503: {
+        "model": ErrorMessage,
+        "description": "The default detector is still being trained (Retry-After), its "
+        "training failed, or the worker running the task died.",
+    },
+    504: {"model": ErrorMessage, "description": "Detection outran SCANDET_DETECT_TIMEOUT_S."},
+}
+
+
+def _created(request: Request, response: Response, row) -> DetectionPublic:
+    response.headers["Location"] = str(request.url_for("list_detections", scan_id=row.scan_id))
+    return DetectionPublic.from_row(row)
+
+
+@router.post(
+    "/scans/{scan_id}/detections",
+    status_code=201,
+    summary="Detect objects in a stored scan",
+    description="Runs the detector on the scan in the worker pool (both stages and the "
+    "object's points, mask and 3-D box for each detection) and stores the result.",
+    responses=_DETECTION_ERRORS,
+)
+def detect_in_scan(
+    scan_id: ScanId,
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    blobs: BlobStoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    detector: DetectorReference = DEFAULT_DETECTOR,
+) -> DetectionPublic:
+    row = detect_on_scan(session, blobs, dispatcher, settings, scan_id, detector)
+    return _created(request, response, row)
+
+
+@router.post(
+    "/detect",
+    status_code=201,
+    summary="Upload a scan and detect objects in it",
+    description="Stores the scan (as POST /v1/scans does, same id for the same bytes), "
+    "then detects as POST /v1/scans/{scan_id}/detections does.",
+    responses={
+        **_DETECTION_ERRORS,
+        400: {"model": ErrorMessage, "description": "Malformed multipart body."},
+        413: {"model": ErrorMessage, "description": "Body over the upload limit."},
+        415: {"model": ErrorMessage, "description": "Neither octet-stream nor multipart."},
+        422: {"model": ScanRejected, "description": "Not a valid scan; nothing stored."},
+    },
+    openapi_extra={"requestBody": SCAN_UPLOAD_BODY},
+)
+def upload_and_detect(
+    data: Annotated[bytes, Depends(uploaded_file)],
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    blobs: BlobStoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    detector: DetectorReference = DEFAULT_DETECTOR,
+) -> DetectionPublic:
+    stored = store_scan(
+        session, blobs, data, settings.max_uncompressed_bytes, settings.max_scan_cells
+    )
+    row = detect_on_scan(session, blobs, dispatcher, settings, stored.row.id, detector)
+    return _created(request, response, row)
+
+
+@router.get(
+    "/scans/{scan_id}/detections",
+    summary="The detection results stored for a scan, oldest first",
+    responses={404: {"model": ErrorMessage, "description": "No scan with this id."}},
+)
+def list_detections(scan_id: ScanId, session: SessionDep) -> DetectionsPublic:
+    get_scan_row(session, scan_id)
+    rows = detections_repo.for_scan(session, scan_id)
+    return DetectionsPublic(data=[DetectionPublic.from_row(r) for r in rows], count=len(rows))

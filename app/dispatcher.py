@@ -1,0 +1,120 @@
+"""Turns requests and job rows into worker-pool submissions, and stores what comes back.
+
+Two kinds of work:
+
+* :meth:`Dispatcher.run` - a short task a request waits for (detection on one scan);
+* :meth:`Dispatcher.start_job` - a long task tracked by a ``jobs`` row (training). The
+  row is committed before the task is submitted; a watcher thread waits for the task and
+  records its outcome: the caller's ``on_success`` and ``succeeded`` in one transaction,
+  or ``failed`` with the reason. A job cut off by a stop stays ``running`` in the
+  database and is marked failed at the next start (:func:`app.repositories.jobs.fail_running`).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from collections.abc import Callable
+from concurrent.futures import CancelledError
+from dataclasses import dataclass
+
+from distributed import Client, Future
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.repositories import jobs as jobs_repo
+from app.tables import JobRow, utc_now
+from workers.pool import stop_pool
+
+logger = logging.getLogger(__name__)
+
+#: How long closing waits for each watcher thread to record its job, s.
+_JOIN_TIMEOUT_S = 10
+
+
+class TaskTimeoutError(RuntimeError):
+    """A task did not finish in the time the request waits (504)."""
+
+
+@dataclass(frozen=True)
+class _Watcher:
+    future: Future
+    thread: threading.Thread
+
+
+class Dispatcher:
+    """Submits tasks to ``client``'s cluster; records jobs with ``session_factory``.
+    ``owns_pool``: :meth:`close` stops the pool (else it only stops waiting for it)."""
+
+    def __init__(
+        self, client: Client, session_factory: sessionmaker[Session], owns_pool: bool = True
+    ):
+        self.client = client
+        self.session_factory = session_factory
+        self.owns_pool = owns_pool
+        self._watchers: list[_Watcher] = []
+        self._closing = threading.Event()
+
+    def run(self, task: Callable, *args, timeout_s: float):
+        """``task(*args)`` on a worker; its result, or its exception raised here.
+        :class:`TaskTimeoutError` (the task is cancelled) after ``timeout_s`` seconds."""
+        future = self.client.submit(task, *args, pure=False)
+        try:
+            return future.result(timeout=timeout_s)
+        except TimeoutError as exc:
+            future.cancel()
+            raise TaskTimeoutError(f"the task took longer than {timeout_s:g} s") from exc
+
+    def start_job(
+        self,
+        job_id: str,
+        task: Callable,
+        args: tuple,
+        on_success: Callable[[Session, JobRow, dict], None],
+    ) -> None:
+        """Run ``task(*args)`` for the committed running job ``job_id``; when it returns
+        ``result``, ``on_success(session, job, result)`` and the job's ``succeeded``
+        status are committed together."""
+        future = self.client.submit(task, *args, pure=False, key=f"job-{job_id}")
+        thread = threading.Thread(
+            target=self._watch, args=(job_id, future, on_success), name=f"job-{job_id}"
+        )
+        thread.start()
+        self._watchers.append(_Watcher(future, thread))
+
+    def close(self) -> None:
+        """Cancel the jobs still running (stopping the pool if it is ours), then wait for
+        the watchers to record them."""
+        self._closing.set()
+        if self.owns_pool:
+            stop_pool(self.client)
+        else:
+            self.client.cancel([w.future for w in self._watchers])
+        for watcher in self._watchers:
+            watcher.thread.join(timeout=_JOIN_TIMEOUT_S)
+
+    def _watch(self, job_id: str, future, on_success) -> None:
+        try:
+            result = future.result()
+        except CancelledError:
+            reason = "cancelled: the service stopped before the job finished"
+            self._record_failure(job_id, reason if self._closing.is_set() else "cancelled")
+            return
+        except Exception as exc:
+            self._record_failure(job_id, f"{type(exc).__name__}: {exc}")
+            return
+        try:
+            with self.session_factory() as session:
+                job = jobs_repo.get(session, job_id)
+                on_success(session, job, result)
+                job.status, job.result, job.finished_at = jobs_repo.SUCCEEDED, result, utc_now()
+                session.commit()
+        except Exception as exc:
+            logger.exception("job %s: storing its result failed", job_id)
+            self._record_failure(job_id, f"storing the result failed: {type(exc).__name__}: {exc}")
+
+    def _record_failure(self, job_id: str, reason: str) -> None:
+        logger.warning("job %s failed: %s", job_id, reason)
+        with self.session_factory() as session:
+            job = jobs_repo.get(session, job_id)
+            job.status, job.error, job.finished_at = jobs_repo.FAILED, reason, utc_now()
+            session.commit()

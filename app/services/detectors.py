@@ -1,0 +1,164 @@
+"""Detector versions: registering stored detector files, finding the one a request
+names, and training the ``default`` detector when the service first starts.
+
+A detector is named ``NAME:VERSION``; versions are immutable and numbered from 1. A
+request naming only ``NAME`` gets its highest version.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import re
+import tempfile
+import uuid
+import zipfile
+from pathlib import Path
+
+from sqlalchemy.orm import Session, sessionmaker
+
+from app.dispatcher import Dispatcher
+from app.errors import DetectorRejectedError, NotFoundError, NotReadyError
+from app.repositories import detectors as detectors_repo
+from app.repositories import jobs as jobs_repo
+from app.settings import Settings
+from app.tables import DetectorRow, JobRow
+from models.detection.artifact import ArtifactError, read_artifact, sha256_bytes, sidecar_path
+from models.detection.detector import Detector
+from workers.tasks import BOOTSTRAP_PRESET, store_detector_files, train_default_detector
+
+#: The detector a detection request uses unless it names another.
+DEFAULT_DETECTOR = "default"
+#: ``jobs.kind`` of the start-up training of the default detector.
+BOOTSTRAP_JOB = "bootstrap-default-detector"
+#: Detector names: lowercase letters, digits, ``.``, ``_`` and ``-``; 1-64 characters.
+NAME_PATTERN = r"[a-z0-9][a-z0-9._-]{0,63}"
+#: ``NAME`` or ``NAME:VERSION``.
+REFERENCE_PATTERN = rf"^{NAME_PATTERN}(:[1-9][0-9]{{0,8}})?$"
+#: What a client is told to wait while the default detector trains, s.
+BOOTSTRAP_RETRY_AFTER_S = 60
+
+
+def detector_file(settings: Settings, row: DetectorRow) -> Path:
+    """The stored .npz of ``row`` (its sidecar is beside it)."""
+    return settings.detector_dir / f"{row.npz_sha256}.npz"
+
+
+def register_detector(
+    session: Session, name: str, model: Path, job_id: str | None = None
+) -> DetectorRow:
+    """Add the stored detector file ``model`` as the next version of ``name``."""
+    if not re.fullmatch(NAME_PATTERN, name):
+        raise ValueError(f"detector name {name!r} does not match {NAME_PATTERN}")
+    metadata = json.loads(sidecar_path(model).read_text())
+    row = DetectorRow(
+        name=name,
+        version=detectors_repo.next_version(session, name),
+        npz_sha256=metadata["npz_sha256"],
+        metadata_json=metadata,
+        job_id=job_id,
+    )
+    session.add(row)
+    session.flush()
+    return row
+
+
+def upload_detector(session: Session, settings: Settings, name: str, data: bytes) -> DetectorRow:
+    """Validate an uploaded detector archive (``MODEL.npz`` as ``scandet train`` writes
+    it), store it with a sidecar rebuilt from its embedded metadata, and register it as
+    the next version of ``name``. Raises :class:`DetectorRejectedError` (nothing
+    registered) when the bytes are not a whole detector this scandet can load."""
+    _check_expanded_size(data, settings.max_uncompressed_bytes)
+    with tempfile.TemporaryDirectory(dir=settings.detector_dir, prefix=".upload-") as scratch:
+        path = Path(scratch) / "upload.npz"
+        path.write_bytes(data)
+        try:
+            _, metadata = read_artifact(path)
+            sidecar = {**metadata, "npz_sha256": sha256_bytes(data)}
+            sidecar_path(path).write_text(json.dumps(sidecar, indent=1) + "\n")
+            Detector.load(path)  # every member present and well-formed
+        except ArtifactError as exc:
+            raise DetectorRejectedError(str(exc).replace(str(path), "the upload")) from None
+        stored = store_detector_files(path, settings.detector_dir)
+    return register_detector(session, name, stored)
+
+
+def _check_expanded_size(data: bytes, max_uncompressed_bytes: int) -> None:
+    # Before anything is decompressed: a small archive can expand without bound.
+    try:
+        with zipfile.ZipFile(io.BytesIO(data)) as archive:
+            expanded = sum(member.file_size for member in archive.infolist())
+    except (zipfile.BadZipFile, ValueError) as exc:
+        raise DetectorRejectedError(f"the upload is not a detector archive (.npz): {exc}") from None
+    if expanded > max_uncompressed_bytes:
+        raise DetectorRejectedError(
+            f"the upload expands to {expanded} bytes, over the limit of {max_uncompressed_bytes} "
+            "(SCANDET_MAX_UNCOMPRESSED_BYTES)"
+        )
+
+
+def find_detector(session: Session, reference: str) -> DetectorRow:
+    """The detector ``NAME:VERSION``, or the highest version of ``NAME``.
+
+    Raises :class:`NotReadyError` while the default detector is being trained, or when
+    its training failed, and :class:`NotFoundError` for an unknown name or version.
+    """
+    name, _, version = reference.partition(":")
+    row = (
+        detectors_repo.get(session, name, int(version))
+        if version
+        else detectors_repo.latest(session, name)
+    )
+    if row is not None:
+        return row
+    if name == DEFAULT_DETECTOR and not version:
+        job = jobs_repo.latest(session, BOOTSTRAP_JOB)
+        if job is not None and job.status == jobs_repo.RUNNING:
+            raise NotReadyError(
+                f"the default detector is being trained (job {job.id}, started "
+                f"{job.created_at:%Y-%m-%d %H:%M:%S} UTC); try again in a few minutes",
+                retry_after_s=BOOTSTRAP_RETRY_AFTER_S,
+            )
+        if job is not None and job.status == jobs_repo.FAILED:
+            raise NotReadyError(
+                f"training the default detector failed (job {job.id}): {job.error}; "
+                "restart the service to try again"
+            )
+    raise NotFoundError(f"no detector {reference}")
+
+
+def start_service_jobs(
+    session_factory: sessionmaker[Session], dispatcher: Dispatcher, settings: Settings
+) -> JobRow | None:
+    """At start-up: mark the jobs a previous run left running as failed, then start
+    training the default detector if there is none and ``settings`` asks for it.
+    Returns the training job, or None."""
+    with session_factory() as session:
+        jobs_repo.fail_running(session, "interrupted: the service stopped while it ran")
+        if not settings.bootstrap_detector or detectors_repo.latest(session, DEFAULT_DETECTOR):
+            session.commit()
+            return None
+        params = {
+            "preset": BOOTSTRAP_PRESET,
+            "scenes": settings.bootstrap_scenes,
+            "seed": settings.bootstrap_seed,
+            "training": settings.bootstrap_training,
+        }
+        job = JobRow(
+            id=uuid.uuid4().hex, kind=BOOTSTRAP_JOB, status=jobs_repo.RUNNING, params=params
+        )
+        session.add(job)
+        session.commit()
+    args = (
+        str(settings.data_dir / "datasets"),
+        str(settings.detector_dir),
+        settings.bootstrap_scenes,
+        settings.bootstrap_seed,
+        settings.bootstrap_training,
+    )
+
+    def register(session: Session, job: JobRow, summary: dict) -> None:
+        register_detector(session, DEFAULT_DETECTOR, Path(summary["model"]), job.id)
+
+    dispatcher.start_job(job.id, train_default_detector, args, register)
+    return job

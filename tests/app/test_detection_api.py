@@ -1,0 +1,244 @@
+"""Detectors, detection and jobs over HTTP: a detector trained by ``scandet train`` is
+uploaded, run in the worker pool on stored scans, and gives what ``scandet detect``
+gives on the same files."""
+
+from __future__ import annotations
+
+import io
+import time
+import zipfile
+from datetime import UTC, datetime, timedelta
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+from app.tables import JobRow
+from workers.detectors import detect_files
+
+OCTET = {"Content-Type": "application/octet-stream"}
+
+
+def upload_detector(client: TestClient, model, name: str = "small") -> dict:
+    response = client.post(
+        f"/v1/detectors/{name}/versions", content=model.read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 201, response.text
+    return response.json()
+
+
+def upload_scan(client: TestClient, path) -> str:
+    response = client.post("/v1/scans", content=path.read_bytes(), headers=OCTET)
+    assert response.status_code == 201, response.text
+    return response.json()["id"]
+
+
+def test_detection_in_the_pool_equals_the_command_line(client, model, dataset):
+    scan = dataset / "scan0009.npz"
+    detector = upload_detector(client, model)
+    assert detector["reference"] == "small:1" and detector["two_stage"]
+    assert detector["classes"] == ["chair", "monitor", "desk", "sofa"]
+    scan_id = upload_scan(client, scan)
+
+    response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": "small"})
+    assert response.status_code == 201, response.text
+    result = response.json()
+    expected = detect_files(model, [scan])[0]
+    assert result["detector"] == "small:1" and result["scan_id"] == scan_id
+    assert result["image_size"] == expected["image_size"]
+    assert result["detections"] == expected["detections"] and result["detections"]
+    assert set(result["timings_ms"]) == {"image", "detect", "segment"}
+
+    listed = client.get(response.headers["Location"]).json()
+    assert listed["count"] == 1 and listed["data"] == [result]
+
+
+def test_detect_uploads_the_scan_then_detects(client, model, dataset):
+    upload_detector(client, model)
+    scan = dataset / "scan0010.npz"
+    response = client.post(
+        "/v1/detect", params={"detector": "small:1"}, content=scan.read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 201, response.text
+    result = response.json()
+    assert client.get(f"/v1/scans/{result['scan_id']}").status_code == 200
+    assert result["detections"] == detect_files(model, [scan])[0]["detections"]
+
+
+def test_versions_count_up_and_are_listed(client, model):
+    first, second = upload_detector(client, model), upload_detector(client, model)
+    assert (first["version"], second["version"]) == (1, 2)
+    listed = client.get("/v1/detectors").json()
+    assert [d["reference"] for d in listed["data"]] == ["small:1", "small:2"]
+    assert client.get("/v1/detectors/small/versions/2").json() == second
+    missing = client.get("/v1/detectors/small/versions/3")
+    assert missing.status_code == 404 and missing.json() == {"detail": "no detector small:3"}
+
+
+def _rewritten(model, drop: str) -> bytes:
+    """The detector archive without its member ``drop``."""
+    buffer = io.BytesIO()
+    with zipfile.ZipFile(model) as source, zipfile.ZipFile(buffer, "w") as target:
+        for info in source.infolist():
+            if info.filename != drop:
+                target.writestr(info, source.read(info))
+    return buffer.getvalue()
+
+
+@pytest.mark.parametrize(
+    ("make_body", "message"),
+    [
+        (lambda model, scan: b"not a zip at all", "the upload is not a detector archive (.npz)"),
+        (lambda model, scan: scan, "the upload: not a detector archive (no metadata)"),
+        (
+            lambda model, scan: _rewritten(model, "label_levels.npy"),
+            "the upload: incomplete detector (KeyError('label_levels'))",
+        ),
+    ],
+)
+def test_bad_detector_uploads_are_refused_and_nothing_is_kept(
+    client, settings, model, scan_bytes, make_body, message
+):
+    body = make_body(model, scan_bytes)
+    response = client.post("/v1/detectors/small/versions", content=body, headers=OCTET)
+    assert response.status_code == 422
+    assert response.json()["detail"].startswith(message)
+    assert client.get("/v1/detectors").json()["count"] == 0
+    assert list(settings.detector_dir.iterdir()) == []
+
+
+def test_a_detector_that_expands_too_far_is_refused_unread(make_client, model):
+    client = make_client(max_uncompressed_bytes=1000)
+    response = client.post(
+        "/v1/detectors/small/versions", content=model.read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 422
+    assert "over the limit of 1000 (SCANDET_MAX_UNCOMPRESSED_BYTES)" in response.json()["detail"]
+
+
+def test_unknown_scans_detectors_and_bad_references(client, model, dataset):
+    upload_detector(client, model)
+    scan_id = upload_scan(client, dataset / "scan0009.npz")
+    unknown_scan = client.post(f"/v1/scans/{'0' * 64}/detections", params={"detector": "small"})
+    assert unknown_scan.status_code == 404
+    assert unknown_scan.json() == {"detail": f"no scan with id {'0' * 64}"}
+    for reference in ("nope", "small:7"):
+        response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": reference})
+        assert response.status_code == 404 and response.json() == {
+            "detail": f"no detector {reference}"
+        }
+    for reference in ("Small", "small:0", "small:x", ""):
+        response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": reference})
+        assert response.status_code == 422, reference
+    # No default detector and no start-up training: a plain 404.
+    response = client.post(f"/v1/scans/{scan_id}/detections")
+    assert response.status_code == 404 and response.json() == {"detail": "no detector default"}
+
+
+def test_a_damaged_scan_blob_is_a_500_not_a_result(client, settings, model, dataset):
+    upload_detector(client, model)
+    scan_id = upload_scan(client, dataset / "scan0009.npz")
+    blob = settings.blob_dir / scan_id[:2] / scan_id[2:]
+    blob.write_bytes(blob.read_bytes()[:-10])
+    response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": "small"})
+    assert response.status_code == 500
+    assert response.json()["detail"].endswith("cannot be read")
+    assert client.get(f"/v1/scans/{scan_id}/detections").json()["count"] == 0
+
+
+def test_detection_past_its_timeout_is_a_504(make_client, model, dataset):
+    client = make_client(detect_timeout_s=0.001)
+    upload_detector(client, model)
+    scan_id = upload_scan(client, dataset / "scan0009.npz")
+    response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": "small"})
+    assert response.status_code == 504
+    assert "took longer than 0.001 s" in response.json()["detail"]
+
+
+def _wait_for_job(client: TestClient, job_id: str, timeout_s: float = 300) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        job = client.get(f"/v1/jobs/{job_id}").json()
+        if job["status"] != "running":
+            return job
+        time.sleep(0.5)
+    raise AssertionError(f"job {job_id} still running after {timeout_s} s")
+
+
+def test_first_start_trains_the_default_detector(make_client, small_training, dataset):
+    client = make_client(
+        bootstrap_detector=True, bootstrap_scenes=12, bootstrap_training=small_training
+    )
+    (job,) = client.get("/v1/jobs").json()["data"]
+    assert job["kind"] == "bootstrap-default-detector" and job["status"] == "running"
+    assert job["params"]["training"] == small_training
+    early = client.post(
+        "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
+    )
+    assert early.status_code == 503 and early.headers["Retry-After"] == "60"
+    assert early.json()["detail"].startswith(
+        f"the default detector is being trained (job {job['id']}"
+    )
+
+    job = _wait_for_job(client, job["id"])
+    assert job["status"] == "succeeded", job["error"]
+    (detector,) = client.get("/v1/detectors").json()["data"]
+    assert detector["reference"] == "default:1" and detector["job_id"] == job["id"]
+    assert detector["metadata"]["n_rounds"] == small_training["n_rounds"]
+    assert detector["npz_sha256"] == job["result"]["npz_sha256"]
+    response = client.post(
+        "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 201 and response.json()["detector"] == "default:1"
+
+
+def test_a_job_cut_off_by_a_stop_is_marked_failed_at_the_next_start(make_settings, pool):
+    settings = make_settings()
+    with TestClient(create_app(settings, pool=pool)) as client:
+        with client.app.state.session_factory() as session:
+            session.add(
+                JobRow(id="a" * 32, kind="bootstrap-default-detector", status="running", params={})
+            )
+            session.commit()
+    with TestClient(create_app(settings, pool=pool)) as client:
+        job = client.get(f"/v1/jobs/{'a' * 32}").json()
+    assert job["status"] == "failed"
+    assert job["error"] == "interrupted: the service stopped while it ran"
+    assert job["finished_at"] is not None
+
+
+def test_a_failed_default_training_is_reported_on_detection(make_client, dataset):
+    # A value JointBoost refuses: the job fails in the worker.
+    client = make_client(
+        bootstrap_detector=True, bootstrap_scenes=2, bootstrap_training={"search": "sideways"}
+    )
+    (job,) = client.get("/v1/jobs").json()["data"]
+    job = _wait_for_job(client, job["id"])
+    assert job["status"] == "failed" and "sideways" in job["error"]
+    response = client.post(
+        "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 503
+    assert response.json()["detail"].startswith(
+        f"training the default detector failed (job {job['id']})"
+    )
+    assert "Retry-After" not in response.headers
+
+
+def test_listing_jobs_pages_newest_first(make_settings, pool):
+    settings = make_settings()
+    start = datetime(2026, 1, 1, tzinfo=UTC)
+    with TestClient(create_app(settings, pool=pool)) as client:
+        with client.app.state.session_factory() as session:
+            for i in range(3):
+                created = start + timedelta(minutes=i)
+                session.add(
+                    JobRow(
+                        id=f"{i:032x}", kind="k", status="succeeded", params={}, created_at=created
+                    )
+                )
+            session.commit()
+        first = client.get("/v1/jobs", params={"limit": 2}).json()
+        rest = client.get("/v1/jobs", params={"limit": 2, "offset": 2}).json()
+    assert first["count"] == rest["count"] == 3
+    assert [job["id"] for job in first["data"] + rest["data"]] == [f"{i:032x}" for i in (2, 1, 0)]

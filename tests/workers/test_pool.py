@@ -1,0 +1,53 @@
+"""The worker pool: the local one, and ``scandet worker`` joining a separate scheduler."""
+
+from __future__ import annotations
+
+import logging
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+from distributed import Client, LocalCluster
+
+from app.cli import main
+from workers.pool import pool_workers, start_pool, stop_pool
+
+
+def test_local_pool_runs_tasks_in_its_own_processes():
+    client = start_pool(n_workers=2)
+    try:
+        assert pool_workers(client) == 2
+        futures = [client.submit(os.getpid, pure=False) for _ in range(8)]
+        pids = set(client.gather(futures))
+        assert os.getpid() not in pids and 1 <= len(pids) <= 2
+        cluster = client.cluster
+    finally:
+        stop_pool(client)
+    assert client.status == "closed" and cluster.status.name == "closed"
+
+
+def test_scandet_worker_joins_a_scheduler_and_runs_its_tasks():
+    cluster = LocalCluster(
+        n_workers=0, dashboard_address=None, silence_logs=logging.WARNING, processes=True
+    )
+    client = Client(cluster, set_as_default=False)
+    scandet = Path(sys.executable).parent / "scandet"
+    worker = subprocess.Popen([str(scandet), "worker", cluster.scheduler_address])
+    try:
+        client.wait_for_workers(1, timeout=120)
+        assert client.submit(os.getpid, pure=False).result(timeout=60) not in (
+            os.getpid(),
+            worker.pid,  # the nanny; the task runs in its child process
+        )
+    finally:
+        worker.send_signal(signal.SIGTERM)
+        assert worker.wait(timeout=60) is not None
+        client.close()
+        cluster.close()
+
+
+def test_scandet_worker_refuses_a_bad_thread_count(capsys):
+    assert main(["worker", "tcp://127.0.0.1:8786", "--nthreads", "0"]) == 2
+    assert "--nthreads must be at least 1, got 0" in capsys.readouterr().err
