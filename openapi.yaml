@@ -412,7 +412,8 @@ paths:
       - detections
       summary: Upload a scan and detect objects in it
       description: Stores the scan (as POST /v1/scans does, same id for the same bytes),
-        then detects as POST /v1/scans/{scan_id}/detections does.
+        then detects as POST /v1/scans/{scan_id}/detections does. The scan stays stored
+        whatever happens to its detection.
       operationId: detections-upload_and_detect
       parameters:
       - name: detector

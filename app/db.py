@@ -60,7 +60,9 @@ def create_session_factory(engine: Engine) -> sessionmaker[Session]:
 def get_db(request: Request) -> Iterator[Session]:
     """One session per request: committed when the endpoint succeeds, else rolled back.
 
-    Services and repositories never commit; this is the only place that does. Declared
+    Services and repositories never commit; this is the only place that does, but for
+    the endpoints that wait on the worker pool, which commit before waiting
+    (:mod:`app.api.routes.detections`). Declared
     with ``scope="function"`` (see :mod:`app.api.deps`) so the commit happens before
     the response is sent, and a failed commit becomes an error response.
     """

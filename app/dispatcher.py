@@ -6,19 +6,22 @@ Two kinds of work:
 * :meth:`Dispatcher.start_job` - a long task tracked by a ``jobs`` row (training). The
   row is committed before the task is submitted; a watcher thread waits for the task and
   records its outcome: the caller's ``on_success`` and ``succeeded`` in one transaction,
-  or ``failed`` with the reason. A job cut off by a stop stays ``running`` in the
-  database and is marked failed at the next start (:func:`app.repositories.jobs.fail_running`).
+  or ``failed`` with the reason. Stopping the service cancels the jobs it runs and marks
+  them failed; a job cut off by a crash stays ``running`` in the database and is marked
+  failed at the next start (:func:`app.repositories.jobs.fail_running`).
 """
 
 from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections.abc import Callable
 from concurrent.futures import CancelledError
 from dataclasses import dataclass
 
 from distributed import Client, Future
+from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.repositories import jobs as jobs_repo
@@ -29,6 +32,8 @@ logger = logging.getLogger(__name__)
 
 #: How long closing waits for each watcher thread to record its job, s.
 _JOIN_TIMEOUT_S = 10
+#: Tries, and the pause between them (s), to record a failed job.
+_RECORD_ATTEMPTS, _RECORD_RETRY_S = 3, 1.0
 
 
 class TaskTimeoutError(RuntimeError):
@@ -56,7 +61,9 @@ class Dispatcher:
 
     def run(self, task: Callable, *args, timeout_s: float):
         """``task(*args)`` on a worker; its result, or its exception raised here.
-        :class:`TaskTimeoutError` (the task is cancelled) after ``timeout_s`` seconds."""
+        :class:`TaskTimeoutError` after ``timeout_s`` seconds; the task is then cancelled,
+        which drops it if it waits for a worker (one that runs finishes: Dask cannot
+        stop it)."""
         future = self.client.submit(task, *args, pure=False)
         try:
             return future.result(timeout=timeout_s)
@@ -114,7 +121,14 @@ class Dispatcher:
 
     def _record_failure(self, job_id: str, reason: str) -> None:
         logger.warning("job %s failed: %s", job_id, reason)
-        with self.session_factory() as session:
-            job = jobs_repo.get(session, job_id)
-            job.status, job.error, job.finished_at = jobs_repo.FAILED, reason, utc_now()
-            session.commit()
+        for attempt in range(_RECORD_ATTEMPTS):
+            try:
+                with self.session_factory() as session:
+                    job = jobs_repo.get(session, job_id)
+                    job.status, job.error, job.finished_at = jobs_repo.FAILED, reason, utc_now()
+                    session.commit()
+                return
+            except SQLAlchemyError:
+                logger.exception("job %s: recording its failure (attempt %d)", job_id, attempt + 1)
+                time.sleep(_RECORD_RETRY_S)
+        # Still running in the database: the next start marks it failed.

@@ -20,6 +20,7 @@ from app.migrate import upgrade_database
 from app.services.detectors import start_service_jobs
 from app.settings import Settings, get_settings
 from workers.pool import start_pool
+from workers.tasks import remove_scratch_files
 
 API_PREFIX = "/v1"
 
@@ -56,9 +57,10 @@ def create_app(settings: Settings | None = None, pool: Client | None = None) -> 
     is left running at shutdown (tests share one).
 
     Building the app touches nothing on disk. Its lifespan (startup) migrates the
-    database to the newest revision, creates the blob and detector folders, starts the
-    worker pool and the start-up jobs (:func:`~app.services.detectors.start_service_jobs`); shutdown
-    stops the pool, then closes the database connections.
+    database to the newest revision, creates the blob and detector folders (removing
+    what a crash left half-written in the latter), starts the worker pool and the
+    start-up jobs (:func:`~app.services.detectors.start_service_jobs`); shutdown stops
+    the pool, then closes the database connections.
     """
     settings = settings or get_settings()
 
@@ -69,13 +71,16 @@ def create_app(settings: Settings | None = None, pool: Client | None = None) -> 
         blobs = BlobStore(settings.blob_dir)
         blobs.ensure_root()
         settings.detector_dir.mkdir(parents=True, exist_ok=True)
+        remove_scratch_files(settings.detector_dir)
         engine = create_db_engine(settings.database_url, settings.sqlite_busy_timeout_ms)
         app.state.engine = engine
         app.state.session_factory = create_session_factory(engine)
         app.state.blobs = blobs
         # In a thread: the synchronous Dask client must not start inside this event loop.
-        client = await asyncio.to_thread(start_pool, settings.dask_scheduler, settings.pool_workers)
-        dispatcher = Dispatcher(client, app.state.session_factory)
+        client = pool or await asyncio.to_thread(
+            start_pool, settings.dask_scheduler, settings.pool_workers
+        )
+        dispatcher = Dispatcher(client, app.state.session_factory, owns_pool=pool is None)
         app.state.dispatcher = dispatcher
         try:
             await asyncio.to_thread(

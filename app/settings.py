@@ -17,8 +17,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError
 
-from models.detection.training import TRAINING_DEFAULTS
-from models.reclassify.cascade import CASCADE_DEFAULTS
+from workers.tasks import check_training_options
 
 MIB = 1 << 20
 GIB = 1 << 30
@@ -119,12 +118,7 @@ class Settings(BaseSettings):
     @classmethod
     def _check_training_options(cls, value: dict[str, Any]) -> dict[str, Any]:
         # Checked here, not minutes into the first start's training.
-        unknown = set(value) - set(TRAINING_DEFAULTS) - {"reclassify", "calibrate"}
-        unknown |= {f"reclassify.{key}" for key in value.get("reclassify", {})} - {
-            f"reclassify.{key}" for key in CASCADE_DEFAULTS
-        }
-        if unknown:
-            raise ValueError(f"unknown training options {sorted(unknown)}")
+        check_training_options(value)
         return value
 
     @field_validator("database_url")

@@ -120,3 +120,45 @@ class DetectionRow(Base):
     detector_id: Mapped[int] = mapped_column(ForeignKey("detectors.id"))
     result: Mapped[dict] = mapped_column(JSON)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)
+
+
+class DatasetRow(Base):
+    """A named set of annotated scans uploaded over HTTP, to train and evaluate on."""
+
+    __tablename__ = "datasets"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    name: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)
+
+
+class DatasetItemRow(Base):
+    """One annotated scan of a dataset: a stored scan, its LabelMe document and split."""
+
+    __tablename__ = "dataset_items"
+    __table_args__ = (UniqueConstraint("dataset_id", "name"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    dataset_id: Mapped[int] = mapped_column(ForeignKey("datasets.id"), index=True)
+    name: Mapped[str] = mapped_column(String(128))
+    scan_id: Mapped[str] = mapped_column(ForeignKey("scans.id"))
+    annotation: Mapped[dict] = mapped_column(JSON)
+    split: Mapped[str | None] = mapped_column(String(16), nullable=True)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)
+
+
+class EvaluationRow(Base):
+    """The report of a detector version on a dataset split; ``plots`` maps each PNG's
+    name to its blob key."""
+
+    __tablename__ = "evaluations"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    detector_id: Mapped[int] = mapped_column(ForeignKey("detectors.id"))
+    dataset_id: Mapped[int] = mapped_column(ForeignKey("datasets.id"))
+    split: Mapped[str] = mapped_column(String(16))
+    protocol: Mapped[str] = mapped_column(String(16))
+    report: Mapped[dict] = mapped_column(JSON)
+    plots: Mapped[dict] = mapped_column(JSON)
+    job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"))
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, index=True)

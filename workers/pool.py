@@ -18,10 +18,23 @@ from __future__ import annotations
 import asyncio
 import logging
 
+import dask
 from distributed import Client, LocalCluster, Nanny
 
 #: Seconds to wait for a remote scheduler to answer before giving up at start-up.
 CONNECT_TIMEOUT_S = 30
+
+
+#: What a nanny sets before starting its worker process. Dask's default also sets
+#: MALLOC_TRIM_THRESHOLD_=65536, which hands freed memory back to the system at once;
+#: detection allocates and frees large temporaries, and ran 1.6x slower with it. One
+#: thread per numeric library, as in Dask's default: parallelism comes from processes.
+WORKER_ENVIRONMENT = {"OMP_NUM_THREADS": 1, "MKL_NUM_THREADS": 1, "OPENBLAS_NUM_THREADS": 1}
+
+
+def _configure_nannies() -> None:
+    # Global, not a context: a nanny reads it again whenever it restarts its worker.
+    dask.config.set({"distributed.nanny.pre-spawn-environ": WORKER_ENVIRONMENT})
 
 
 def start_pool(scheduler_address: str | None = None, n_workers: int = 2) -> Client:
@@ -31,6 +44,9 @@ def start_pool(scheduler_address: str | None = None, n_workers: int = 2) -> Clie
         return Client(scheduler_address, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
     # Dask logs every worker's start and stop at INFO, too much for a service's log.
     logging.getLogger("distributed").setLevel(logging.WARNING)
+    _configure_nannies()
+    # A task that kills its worker is tried on a second one, not on four.
+    dask.config.set({"distributed.scheduler.allowed-failures": 1})
     cluster = LocalCluster(
         n_workers=n_workers,
         threads_per_worker=1,
@@ -60,6 +76,8 @@ def run_worker(scheduler_address: str, n_threads: int = 1) -> None:
     """Serve as a worker of the cluster at ``scheduler_address`` until the scheduler goes
     away or the process is interrupted (``scandet worker``). A nanny runs the worker in
     a child process and restarts it when it dies, as in the local pool."""
+
+    _configure_nannies()
 
     async def serve() -> None:
         async with Nanny(scheduler_address, nthreads=n_threads) as nanny:

@@ -10,22 +10,73 @@ worker keep the detectors it loaded.
 from __future__ import annotations
 
 import hashlib
+import json
 import os
+import shutil
+import uuid
+from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
 
-from models.detection.artifact import sha256_bytes, sidecar_path
+from models.atomic_write import write_bytes_atomic
+from models.detection.artifact import ArtifactError, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
+from models.detection.training import TRAINING_DEFAULTS
+from models.reclassify.cascade import CASCADE_DEFAULTS
 from models.scan.formats.npz import read_npz_bytes
-from workers.detectors import detect_scan, train_detector
+from models.scan.polar import ScanValidationError
+from workers.detectors import detect_scan, evaluate_detector, train_detector
 from workers.experiments.datasets import ensure_preset
 
 #: The simulated preset the default detector is trained on, and its split.
 BOOTSTRAP_PRESET = "dut3d"
 
 
-class CorruptedFileError(RuntimeError):
-    """A stored file no longer matches its SHA-256."""
+#: Keys of a training's ``options`` besides :data:`TRAINING_DEFAULTS`'s: arguments of
+#: :func:`~workers.detectors.train_detector`; ``reclassify`` is an object of
+#: :data:`CASCADE_DEFAULTS` keys, or null for the voting stage only.
+TRAINING_ARGUMENTS = ("reclassify", "calibrate", "classes", "n_views", "image_kind")
+
+
+#: Prefix of the files a training or an upload writes in the detector folder before
+#: they get their content address; what a crash leaves is removed at start-up.
+SCRATCH_PREFIX = ".scratch-"
+
+
+class StoredFileError(RuntimeError):
+    """A stored file is missing, unreadable, or no longer matches its SHA-256."""
+
+
+def check_training_options(options: dict) -> None:
+    """Raise ``ValueError`` naming the keys of ``options`` that training does not take."""
+    unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
+    reclassify = options.get("reclassify") or {}
+    if not isinstance(reclassify, dict):
+        raise ValueError("training option reclassify must be an object or null")
+    unknown |= {f"reclassify.{key}" for key in set(reclassify) - set(CASCADE_DEFAULTS)}
+    if unknown:
+        raise ValueError(f"unknown training options {sorted(unknown)}")
+
+
+def _read_verified(path: str, sha256: str) -> bytes:
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise StoredFileError(f"{path}: {exc.strerror or exc}") from exc
+    if hashlib.sha256(data).hexdigest() != sha256:
+        raise StoredFileError(f"{path} does not match its SHA-256 {sha256}")
+    return data
+
+
+def scratch_path(detector_dir: Path) -> Path:
+    """A fresh scratch .npz path in ``detector_dir`` (unique across hosts)."""
+    return Path(detector_dir) / f"{SCRATCH_PREFIX}{uuid.uuid4().hex}.npz"
+
+
+def remove_scratch_files(detector_dir: Path) -> None:
+    """Remove the scratch files and folders a crash left in ``detector_dir``."""
+    for path in Path(detector_dir).glob(f"{SCRATCH_PREFIX}*"):
+        shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
 
 
 def store_detector_files(model: Path, detector_dir: Path) -> Path:
@@ -55,30 +106,106 @@ def detect_stored_scan(
 ) -> dict:
     """The detection result (:func:`~workers.detectors.detect_scan`, with segmentation) of
     the stored detector ``model_path`` on the scan archive at ``scan_path``, whose bytes
-    must hash to ``scan_sha256`` (else :class:`CorruptedFileError`). The result's
-    ``detector`` is ``detector_name``."""
-    data = Path(scan_path).read_bytes()
-    if hashlib.sha256(data).hexdigest() != scan_sha256:
-        raise CorruptedFileError(f"{scan_path} does not match its SHA-256 {scan_sha256}")
-    scan = read_npz_bytes(data, max_uncompressed_bytes=max_uncompressed_bytes)
-    return detect_scan(_stored_detector(model_path), detector_name, scan)
+    must hash to ``scan_sha256``. The result's ``detector`` is ``detector_name``. A
+    stored file that cannot be used raises :class:`StoredFileError`."""
+    data = _read_verified(scan_path, scan_sha256)
+    try:
+        scan = read_npz_bytes(data, max_uncompressed_bytes=max_uncompressed_bytes)
+        detector = _stored_detector(model_path)
+    except (ScanValidationError, ArtifactError) as exc:
+        raise StoredFileError(str(exc)) from exc
+    return detect_scan(detector, detector_name, scan)
+
+
+def _train_and_store(dataset: Path, detector_dir: str, seed: int, options: dict) -> dict:
+    options = dict(options)
+    reclassify = options.pop("reclassify", {})
+    scratch = scratch_path(Path(detector_dir))
+    try:
+        summary = train_detector(dataset, scratch, seed=seed, reclassify=reclassify, **options)
+        summary["model"] = str(store_detector_files(scratch, Path(detector_dir)))
+    finally:
+        scratch.unlink(missing_ok=True)
+        sidecar_path(scratch).unlink(missing_ok=True)
+    return summary
 
 
 def train_default_detector(
     dataset_root: str, detector_dir: str, n_scenes: int, seed: int, options: dict
 ) -> dict:
     """Simulate the ``dut3d`` preset (``n_scenes`` scans, ``seed``) under
-    ``dataset_root`` unless it is there already, train a detector with both stages on
-    its train split, and store it in ``detector_dir``. ``options`` override
-    :data:`~models.detection.training.TRAINING_DEFAULTS`; its ``reclassify`` entry (a
-    dict) overrides :data:`~models.reclassify.cascade.CASCADE_DEFAULTS`. Returns the
-    training summary of :func:`~workers.detectors.train_detector`, whose ``model`` is the
-    stored .npz path."""
-    options = dict(options)
-    reclassify = options.pop("reclassify", {})
+    ``dataset_root`` unless it is there already, train a detector on its train split
+    and store it in ``detector_dir``. ``options``: as for :func:`train_on_items`. Returns
+    the training summary of :func:`~workers.detectors.train_detector`, whose ``model`` is
+    the stored .npz path."""
     # One process: a Dask worker is a daemon process and cannot start a process pool.
     dataset = ensure_preset(BOOTSTRAP_PRESET, seed, n_scenes, workers=1, root=Path(dataset_root))
-    scratch = Path(detector_dir) / f"training-{os.getpid()}.npz"
-    summary = train_detector(dataset, scratch, seed=seed, reclassify=reclassify, **options)
-    summary["model"] = str(store_detector_files(scratch, Path(detector_dir)))
-    return summary
+    return _train_and_store(dataset, detector_dir, seed, options)
+
+
+def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
+    """The dataset folder (DESIGN.md) of ``items`` at ``folder``, written unless it is
+    there already (its name must therefore change with its content).
+
+    Each item is ``{"name", "scan_path", "scan_sha256", "annotation", "split"}``: it
+    becomes ``NAME.npz`` (the scan's bytes, verified against ``scan_sha256``) and
+    ``NAME.json`` (the LabelMe document); ``SPLIT.txt`` lists the items of each split
+    used. The folder is written beside itself and renamed into place, so a half-written
+    one is never taken for whole."""
+    folder = Path(folder)
+    if (folder / "dataset.json").exists():
+        return folder
+    partial = folder.with_name(f"{folder.name}.partial-{uuid.uuid4().hex}")
+    shutil.rmtree(partial, ignore_errors=True)
+    partial.mkdir(parents=True)
+    splits: dict[str, list[str]] = {}
+    for item in items:
+        name = item["name"]
+        (partial / f"{name}.npz").write_bytes(
+            _read_verified(item["scan_path"], item["scan_sha256"])
+        )
+        (partial / f"{name}.json").write_text(json.dumps(item["annotation"], indent=1))
+        if item["split"] is not None:
+            splits.setdefault(item["split"], []).append(name)
+    for split, names in splits.items():
+        (partial / f"{split}.txt").write_text("".join(f"{name}\n" for name in names))
+    manifest = {"source": "scandet datasets API", "images": len(items)}
+    write_bytes_atomic(partial / "dataset.json", json.dumps(manifest).encode())
+    try:
+        partial.rename(folder)
+    except OSError:
+        # Another task wrote the same folder first; it holds the same content.
+        shutil.rmtree(partial, ignore_errors=True)
+    return folder
+
+
+def train_on_items(
+    folder: str, items: Sequence[dict], detector_dir: str, seed: int, options: dict
+) -> dict:
+    """Train a detector on the dataset of ``items`` (:func:`write_dataset_folder` at
+    ``folder``; its train split, or every item when none is marked) and store it in
+    ``detector_dir``. ``options`` override
+    :data:`~models.detection.training.TRAINING_DEFAULTS` and may hold the arguments
+    :data:`TRAINING_ARGUMENTS`; ``reclassify`` (default ``{}``: the reclassifier's
+    defaults) overrides :data:`~models.reclassify.cascade.CASCADE_DEFAULTS`, null trains
+    the voting stage only. Returns the summary of :func:`train_default_detector`."""
+    return _train_and_store(write_dataset_folder(folder, items), detector_dir, seed, options)
+
+
+def evaluate_on_items(
+    model_path: str,
+    detector_name: str,
+    folder: str,
+    items: Sequence[dict],
+    out_dir: str,
+    split: str | None,
+    protocol: str,
+) -> dict:
+    """The report of :func:`~workers.detectors.evaluate_detector` for the stored
+    detector ``model_path`` on the dataset of ``items`` (``split``: None for ``test``
+    when marked, else every item), with ``detector`` set to ``detector_name``; its PNG
+    plots are written to ``out_dir``."""
+    dataset = write_dataset_folder(folder, items)
+    report = evaluate_detector(Path(model_path), dataset, Path(out_dir), split, protocol=protocol)
+    report["detector"] = detector_name
+    return report

@@ -1,6 +1,16 @@
-"""Running a detector version on a stored scan in the worker pool, and keeping the result."""
+"""Running a detector version on a stored scan in the worker pool, and keeping the result.
+
+Three steps, so that no database transaction stays open while a worker detects (SQLite
+would refuse a write that follows a long read once another writer committed, and an
+upload would hold the write lock): :func:`plan_detection` reads the rows,
+the caller commits, :func:`run_detection` waits for the worker, and
+:func:`store_detection` writes the result.
+"""
 
 from __future__ import annotations
+
+from concurrent.futures import CancelledError
+from dataclasses import dataclass
 
 from distributed import KilledWorker
 from sqlalchemy.orm import Session
@@ -13,50 +23,70 @@ from app.services.detectors import detector_file, find_detector
 from app.services.scans import get_scan_row
 from app.settings import Settings
 from app.tables import DetectionRow
-from models.detection.artifact import ArtifactError
-from models.scan.polar import ScanValidationError
-from workers.tasks import CorruptedFileError, detect_stored_scan
+from workers.tasks import StoredFileError, detect_stored_scan
 
 
-def detect_on_scan(
-    session: Session,
-    blobs: BlobStore,
-    dispatcher: Dispatcher,
-    settings: Settings,
-    scan_id: str,
-    detector: str,
-) -> DetectionRow:
-    """Run ``detector`` (``NAME`` or ``NAME:VERSION``) on the stored scan ``scan_id`` in
-    the worker pool and store its result.
+@dataclass(frozen=True)
+class PlannedDetection:
+    """What a detection task needs: plain values, no rows."""
 
-    Raises :class:`~app.errors.NotFoundError` / :class:`~app.errors.NotReadyError` for
-    the scan or detector (:func:`find_detector`), :class:`TaskFailedError` when the
-    worker died (503) or the task outran ``settings.detect_timeout_s`` (504), and
-    :class:`StorageIntegrityError` when a stored file no longer reads.
-    """
+    scan_id: str
+    scan_path: str
+    detector_id: int
+    detector_name: str
+    detector_path: str
+
+
+def plan_detection(
+    session: Session, blobs: BlobStore, settings: Settings, scan_id: str, detector: str
+) -> PlannedDetection:
+    """The stored scan ``scan_id`` and detector ``detector`` (``NAME`` or
+    ``NAME:VERSION``) to run. Raises :class:`~app.errors.NotFoundError` /
+    :class:`~app.errors.NotReadyError` (:func:`find_detector`)."""
     scan = get_scan_row(session, scan_id)
     row = find_detector(session, detector)
-    name = f"{row.name}:{row.version}"
+    return PlannedDetection(
+        scan_id=scan.id,
+        scan_path=str(blobs.path(scan.blob_key)),
+        detector_id=row.id,
+        detector_name=f"{row.name}:{row.version}",
+        detector_path=str(detector_file(settings, row)),
+    )
+
+
+def run_detection(dispatcher: Dispatcher, settings: Settings, plan: PlannedDetection) -> dict:
+    """The detection result of ``plan``, computed in the worker pool.
+
+    Raises :class:`TaskFailedError`: 503 when the worker died or the pool is
+    unreachable, 504 when the task outran ``settings.detect_timeout_s``; and
+    :class:`StorageIntegrityError` when a stored file no longer reads.
+    """
+    what = f"detecting with {plan.detector_name} on scan {plan.scan_id}"
     try:
-        result = dispatcher.run(
+        return dispatcher.run(
             detect_stored_scan,
-            str(detector_file(settings, row)),
-            name,
-            str(blobs.path(scan.blob_key)),
-            scan.blob_key,
+            plan.detector_path,
+            plan.detector_name,
+            plan.scan_path,
+            plan.scan_id,  # a scan's id is the SHA-256 of its blob
             settings.max_uncompressed_bytes,
             timeout_s=settings.detect_timeout_s,
         )
     except TaskTimeoutError as exc:
-        raise TaskFailedError(f"detecting with {name} on scan {scan_id}: {exc}", 504) from exc
+        raise TaskFailedError(f"{what}: {exc}", 504) from exc
     except KilledWorker as exc:
-        raise TaskFailedError(
-            f"the worker detecting with {name} on scan {scan_id} died; try again", 503
-        ) from exc
-    except (OSError, CorruptedFileError, ArtifactError, ScanValidationError) as exc:
+        raise TaskFailedError(f"the worker {what} died; try again", 503) from exc
+    except StoredFileError as exc:
         raise StorageIntegrityError(
-            f"the stored files of scan {scan_id} or detector {name} cannot be read"
+            f"the stored files of scan {plan.scan_id} or detector {plan.detector_name} "
+            "cannot be read"
         ) from exc
-    return detections_repo.add(
-        session, DetectionRow(scan_id=scan.id, detector_id=row.id, result=result)
-    )
+    except (OSError, CancelledError) as exc:
+        # The connection to the scheduler broke, or it dropped the task.
+        raise TaskFailedError(f"{what}: the worker pool is unreachable ({exc})", 503) from exc
+
+
+def store_detection(session: Session, plan: PlannedDetection, result: dict) -> DetectionRow:
+    """Store ``result`` as the detection of ``plan``'s detector on its scan."""
+    row = DetectionRow(scan_id=plan.scan_id, detector_id=plan.detector_id, result=result)
+    return detections_repo.add(session, row)

@@ -23,9 +23,16 @@ from app.repositories import detectors as detectors_repo
 from app.repositories import jobs as jobs_repo
 from app.settings import Settings
 from app.tables import DetectorRow, JobRow
+from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, read_artifact, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
-from workers.tasks import BOOTSTRAP_PRESET, store_detector_files, train_default_detector
+from models.detection.training import IMAGE_KINDS
+from workers.tasks import (
+    BOOTSTRAP_PRESET,
+    SCRATCH_PREFIX,
+    store_detector_files,
+    train_default_detector,
+)
 
 #: The detector a detection request uses unless it names another.
 DEFAULT_DETECTOR = "default"
@@ -69,16 +76,22 @@ def upload_detector(session: Session, settings: Settings, name: str, data: bytes
     the next version of ``name``. Raises :class:`DetectorRejectedError` (nothing
     registered) when the bytes are not a whole detector this scandet can load."""
     _check_expanded_size(data, settings.max_uncompressed_bytes)
-    with tempfile.TemporaryDirectory(dir=settings.detector_dir, prefix=".upload-") as scratch:
+    with tempfile.TemporaryDirectory(dir=settings.detector_dir, prefix=SCRATCH_PREFIX) as scratch:
         path = Path(scratch) / "upload.npz"
-        path.write_bytes(data)
+        write_bytes_atomic(path, data)
         try:
             _, metadata = read_artifact(path)
             sidecar = {**metadata, "npz_sha256": sha256_bytes(data)}
-            sidecar_path(path).write_text(json.dumps(sidecar, indent=1) + "\n")
-            Detector.load(path)  # every member present and well-formed
-        except ArtifactError as exc:
-            raise DetectorRejectedError(str(exc).replace(str(path), "the upload")) from None
+            write_bytes_atomic(sidecar_path(path), (json.dumps(sidecar, indent=1) + "\n").encode())
+            detector = Detector.load(path)  # every member present and well-formed
+        except Exception as exc:  # noqa: BLE001 - untrusted bytes: any failure is a bad upload
+            reason = str(exc) if isinstance(exc, ArtifactError) else f"{type(exc).__name__}: {exc}"
+            raise DetectorRejectedError(reason.replace(str(path), "the upload")) from None
+        if detector.image_kind not in IMAGE_KINDS:
+            raise DetectorRejectedError(
+                f"the upload detects on {detector.image_kind!r} images; this scandet makes "
+                f"{', '.join(IMAGE_KINDS)}"
+            )
         stored = store_detector_files(path, settings.detector_dir)
     return register_detector(session, name, stored)
 

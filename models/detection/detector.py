@@ -304,6 +304,9 @@ class Detector:
     def load(cls, path) -> Detector:
         """The detector saved at ``path`` (SHA-256 checked against ``MODEL.json``)."""
         arrays, meta = artifact.read_artifact(path)
+        classes = meta.get("classes")
+        if not (isinstance(classes, list) and classes and all(isinstance(c, str) for c in classes)):
+            raise artifact.ArtifactError(f"{Path(path)}: classes must be a list of names")
         try:
             band = meta["detection"]["low_confidence"]
             cascade = None

@@ -5,15 +5,19 @@ gives on the same files."""
 from __future__ import annotations
 
 import io
+import json
 import time
 import zipfile
+from concurrent.futures import ThreadPoolExecutor
 from datetime import UTC, datetime, timedelta
 
+import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
 from app.tables import JobRow
+from models.detection.artifact import npz_bytes
 from workers.detectors import detect_files
 
 OCTET = {"Content-Type": "application/octet-stream"}
@@ -107,6 +111,29 @@ def test_bad_detector_uploads_are_refused_and_nothing_is_kept(
     assert list(settings.detector_dir.iterdir()) == []
 
 
+def _with_metadata(model, change) -> bytes:
+    """The detector archive with its metadata document replaced by ``change(metadata)``."""
+    with np.load(model, allow_pickle=False) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    arrays["metadata"] = np.array(json.dumps(change(json.loads(str(arrays["metadata"])))))
+    return npz_bytes(arrays)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda meta: [1], "AttributeError"),
+        (lambda meta: {**meta, "image_kind": "thermal"}, "detects on 'thermal' images"),
+        (lambda meta: {**meta, "classes": "chair"}, "the upload: classes must be a list of names"),
+    ],
+)
+def test_uploads_with_bad_metadata_are_refused(client, model, change, message):
+    body = _with_metadata(model, change)
+    response = client.post("/v1/detectors/small/versions", content=body, headers=OCTET)
+    assert response.status_code == 422, response.text
+    assert message in response.json()["detail"]
+
+
 def test_a_detector_that_expands_too_far_is_refused_unread(make_client, model):
     client = make_client(max_uncompressed_bytes=1000)
     response = client.post(
@@ -133,6 +160,28 @@ def test_unknown_scans_detectors_and_bad_references(client, model, dataset):
     # No default detector and no start-up training: a plain 404.
     response = client.post(f"/v1/scans/{scan_id}/detections")
     assert response.status_code == 404 and response.json() == {"detail": "no detector default"}
+
+
+def test_concurrent_detections_are_all_stored(client, model, dataset):
+    upload_detector(client, model)
+    scan_id = upload_scan(client, dataset / "scan0009.npz")
+
+    def detect(_):
+        return client.post(f"/v1/scans/{scan_id}/detections", params={"detector": "small"})
+
+    with ThreadPoolExecutor(3) as pool:
+        responses = list(pool.map(detect, range(3)))
+    assert [r.status_code for r in responses] == [201] * 3, [r.text for r in responses]
+    listed = client.get(f"/v1/scans/{scan_id}/detections").json()
+    assert listed["count"] == 3
+    assert len({json.dumps(r["detections"]) for r in listed["data"]}) == 1
+
+
+def test_detect_keeps_the_scan_when_the_detector_is_unknown(client, dataset):
+    scan = (dataset / "scan0009.npz").read_bytes()
+    response = client.post("/v1/detect", params={"detector": "nope"}, content=scan, headers=OCTET)
+    assert response.status_code == 404
+    assert client.get("/v1/scans").json()["count"] == 1
 
 
 def test_a_damaged_scan_blob_is_a_500_not_a_result(client, settings, model, dataset):

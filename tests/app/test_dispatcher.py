@@ -28,7 +28,7 @@ def test_a_task_error_is_raised_in_the_caller(dispatcher):
         dispatcher.run(int, "seven", timeout_s=60)
 
 
-def test_a_task_that_outruns_its_time_is_cancelled(dispatcher):
+def test_a_task_that_outruns_its_time_raises(dispatcher):
     with pytest.raises(TaskTimeoutError, match="longer than 0.01 s"):
         dispatcher.run(os.system, "sleep 2", timeout_s=0.01)
 

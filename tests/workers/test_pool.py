@@ -43,7 +43,7 @@ def test_scandet_worker_joins_a_scheduler_and_runs_its_tasks():
         )
     finally:
         worker.send_signal(signal.SIGTERM)
-        assert worker.wait(timeout=60) is not None
+        worker.wait(timeout=60)  # raises if the worker does not stop
         client.close()
         cluster.close()
 

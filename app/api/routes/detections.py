@@ -1,20 +1,28 @@
 """Detection on stored scans: ``/v1/scans/{id}/detections`` and, for a scan not yet
 uploaded, ``/v1/detect``. Detection runs in the worker pool; the request waits for it
-(plain ``def`` endpoints, in FastAPI's thread pool) and the result is stored."""
+(plain ``def`` endpoints, in FastAPI's thread pool) and the result is stored.
+
+These endpoints commit before waiting (see :mod:`app.services.detections`), and
+``/v1/detect`` commits the scan first: it stays stored whatever happens to its detection.
+"""
 
 from __future__ import annotations
 
 from typing import Annotated
 
 from fastapi import APIRouter, Depends, Query, Request, Response
+from sqlalchemy.orm import Session
 
 from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
 from app.api.params import SCAN_UPLOAD_BODY, ScanId, uploaded_file
+from app.blobstore import BlobStore
+from app.dispatcher import Dispatcher
 from app.repositories import detections as detections_repo
 from app.schemas import DetectionPublic, DetectionsPublic, ErrorMessage, ScanRejected
-from app.services.detections import detect_on_scan
+from app.services.detections import plan_detection, run_detection, store_detection
 from app.services.detectors import DEFAULT_DETECTOR, REFERENCE_PATTERN
 from app.services.scans import get_scan_row, store_scan
+from app.settings import Settings
 
 router = APIRouter(tags=["detections"])
 
@@ -38,7 +46,20 @@ _DETECTION_ERRORS = {
 }
 
 
-def _created(request: Request, response: Response, row) -> DetectionPublic:
+def _detect(
+    request: Request,
+    response: Response,
+    session: Session,
+    blobs: BlobStore,
+    dispatcher: Dispatcher,
+    settings: Settings,
+    scan_id: str,
+    detector: str,
+) -> DetectionPublic:
+    plan = plan_detection(session, blobs, settings, scan_id, detector)
+    session.commit()  # no transaction stays open while the worker detects
+    result = run_detection(dispatcher, settings, plan)
+    row = store_detection(session, plan, result)
     response.headers["Location"] = str(request.url_for("list_detections", scan_id=row.scan_id))
     return DetectionPublic.from_row(row)
 
@@ -61,8 +82,7 @@ def detect_in_scan(
     settings: SettingsDep,
     detector: DetectorReference = DEFAULT_DETECTOR,
 ) -> DetectionPublic:
-    row = detect_on_scan(session, blobs, dispatcher, settings, scan_id, detector)
-    return _created(request, response, row)
+    return _detect(request, response, session, blobs, dispatcher, settings, scan_id, detector)
 
 
 @router.post(
@@ -70,7 +90,8 @@ def detect_in_scan(
     status_code=201,
     summary="Upload a scan and detect objects in it",
     description="Stores the scan (as POST /v1/scans does, same id for the same bytes), "
-    "then detects as POST /v1/scans/{scan_id}/detections does.",
+    "then detects as POST /v1/scans/{scan_id}/detections does. The scan stays stored "
+    "whatever happens to its detection.",
     responses={
         **_DETECTION_ERRORS,
         400: {"model": ErrorMessage, "description": "Malformed multipart body."},
@@ -93,8 +114,8 @@ def upload_and_detect(
     stored = store_scan(
         session, blobs, data, settings.max_uncompressed_bytes, settings.max_scan_cells
     )
-    row = detect_on_scan(session, blobs, dispatcher, settings, stored.row.id, detector)
-    return _created(request, response, row)
+    session.commit()  # the scan is kept whatever happens to its detection
+    return _detect(request, response, session, blobs, dispatcher, settings, stored.row.id, detector)
 
 
 @router.get(

@@ -1,4 +1,4 @@
-"""Create the jobs, detectors and detections tables.
+"""Create the jobs, detectors, detections, datasets, dataset items and evaluations tables.
 
 Revision ID: 0002
 Revises: 0001
@@ -61,9 +61,64 @@ def upgrade() -> None:
         sa.PrimaryKeyConstraint("id", name=op.f("pk_detections")),
     )
     op.create_index(op.f("ix_detections_scan_id"), "detections", ["scan_id"], unique=False)
+    op.create_table(
+        "datasets",
+        sa.Column("id", sa.Integer(), autoincrement=True, nullable=False),
+        sa.Column("name", sa.String(length=64), nullable=False),
+        sa.Column("created_at", sa.DateTime(), nullable=False),
+        sa.PrimaryKeyConstraint("id", name=op.f("pk_datasets")),
+        sa.UniqueConstraint("name", name=op.f("uq_datasets_name")),
+    )
+    op.create_table(
+        "dataset_items",
+        sa.Column("id", sa.Integer(), autoincrement=True, nullable=False),
+        sa.Column("dataset_id", sa.Integer(), nullable=False),
+        sa.Column("name", sa.String(length=128), nullable=False),
+        sa.Column("scan_id", sa.String(length=64), nullable=False),
+        sa.Column("annotation", sa.JSON(), nullable=False),
+        sa.Column("split", sa.String(length=16), nullable=True),
+        sa.Column("created_at", sa.DateTime(), nullable=False),
+        sa.ForeignKeyConstraint(
+            ["dataset_id"], ["datasets.id"], name=op.f("fk_dataset_items_dataset_id_datasets")
+        ),
+        sa.ForeignKeyConstraint(
+            ["scan_id"], ["scans.id"], name=op.f("fk_dataset_items_scan_id_scans")
+        ),
+        sa.PrimaryKeyConstraint("id", name=op.f("pk_dataset_items")),
+        sa.UniqueConstraint("dataset_id", "name", name=op.f("uq_dataset_items_dataset_id")),
+    )
+    op.create_index(
+        op.f("ix_dataset_items_dataset_id"), "dataset_items", ["dataset_id"], unique=False
+    )
+    op.create_table(
+        "evaluations",
+        sa.Column("id", sa.Integer(), autoincrement=True, nullable=False),
+        sa.Column("detector_id", sa.Integer(), nullable=False),
+        sa.Column("dataset_id", sa.Integer(), nullable=False),
+        sa.Column("split", sa.String(length=16), nullable=False),
+        sa.Column("protocol", sa.String(length=16), nullable=False),
+        sa.Column("report", sa.JSON(), nullable=False),
+        sa.Column("plots", sa.JSON(), nullable=False),
+        sa.Column("job_id", sa.String(length=32), nullable=False),
+        sa.Column("created_at", sa.DateTime(), nullable=False),
+        sa.ForeignKeyConstraint(
+            ["dataset_id"], ["datasets.id"], name=op.f("fk_evaluations_dataset_id_datasets")
+        ),
+        sa.ForeignKeyConstraint(
+            ["detector_id"], ["detectors.id"], name=op.f("fk_evaluations_detector_id_detectors")
+        ),
+        sa.ForeignKeyConstraint(["job_id"], ["jobs.id"], name=op.f("fk_evaluations_job_id_jobs")),
+        sa.PrimaryKeyConstraint("id", name=op.f("pk_evaluations")),
+    )
+    op.create_index(op.f("ix_evaluations_created_at"), "evaluations", ["created_at"], unique=False)
 
 
 def downgrade() -> None:
+    op.drop_index(op.f("ix_evaluations_created_at"), table_name="evaluations")
+    op.drop_table("evaluations")
+    op.drop_index(op.f("ix_dataset_items_dataset_id"), table_name="dataset_items")
+    op.drop_table("dataset_items")
+    op.drop_table("datasets")
     op.drop_index(op.f("ix_detections_scan_id"), table_name="detections")
     op.drop_table("detections")
     op.drop_index(op.f("ix_detectors_name"), table_name="detectors")
