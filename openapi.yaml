@@ -626,6 +626,399 @@ paths:
                 file:
                   type: string
                   format: binary
+  /v1/datasets/{name}:
+    put:
+      tags:
+      - datasets
+      summary: Create a dataset (201), or find the one of that name (200)
+      operationId: datasets-create_named_dataset
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Dataset name.
+          title: Name
+        description: Dataset name.
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetPublic'
+        '200':
+          description: It existed.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetPublic'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+    get:
+      tags:
+      - datasets
+      summary: A dataset's counts
+      operationId: datasets-get_named_dataset
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Dataset name.
+          title: Name
+        description: Dataset name.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetPublic'
+        '404':
+          description: No such dataset.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/datasets:
+    get:
+      tags:
+      - datasets
+      summary: Every dataset, by name
+      operationId: datasets-list_datasets
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetsPublic'
+  /v1/datasets/{name}/items/{item}:
+    put:
+      tags:
+      - datasets
+      summary: Add an annotated scan to a dataset (201), or replace the item (200)
+      description: The scan must be stored (POST /v1/scans); the annotation must be
+        LabelMe of the scan's image size (n_beam rows, n_rot columns) with every box
+        inside it. Labels no detector class names are kept and counted.
+      operationId: datasets-put_dataset_item
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Dataset name.
+          title: Name
+        description: Dataset name.
+      - name: item
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$
+          description: Item name (a file stem).
+          title: Item
+        description: Item name (a file stem).
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/DatasetItemCreate'
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetItemPublic'
+        '200':
+          description: Replaced.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetItemPublic'
+        '404':
+          description: No such dataset.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Rejected; nothing stored.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+    get:
+      tags:
+      - datasets
+      summary: One item, with its LabelMe annotation
+      operationId: datasets-get_dataset_item
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Dataset name.
+          title: Name
+        description: Dataset name.
+      - name: item
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[A-Za-z0-9][A-Za-z0-9._-]{0,127}$
+          description: Item name (a file stem).
+          title: Item
+        description: Item name (a file stem).
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetItemPublic'
+        '404':
+          description: No such dataset or item.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/datasets/{name}/items:
+    get:
+      tags:
+      - datasets
+      summary: A dataset's items, by name
+      operationId: datasets-list_dataset_items
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Dataset name.
+          title: Name
+        description: Dataset name.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DatasetItemsPublic'
+        '404':
+          description: No such dataset.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/datasets/{name}/trainings:
+    post:
+      tags:
+      - datasets
+      summary: Train the next version of a detector on the dataset (a job)
+      description: Trains on the dataset's train items (every item when none is marked),
+        as `scandet train` does; the new version is registered when the job succeeds.
+        Location names the job.
+      operationId: datasets-train_on_dataset
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Dataset name.
+          title: Name
+        description: Dataset name.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/TrainingCreate'
+      responses:
+        '202':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobPublic'
+        '404':
+          description: No such dataset.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Rejected; nothing stored.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+  /v1/evaluations:
+    get:
+      tags:
+      - evaluations
+      summary: Every evaluation, newest first (without reports)
+      operationId: evaluations-list_evaluations
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/EvaluationsPublic'
+    post:
+      tags:
+      - evaluations
+      summary: Evaluate a detector on a dataset (a job)
+      description: 'As `scandet evaluate`: AP per class (and view) by the paper''s
+        rule, on whole scans or the paper''s cropped objects. The job''s result names
+        the evaluation. Location names the job.'
+      operationId: evaluations-evaluate_detector
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/EvaluationCreate'
+        required: true
+      responses:
+        '202':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobPublic'
+        '404':
+          description: No such detector or dataset.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Empty dataset or split.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The default detector is not ready.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+  /v1/evaluations/{evaluation_id}:
+    get:
+      tags:
+      - evaluations
+      summary: An evaluation with its report
+      operationId: evaluations-get_evaluation
+      parameters:
+      - name: evaluation_id
+        in: path
+        required: true
+        schema:
+          type: integer
+          minimum: 1
+          description: Evaluation id.
+          title: Evaluation Id
+        description: Evaluation id.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/EvaluationPublic'
+        '404':
+          description: No such evaluation.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/evaluations/{evaluation_id}/plots/{plot}:
+    get:
+      tags:
+      - evaluations
+      summary: A PR plot of an evaluation (pr.png; pr_views.png for a multiview detector)
+      operationId: evaluations-get_evaluation_plot
+      parameters:
+      - name: evaluation_id
+        in: path
+        required: true
+        schema:
+          type: integer
+          minimum: 1
+          description: Evaluation id.
+          title: Evaluation Id
+        description: Evaluation id.
+      - name: plot
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z_]+\.png$
+          title: Plot
+      responses:
+        '200':
+          description: The PNG.
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '404':
+          description: No such evaluation.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
   /v1/jobs:
     get:
       tags:
@@ -749,6 +1142,136 @@ components:
       title: Box3D
       description: 'An oriented 3-D box in the sensor frame: centre and extent (metres),
         yaw (rad).'
+    DatasetItemCreate:
+      properties:
+        scan_id:
+          type: string
+          pattern: ^[0-9a-f]{64}$
+          title: Scan Id
+          description: Id of a stored scan.
+        annotation:
+          additionalProperties: true
+          type: object
+          title: Annotation
+          description: 'LabelMe 5 JSON: imageHeight = n_beam, imageWidth = n_rot,
+            shapes[] with label, points, shape_type rectangle or polygon, description
+            (''view=K'').'
+        split:
+          anyOf:
+          - type: string
+            enum:
+            - train
+            - test
+          - type: 'null'
+          title: Split
+          description: The split the item belongs to, if any.
+      type: object
+      required:
+      - scan_id
+      - annotation
+      title: DatasetItemCreate
+      description: 'An annotated scan: a stored scan''s id and its LabelMe document.'
+    DatasetItemPublic:
+      properties:
+        name:
+          type: string
+          title: Name
+        scan_id:
+          type: string
+          title: Scan Id
+        split:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Split
+        labels:
+          additionalProperties:
+            type: integer
+          type: object
+          title: Labels
+          description: Shapes per label.
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        annotation:
+          anyOf:
+          - additionalProperties: true
+            type: object
+          - type: 'null'
+          title: Annotation
+      type: object
+      required:
+      - name
+      - scan_id
+      - split
+      - labels
+      - created_at
+      title: DatasetItemPublic
+      description: A dataset item; ``annotation`` only when one item is asked for.
+    DatasetItemsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/DatasetItemPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: DatasetItemsPublic
+    DatasetPublic:
+      properties:
+        name:
+          type: string
+          title: Name
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        items:
+          type: integer
+          title: Items
+        splits:
+          additionalProperties:
+            type: integer
+          type: object
+          title: Splits
+          description: Items per split; 'none' for unmarked ones.
+        labels:
+          additionalProperties:
+            type: integer
+          type: object
+          title: Labels
+          description: Shapes per label, over all items.
+      type: object
+      required:
+      - name
+      - created_at
+      - items
+      - splits
+      - labels
+      title: DatasetPublic
+      description: A dataset and what it holds.
+    DatasetsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/DatasetPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: DatasetsPublic
     DepthBits:
       type: integer
       enum:
@@ -990,6 +1513,108 @@ components:
       - detail
       title: ErrorMessage
       description: 'Every error but a rejected scan: `{"detail": "<what went wrong>"}`.'
+    EvaluationCreate:
+      properties:
+        detector:
+          type: string
+          title: Detector
+          description: NAME or NAME:VERSION.
+        dataset:
+          type: string
+          title: Dataset
+        split:
+          anyOf:
+          - type: string
+            enum:
+            - train
+            - test
+          - type: 'null'
+          title: Split
+          description: 'Default: test when the dataset marks one, else all items.'
+        protocol:
+          type: string
+          enum:
+          - full
+          - cropped
+          title: Protocol
+          description: Whole scans, or the paper's cropped and scaled objects.
+          default: full
+      type: object
+      required:
+      - detector
+      - dataset
+      title: EvaluationCreate
+      description: Evaluate a detector on a dataset's split, by the paper's matching
+        rule.
+    EvaluationPublic:
+      properties:
+        id:
+          type: integer
+          title: Id
+        detector:
+          type: string
+          title: Detector
+        dataset:
+          type: string
+          title: Dataset
+        split:
+          type: string
+          title: Split
+        protocol:
+          type: string
+          title: Protocol
+        map:
+          type: number
+          title: Map
+          description: Mean average precision over the classes.
+        plots:
+          items:
+            type: string
+          type: array
+          title: Plots
+          description: PNG names, under .../plots/NAME.
+        job_id:
+          type: string
+          title: Job Id
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        report:
+          anyOf:
+          - additionalProperties: true
+            type: object
+          - type: 'null'
+          title: Report
+      type: object
+      required:
+      - id
+      - detector
+      - dataset
+      - split
+      - protocol
+      - map
+      - plots
+      - job_id
+      - created_at
+      title: EvaluationPublic
+      description: A stored evaluation; ``report`` only when one evaluation is asked
+        for.
+    EvaluationsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/EvaluationPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: EvaluationsPublic
     FieldProblem:
       properties:
         field:
@@ -1284,6 +1909,28 @@ components:
       - count
       title: ScansPublic
       description: A page of stored scans, oldest first.
+    TrainingCreate:
+      properties:
+        detector:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          title: Detector
+          description: Detector name.
+        seed:
+          type: integer
+          minimum: 0.0
+          title: Seed
+          default: 0
+        options:
+          additionalProperties: true
+          type: object
+          title: Options
+          description: Training options, as SCANDET_BOOTSTRAP_TRAINING (docs/API.md).
+      type: object
+      required:
+      - detector
+      title: TrainingCreate
+      description: Train the next version of ``detector`` on a dataset.
     ValidationError:
       properties:
         loc:

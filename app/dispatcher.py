@@ -76,11 +76,12 @@ class Dispatcher:
         job_id: str,
         task: Callable,
         args: tuple,
-        on_success: Callable[[Session, JobRow, dict], None],
+        on_success: Callable[[Session, JobRow, dict], dict],
     ) -> None:
         """Run ``task(*args)`` for the committed running job ``job_id``; when it returns
-        ``result``, ``on_success(session, job, result)`` and the job's ``succeeded``
-        status are committed together."""
+        ``result``, what ``on_success(session, job, result)`` does and the job's
+        ``succeeded`` status, with the dict it returns as the job's result, are committed
+        together."""
         future = self.client.submit(task, *args, pure=False, key=f"job-{job_id}")
         thread = threading.Thread(
             target=self._watch, args=(job_id, future, on_success), name=f"job-{job_id}"
@@ -112,8 +113,8 @@ class Dispatcher:
         try:
             with self.session_factory() as session:
                 job = jobs_repo.get(session, job_id)
-                on_success(session, job, result)
-                job.status, job.result, job.finished_at = jobs_repo.SUCCEEDED, result, utc_now()
+                outcome = on_success(session, job, result)
+                job.status, job.result, job.finished_at = jobs_repo.SUCCEEDED, outcome, utc_now()
                 session.commit()
         except Exception as exc:
             logger.exception("job %s: storing its result failed", job_id)

@@ -26,5 +26,6 @@ class TaskFailedError(RuntimeError):
         self.status_code = status_code
 
 
-class DetectorRejectedError(ValueError):
-    """An uploaded detector archive cannot be loaded (422); nothing was registered."""
+class RejectedError(ValueError):
+    """A request the service cannot act on (422): an uploaded detector that does not
+    load, a dataset item that does not fit its scan, ... Nothing was stored."""

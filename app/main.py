@@ -12,7 +12,7 @@ from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
 from app.api.errors import install_error_handlers
-from app.api.routes import detections, detectors, health, jobs, scans
+from app.api.routes import datasets, detections, detectors, evaluations, health, jobs, scans
 from app.blobstore import BlobStore
 from app.db import create_db_engine, create_session_factory
 from app.dispatcher import Dispatcher
@@ -103,6 +103,8 @@ def create_app(settings: Settings | None = None, pool: Client | None = None) -> 
     app.include_router(scans.router, prefix=API_PREFIX)
     app.include_router(detections.router, prefix=API_PREFIX)
     app.include_router(detectors.router, prefix=API_PREFIX)
+    app.include_router(datasets.router, prefix=API_PREFIX)
+    app.include_router(evaluations.router, prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
     install_error_handlers(app)
     return app

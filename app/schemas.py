@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.tables import DetectionRow, DetectorRow, ScanRow
+from app.tables import DatasetItemRow, DetectionRow, DetectorRow, EvaluationRow, ScanRow
 
 
 class AngleSpan(BaseModel):
@@ -195,6 +195,122 @@ class JobsPublic(BaseModel):
 
     data: list[JobPublic]
     count: int = Field(description="Number of jobs in total, over all pages.")
+
+
+class DatasetPublic(BaseModel):
+    """A dataset and what it holds."""
+
+    name: str
+    created_at: datetime
+    items: int
+    splits: dict[str, int] = Field(description="Items per split; 'none' for unmarked ones.")
+    labels: dict[str, int] = Field(description="Shapes per label, over all items.")
+
+
+class DatasetsPublic(BaseModel):
+    data: list[DatasetPublic]
+    count: int
+
+
+class DatasetItemCreate(BaseModel):
+    """An annotated scan: a stored scan's id and its LabelMe document."""
+
+    scan_id: str = Field(pattern="^[0-9a-f]{64}$", description="Id of a stored scan.")
+    annotation: dict[str, Any] = Field(
+        description="LabelMe 5 JSON: imageHeight = n_beam, imageWidth = n_rot, shapes[] with "
+        "label, points, shape_type rectangle or polygon, description ('view=K')."
+    )
+    split: Literal["train", "test"] | None = Field(
+        default=None, description="The split the item belongs to, if any."
+    )
+
+
+class DatasetItemPublic(BaseModel):
+    """A dataset item; ``annotation`` only when one item is asked for."""
+
+    name: str
+    scan_id: str
+    split: str | None
+    labels: dict[str, int] = Field(description="Shapes per label.")
+    created_at: datetime
+    annotation: dict[str, Any] | None = None
+
+    @classmethod
+    def from_row(cls, row: DatasetItemRow, labels: dict, annotation: bool) -> DatasetItemPublic:
+        return cls(
+            name=row.name,
+            scan_id=row.scan_id,
+            split=row.split,
+            labels=labels,
+            created_at=row.created_at,
+            annotation=row.annotation if annotation else None,
+        )
+
+
+class DatasetItemsPublic(BaseModel):
+    data: list[DatasetItemPublic]
+    count: int
+
+
+class TrainingCreate(BaseModel):
+    """Train the next version of ``detector`` on a dataset."""
+
+    detector: str = Field(pattern="^[a-z0-9][a-z0-9._-]{0,63}$", description="Detector name.")
+    seed: int = Field(default=0, ge=0)
+    options: dict[str, Any] = Field(
+        default_factory=dict,
+        description="Training options, as SCANDET_BOOTSTRAP_TRAINING (docs/API.md).",
+    )
+
+
+class EvaluationCreate(BaseModel):
+    """Evaluate a detector on a dataset's split, by the paper's matching rule."""
+
+    detector: str = Field(description="NAME or NAME:VERSION.")
+    dataset: str
+    split: Literal["train", "test"] | None = Field(
+        default=None, description="Default: test when the dataset marks one, else all items."
+    )
+    protocol: Literal["full", "cropped"] = Field(
+        default="full", description="Whole scans, or the paper's cropped and scaled objects."
+    )
+
+
+class EvaluationPublic(BaseModel):
+    """A stored evaluation; ``report`` only when one evaluation is asked for."""
+
+    id: int
+    detector: str
+    dataset: str
+    split: str
+    protocol: str
+    map: float = Field(description="Mean average precision over the classes.")
+    plots: list[str] = Field(description="PNG names, under .../plots/NAME.")
+    job_id: str
+    created_at: datetime
+    report: dict[str, Any] | None = None
+
+    @classmethod
+    def from_row(
+        cls, row: EvaluationRow, detector: str, dataset: str, report: bool
+    ) -> EvaluationPublic:
+        return cls(
+            id=row.id,
+            detector=detector,
+            dataset=dataset,
+            split=row.split,
+            protocol=row.protocol,
+            map=row.report["map"],
+            plots=sorted(row.plots),
+            job_id=row.job_id,
+            created_at=row.created_at,
+            report=row.report if report else None,
+        )
+
+
+class EvaluationsPublic(BaseModel):
+    data: list[EvaluationPublic]
+    count: int
 
 
 class HealthStatus(BaseModel):

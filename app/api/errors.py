@@ -3,7 +3,8 @@
 Shapes (also in the OpenAPI description):
 
 * a rejected scan upload, 422: ``{"detail": {"field": "<key>", "message": "<key>: ..."}}``
-* a rejected detector upload, 422: ``{"detail": "<what is wrong>"}``
+* a rejected detector upload, dataset item or job request, 422:
+  ``{"detail": "<what is wrong>"}``
 * a request parameter that fails validation, 422: FastAPI's
   ``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}``
 * everything else (400, 404, 413, 415, 500, 503, 504): ``{"detail": "<sentence>"}``
@@ -17,9 +18,9 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
 from app.errors import (
-    DetectorRejectedError,
     NotFoundError,
     NotReadyError,
+    RejectedError,
     StorageIntegrityError,
     TaskFailedError,
 )
@@ -34,7 +35,7 @@ async def _scan_rejected(_request: Request, exc: ScanValidationError) -> JSONRes
     )
 
 
-async def _detector_rejected(_request: Request, exc: DetectorRejectedError) -> JSONResponse:
+async def _rejected(_request: Request, exc: RejectedError) -> JSONResponse:
     return JSONResponse(status_code=422, content={"detail": str(exc)})
 
 
@@ -64,7 +65,7 @@ async def _unexpected(_request: Request, _exc: Exception) -> JSONResponse:
 
 def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ScanValidationError, _scan_rejected)
-    app.add_exception_handler(DetectorRejectedError, _detector_rejected)
+    app.add_exception_handler(RejectedError, _rejected)
     app.add_exception_handler(NotFoundError, _not_found)
     app.add_exception_handler(NotReadyError, _not_ready)
     app.add_exception_handler(TaskFailedError, _task_failed)

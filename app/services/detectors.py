@@ -18,7 +18,7 @@ from pathlib import Path
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.dispatcher import Dispatcher
-from app.errors import DetectorRejectedError, NotFoundError, NotReadyError
+from app.errors import NotFoundError, NotReadyError, RejectedError
 from app.repositories import detectors as detectors_repo
 from app.repositories import jobs as jobs_repo
 from app.settings import Settings
@@ -73,7 +73,7 @@ def register_detector(
 def upload_detector(session: Session, settings: Settings, name: str, data: bytes) -> DetectorRow:
     """Validate an uploaded detector archive (``MODEL.npz`` as ``scandet train`` writes
     it), store it with a sidecar rebuilt from its embedded metadata, and register it as
-    the next version of ``name``. Raises :class:`DetectorRejectedError` (nothing
+    the next version of ``name``. Raises :class:`RejectedError` (nothing
     registered) when the bytes are not a whole detector this scandet can load."""
     _check_expanded_size(data, settings.max_uncompressed_bytes)
     with tempfile.TemporaryDirectory(dir=settings.detector_dir, prefix=SCRATCH_PREFIX) as scratch:
@@ -86,9 +86,9 @@ def upload_detector(session: Session, settings: Settings, name: str, data: bytes
             detector = Detector.load(path)  # every member present and well-formed
         except Exception as exc:  # noqa: BLE001 - untrusted bytes: any failure is a bad upload
             reason = str(exc) if isinstance(exc, ArtifactError) else f"{type(exc).__name__}: {exc}"
-            raise DetectorRejectedError(reason.replace(str(path), "the upload")) from None
+            raise RejectedError(reason.replace(str(path), "the upload")) from None
         if detector.image_kind not in IMAGE_KINDS:
-            raise DetectorRejectedError(
+            raise RejectedError(
                 f"the upload detects on {detector.image_kind!r} images; this scandet makes "
                 f"{', '.join(IMAGE_KINDS)}"
             )
@@ -102,9 +102,9 @@ def _check_expanded_size(data: bytes, max_uncompressed_bytes: int) -> None:
         with zipfile.ZipFile(io.BytesIO(data)) as archive:
             expanded = sum(member.file_size for member in archive.infolist())
     except (zipfile.BadZipFile, ValueError) as exc:
-        raise DetectorRejectedError(f"the upload is not a detector archive (.npz): {exc}") from None
+        raise RejectedError(f"the upload is not a detector archive (.npz): {exc}") from None
     if expanded > max_uncompressed_bytes:
-        raise DetectorRejectedError(
+        raise RejectedError(
             f"the upload expands to {expanded} bytes, over the limit of {max_uncompressed_bytes} "
             "(SCANDET_MAX_UNCOMPRESSED_BYTES)"
         )
@@ -170,8 +170,9 @@ def start_service_jobs(
         settings.bootstrap_training,
     )
 
-    def register(session: Session, job: JobRow, summary: dict) -> None:
-        register_detector(session, DEFAULT_DETECTOR, Path(summary["model"]), job.id)
+    def register(session: Session, job: JobRow, summary: dict) -> dict:
+        row = register_detector(session, DEFAULT_DETECTOR, Path(summary["model"]), job.id)
+        return {**summary, "detector": f"{row.name}:{row.version}"}
 
     dispatcher.start_job(job.id, train_default_detector, args, register)
     return job

@@ -1,0 +1,184 @@
+"""Datasets of annotated scans over HTTP, and the training and evaluation jobs on them:
+the service trains and evaluates exactly what ``scandet train`` / ``evaluate`` give on
+the same files."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from workers.detectors import evaluate_detector
+
+OCTET = {"Content-Type": "application/octet-stream"}
+
+
+def wait_for_job(client, job_id: str, timeout_s: float = 300) -> dict:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        job = client.get(f"/v1/jobs/{job_id}").json()
+        if job["status"] != "running":
+            return job
+        time.sleep(0.5)
+    raise AssertionError(f"job {job_id} still running after {timeout_s} s")
+
+
+def fill_dataset(client, folder, name: str = "rooms") -> list[str]:
+    """PUT every scan of the fixture folder as an item, split as its .txt files say."""
+    splits = {
+        item: split
+        for split in ("train", "test")
+        for item in (folder / f"{split}.txt").read_text().split()
+    }
+    assert client.put(f"/v1/datasets/{name}").status_code == 201
+    for item, split in sorted(splits.items()):
+        scan = client.post(
+            "/v1/scans", content=(folder / f"{item}.npz").read_bytes(), headers=OCTET
+        )
+        body = {
+            "scan_id": scan.json()["id"],
+            "annotation": json.loads((folder / f"{item}.json").read_text()),
+            "split": split,
+        }
+        response = client.put(f"/v1/datasets/{name}/items/{item}", json=body)
+        assert response.status_code == 201, response.text
+    return sorted(splits)
+
+
+def test_a_dataset_counts_its_items_splits_and_labels(client, dataset):
+    names = fill_dataset(client, dataset)
+    assert client.put("/v1/datasets/rooms").status_code == 200  # exists
+    summary = client.get("/v1/datasets/rooms").json()
+    labels: dict[str, int] = {}
+    for name in names:
+        for shape in json.loads((dataset / f"{name}.json").read_text())["shapes"]:
+            labels[shape["label"]] = labels.get(shape["label"], 0) + 1
+    assert summary["items"] == 12 and summary["splits"] == {"train": 9, "test": 3}
+    assert summary["labels"] == dict(sorted(labels.items()))
+    item = client.get("/v1/datasets/rooms/items/scan0004").json()
+    assert item["annotation"] == json.loads((dataset / "scan0004.json").read_text())
+    assert item["split"] == "train"
+    listed = client.get("/v1/datasets/rooms/items").json()
+    assert [i["name"] for i in listed["data"]] == names and listed["data"][0]["annotation"] is None
+
+
+@pytest.fixture
+def one_scan(client, dataset):
+    scan = client.post("/v1/scans", content=(dataset / "scan0000.npz").read_bytes(), headers=OCTET)
+    annotation = json.loads((dataset / "scan0000.json").read_text())
+    assert client.put("/v1/datasets/rooms").status_code == 201
+    return scan.json()["id"], annotation
+
+
+def _shape_outside(annotation):
+    shapes = [{**annotation["shapes"][0], "points": [[-5, 1], [20, 30]]}]
+    return {**annotation, "shapes": shapes}
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        (lambda scan, a: {"scan_id": "0" * 64, "annotation": a}, "scan_id: no scan with id"),
+        (lambda scan, a: {"scan_id": scan, "annotation": {**a, "imageWidth": 7}}, "differs from"),
+        (
+            lambda scan, a: {"scan_id": scan, "annotation": _shape_outside(a)},
+            "is outside the",
+        ),
+        (
+            lambda scan, a: {"scan_id": scan, "annotation": {"imageHeight": 3}},
+            "needs integer imageHeight, imageWidth and a shapes list",
+        ),
+    ],
+)
+def test_bad_items_are_refused_and_nothing_is_kept(client, one_scan, change, message):
+    response = client.put("/v1/datasets/rooms/items/scan0000", json=change(*one_scan))
+    assert response.status_code == 422
+    assert message in response.json()["detail"]
+    assert client.get("/v1/datasets/rooms").json()["items"] == 0
+
+
+def test_bad_item_requests(client, one_scan):
+    scan_id, annotation = one_scan
+    body = {"scan_id": scan_id, "annotation": annotation}
+    assert client.put("/v1/datasets/nope/items/a", json=body).status_code == 404
+    assert client.put("/v1/datasets/rooms/items/.hidden", json=body).status_code == 422
+    bad_split = {**body, "split": "validation"}
+    assert client.put("/v1/datasets/rooms/items/a", json=bad_split).status_code == 422
+    assert client.get("/v1/datasets/rooms/items/a").status_code == 404
+    # Replacing an item keeps one item.
+    assert client.put("/v1/datasets/rooms/items/a", json=body).status_code == 201
+    replaced = client.put("/v1/datasets/rooms/items/a", json={**body, "split": "test"})
+    assert replaced.status_code == 200 and replaced.json()["split"] == "test"
+    assert client.get("/v1/datasets/rooms").json()["splits"] == {"test": 1}
+
+
+def test_training_on_a_dataset_equals_the_command_line(client, dataset, model, small_training):
+    fill_dataset(client, dataset)
+    body = {"detector": "mine", "options": small_training}
+    response = client.post("/v1/datasets/rooms/trainings", json=body)
+    assert response.status_code == 202, response.text
+    job = wait_for_job(client, response.json()["id"])
+    assert job["status"] == "succeeded", job["error"]
+    assert job["kind"] == "train-detector" and job["result"]["detector"] == "mine:1"
+    detector = client.get("/v1/detectors/mine/versions/1").json()
+    assert detector["metadata"]["training"]["dataset"]["names"] == 9  # the train split
+
+    # The same arrays as `scandet train` on the fixture folder (model); the metadata
+    # differs where it names the dataset's folder and files.
+    stored = client.app.state.settings.detector_dir / f"{detector['npz_sha256']}.npz"
+    with np.load(stored) as mine, np.load(model) as reference:
+        assert sorted(mine.files) == sorted(reference.files)
+        for name in mine.files:
+            if name != "metadata":
+                np.testing.assert_array_equal(mine[name], reference[name], err_msg=name)
+
+
+def test_evaluation_of_a_detector_equals_the_command_line(client, dataset, model, tmp_path):
+    fill_dataset(client, dataset)
+    client.post("/v1/detectors/small/versions", content=model.read_bytes(), headers=OCTET)
+    response = client.post("/v1/evaluations", json={"detector": "small", "dataset": "rooms"})
+    assert response.status_code == 202, response.text
+    job = wait_for_job(client, response.json()["id"])
+    assert job["status"] == "succeeded", job["error"]
+    evaluation = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()
+
+    expected = evaluate_detector(model, dataset, tmp_path / "cli")
+    assert evaluation["detector"] == "small:1" and evaluation["split"] == "test"
+    assert evaluation["map"] == job["result"]["map"] == expected["map"]
+    assert evaluation["report"]["classes"] == expected["classes"]
+    assert evaluation["plots"] == ["pr.png"]
+    png = client.get(f"/v1/evaluations/{evaluation['id']}/plots/pr.png")
+    assert png.headers["content-type"] == "image/png"
+    image = cv2.imdecode(np.frombuffer(png.content, np.uint8), cv2.IMREAD_COLOR)
+    assert image is not None and image.shape[0] > 100
+    assert client.get(f"/v1/evaluations/{evaluation['id']}/plots/roc.png").status_code == 404
+    listed = client.get("/v1/evaluations").json()
+    assert listed["count"] == 1 and listed["data"][0]["report"] is None
+
+
+def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
+    client.post("/v1/detectors/small/versions", content=model.read_bytes(), headers=OCTET)
+    bogus = client.post("/v1/datasets/rooms/trainings", json={"detector": "m", "options": {"x": 1}})
+    assert bogus.status_code == 422
+    assert bogus.json()["detail"] == "options: unknown training options ['x']"
+    empty = client.post("/v1/datasets/rooms/trainings", json={"detector": "m"})
+    assert empty.status_code == 422 and empty.json()["detail"] == "dataset rooms has no items"
+    scan_id, annotation = one_scan
+    client.put("/v1/datasets/rooms/items/a", json={"scan_id": scan_id, "annotation": annotation})
+    for body, status, detail in [
+        ({"detector": "nope", "dataset": "rooms"}, 404, "no detector nope"),
+        ({"detector": "small", "dataset": "nope"}, 404, "no dataset nope"),
+        (
+            {"detector": "small", "dataset": "rooms", "split": "test"},
+            422,
+            "split: dataset rooms has no test items",
+        ),
+    ]:
+        response = client.post("/v1/evaluations", json=body)
+        assert response.status_code == status and response.json()["detail"] == detail
+    bad_protocol = {"detector": "small", "dataset": "rooms", "protocol": "sideways"}
+    assert client.post("/v1/evaluations", json=bad_protocol).status_code == 422
+    assert client.get("/v1/jobs").json()["count"] == 0
