@@ -87,6 +87,8 @@ class Dispatcher:
             target=self._watch, args=(job_id, future, on_success), name=f"job-{job_id}"
         )
         thread.start()
+        # Forget finished jobs: a held future keeps its result in the cluster's memory.
+        self._watchers = [w for w in self._watchers if w.thread.is_alive()]
         self._watchers.append(_Watcher(future, thread))
 
     def close(self) -> None:

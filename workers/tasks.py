@@ -9,7 +9,6 @@ worker keep the detectors it loaded.
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -28,15 +27,13 @@ from models.scan.polar import ScanValidationError
 from workers.detectors import detect_scan, evaluate_detector, train_detector
 from workers.experiments.datasets import ensure_preset
 
-#: The simulated preset the default detector is trained on, and its split.
+#: The simulated preset the default detector is trained on (its train split).
 BOOTSTRAP_PRESET = "dut3d"
-
 
 #: Keys of a training's ``options`` besides :data:`TRAINING_DEFAULTS`'s: arguments of
 #: :func:`~workers.detectors.train_detector`; ``reclassify`` is an object of
 #: :data:`CASCADE_DEFAULTS` keys, or null for the voting stage only.
 TRAINING_ARGUMENTS = ("reclassify", "calibrate", "classes", "n_views", "image_kind")
-
 
 #: Prefix of the files a training or an upload writes in the detector folder before
 #: they get their content address; what a crash leaves is removed at start-up.
@@ -63,7 +60,7 @@ def _read_verified(path: str, sha256: str) -> bytes:
         data = Path(path).read_bytes()
     except OSError as exc:
         raise StoredFileError(f"{path}: {exc.strerror or exc}") from exc
-    if hashlib.sha256(data).hexdigest() != sha256:
+    if sha256_bytes(data) != sha256:
         raise StoredFileError(f"{path} does not match its SHA-256 {sha256}")
     return data
 
@@ -76,7 +73,10 @@ def scratch_path(detector_dir: Path) -> Path:
 def remove_scratch_files(detector_dir: Path) -> None:
     """Remove the scratch files and folders a crash left in ``detector_dir``."""
     for path in Path(detector_dir).glob(f"{SCRATCH_PREFIX}*"):
-        shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
+        if path.is_dir():
+            shutil.rmtree(path, ignore_errors=True)
+        else:
+            path.unlink(missing_ok=True)
 
 
 def store_detector_files(model: Path, detector_dir: Path) -> Path:

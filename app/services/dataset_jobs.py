@@ -12,7 +12,6 @@ from __future__ import annotations
 import shutil
 import uuid
 from collections.abc import Callable
-from pathlib import Path
 
 from sqlalchemy.orm import Session
 
@@ -21,7 +20,7 @@ from app.dispatcher import Dispatcher
 from app.errors import RejectedError
 from app.repositories import jobs as jobs_repo
 from app.services.datasets import dataset_task_input, get_dataset
-from app.services.detectors import detector_file, find_detector, register_detector
+from app.services.detectors import detector_file, find_detector, registering
 from app.settings import Settings
 from app.tables import EvaluationRow, JobRow
 from workers.detectors import PROTOCOLS
@@ -65,13 +64,9 @@ def plan_training(
         "options": options,
     }
     job = _new_job(session, TRAINING_JOB, params)
-
-    def register(session: Session, job: JobRow, summary: dict) -> dict:
-        row = register_detector(session, detector_name, Path(summary["model"]), job.id)
-        return {**summary, "detector": f"{row.name}:{row.version}"}
-
     args = (folder, items, str(settings.detector_dir), seed, options)
-    return job, lambda: dispatcher.start_job(job.id, train_on_items, args, register)
+    on_success = registering(detector_name)
+    return job, lambda: dispatcher.start_job(job.id, train_on_items, args, on_success)
 
 
 def plan_evaluation(

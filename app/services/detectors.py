@@ -13,6 +13,7 @@ import re
 import tempfile
 import uuid
 import zipfile
+from collections.abc import Callable
 from pathlib import Path
 
 from sqlalchemy.orm import Session, sessionmaker
@@ -68,6 +69,18 @@ def register_detector(
     session.add(row)
     session.flush()
     return row
+
+
+def registering(name: str) -> Callable[[Session, JobRow, dict], dict]:
+    """The ``on_success`` of a training job (:meth:`Dispatcher.start_job`): register the
+    detector its summary names as the next version of ``name``, and return the summary
+    with ``detector: "NAME:VERSION"`` as the job's result."""
+
+    def register(session: Session, job: JobRow, summary: dict) -> dict:
+        row = register_detector(session, name, Path(summary["model"]), job.id)
+        return {**summary, "detector": f"{row.name}:{row.version}"}
+
+    return register
 
 
 def upload_detector(session: Session, settings: Settings, name: str, data: bytes) -> DetectorRow:
@@ -169,10 +182,5 @@ def start_service_jobs(
         settings.bootstrap_seed,
         settings.bootstrap_training,
     )
-
-    def register(session: Session, job: JobRow, summary: dict) -> dict:
-        row = register_detector(session, DEFAULT_DETECTOR, Path(summary["model"]), job.id)
-        return {**summary, "detector": f"{row.name}:{row.version}"}
-
-    dispatcher.start_job(job.id, train_default_detector, args, register)
+    dispatcher.start_job(job.id, train_default_detector, args, registering(DEFAULT_DETECTOR))
     return job
