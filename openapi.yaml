@@ -327,13 +327,13 @@ paths:
         required: false
         schema:
           type: string
-          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:[1-9][0-9]{0,8})?$
-          description: NAME (its highest version) or NAME:VERSION of the detector
-            to run.
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:([1-9][0-9]{0,8}|[a-z][a-z0-9._-]{0,63}))?$
+          description: 'The detector to run: NAME (its highest version), NAME:VERSION
+            or NAME:ALIAS.'
           default: default
           title: Detector
-        description: NAME (its highest version) or NAME:VERSION of the detector to
-          run.
+        description: 'The detector to run: NAME (its highest version), NAME:VERSION
+          or NAME:ALIAS.'
       responses:
         '201':
           description: Successful Response
@@ -421,13 +421,13 @@ paths:
         required: false
         schema:
           type: string
-          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:[1-9][0-9]{0,8})?$
-          description: NAME (its highest version) or NAME:VERSION of the detector
-            to run.
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:([1-9][0-9]{0,8}|[a-z][a-z0-9._-]{0,63}))?$
+          description: 'The detector to run: NAME (its highest version), NAME:VERSION
+            or NAME:ALIAS.'
           default: default
           title: Detector
-        description: NAME (its highest version) or NAME:VERSION of the detector to
-          run.
+        description: 'The detector to run: NAME (its highest version), NAME:VERSION
+          or NAME:ALIAS.'
       responses:
         '201':
           description: Successful Response
@@ -626,6 +626,92 @@ paths:
                 file:
                   type: string
                   format: binary
+  /v1/detectors/{name}/aliases/{alias}:
+    put:
+      tags:
+      - detectors
+      summary: Point an alias at a version (201 new, 200 moved)
+      description: Detection and evaluation requests may then name NAME:ALIAS.
+      operationId: detectors-set_detector_alias
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Detector name.
+          title: Name
+        description: Detector name.
+      - name: alias
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z][a-z0-9._-]{0,63}$
+          description: Alias name.
+          title: Alias
+        description: Alias name.
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/DetectorAliasUpdate'
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorAliasPublic'
+        '200':
+          description: Moved.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorAliasPublic'
+        '404':
+          description: No such version.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/detectors/{name}/aliases:
+    get:
+      tags:
+      - detectors
+      summary: The aliases of a detector, by alias
+      operationId: detectors-list_detector_aliases
+      parameters:
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}$
+          description: Detector name.
+          title: Name
+        description: Detector name.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/DetectorAliasesPublic'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
   /v1/datasets/{name}:
     put:
       tags:
@@ -1095,6 +1181,50 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}/cancel:
+    post:
+      tags:
+      - jobs
+      summary: Cancel a running job
+      description: 'The job ends failed, ''cancelled: a client cancelled it''; a task
+        already running on a worker finishes there (Dask cannot stop it) and its result
+        is dropped. Answers the job as it is after the cancel.'
+      operationId: jobs-cancel_job
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-f]{32}$
+          description: Job id.
+          title: Job Id
+        description: Job id.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobPublic'
+        '404':
+          description: No job with this id.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '409':
+          description: The job has already finished.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
     AngleSpan:
@@ -1408,6 +1538,55 @@ components:
       - count
       title: DetectionsPublic
       description: The detection results stored for a scan, oldest first.
+    DetectorAliasPublic:
+      properties:
+        name:
+          type: string
+          title: Name
+        alias:
+          type: string
+          title: Alias
+        version:
+          type: integer
+          title: Version
+        updated_at:
+          type: string
+          format: date-time
+          title: Updated At
+      type: object
+      required:
+      - name
+      - alias
+      - version
+      - updated_at
+      title: DetectorAliasPublic
+      description: '``NAME:ALIAS`` and the version it points to.'
+    DetectorAliasUpdate:
+      properties:
+        version:
+          type: integer
+          minimum: 1.0
+          title: Version
+          description: The version the alias points to.
+      type: object
+      required:
+      - version
+      title: DetectorAliasUpdate
+    DetectorAliasesPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/DetectorAliasPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: DetectorAliasesPublic
     DetectorPublic:
       properties:
         name:
@@ -1517,8 +1696,9 @@ components:
       properties:
         detector:
           type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:([1-9][0-9]{0,8}|[a-z][a-z0-9._-]{0,63}))?$
           title: Detector
-          description: NAME or NAME:VERSION.
+          description: NAME, NAME:VERSION or NAME:ALIAS.
         dataset:
           type: string
           title: Dataset

@@ -56,7 +56,7 @@ class Dispatcher:
         self.client = client
         self.session_factory = session_factory
         self.owns_pool = owns_pool
-        self._watchers: list[_Watcher] = []
+        self._watchers: dict[str, _Watcher] = {}  # by job id
         self._closing = threading.Event()
 
     def run(self, task: Callable, *args, timeout_s: float):
@@ -88,8 +88,19 @@ class Dispatcher:
         )
         thread.start()
         # Forget finished jobs: a held future keeps its result in the cluster's memory.
-        self._watchers = [w for w in self._watchers if w.thread.is_alive()]
-        self._watchers.append(_Watcher(future, thread))
+        self._watchers = {k: w for k, w in self._watchers.items() if w.thread.is_alive()}
+        self._watchers[job_id] = _Watcher(future, thread)
+
+    def cancel(self, job_id: str, wait_s: float = _JOIN_TIMEOUT_S) -> bool:
+        """Cancel job ``job_id`` and wait up to ``wait_s`` for its watcher to record it
+        failed ("cancelled"); False when this dispatcher runs no such job. A task already
+        running finishes on its worker (Dask cannot stop it); its result is dropped."""
+        watcher = self._watchers.get(job_id)
+        if watcher is None or not watcher.thread.is_alive():
+            return False
+        watcher.future.cancel()
+        watcher.thread.join(timeout=wait_s)
+        return True
 
     def close(self) -> None:
         """Cancel the jobs still running (stopping the pool if it is ours), then wait for
@@ -98,16 +109,20 @@ class Dispatcher:
         if self.owns_pool:
             stop_pool(self.client)
         else:
-            self.client.cancel([w.future for w in self._watchers])
-        for watcher in self._watchers:
+            self.client.cancel([w.future for w in self._watchers.values()])
+        for watcher in self._watchers.values():
             watcher.thread.join(timeout=_JOIN_TIMEOUT_S)
 
     def _watch(self, job_id: str, future, on_success) -> None:
         try:
             result = future.result()
         except CancelledError:
-            reason = "cancelled: the service stopped before the job finished"
-            self._record_failure(job_id, reason if self._closing.is_set() else "cancelled")
+            reason = (
+                "the service stopped before the job finished"
+                if self._closing.is_set()
+                else "a client cancelled it"
+            )
+            self._record_failure(job_id, f"cancelled: {reason}")
             return
         except Exception as exc:
             self._record_failure(job_id, f"{type(exc).__name__}: {exc}")

@@ -9,6 +9,11 @@ class StorageIntegrityError(RuntimeError):
     """Stored data is missing, damaged or unreadable (500); it is never served."""
 
 
+class ConflictError(RuntimeError):
+    """The request conflicts with the resource's state (409), e.g. cancelling a job that
+    has finished. The message is shown to the client."""
+
+
 class NotReadyError(RuntimeError):
     """What was asked for is being prepared (503); ``retry_after_s`` is a hint or None."""
 

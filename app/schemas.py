@@ -7,6 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN
 from app.tables import DatasetItemRow, DetectionRow, DetectorRow, EvaluationRow, ScanRow
 
 
@@ -175,6 +176,26 @@ class DetectorsPublic(BaseModel):
     count: int
 
 
+class DetectorAliasUpdate(BaseModel):
+    version: int = Field(ge=1, description="The version the alias points to.")
+
+
+class DetectorAliasPublic(BaseModel):
+    """``NAME:ALIAS`` and the version it points to."""
+
+    model_config = ConfigDict(from_attributes=True)
+
+    name: str
+    alias: str
+    version: int
+    updated_at: datetime
+
+
+class DetectorAliasesPublic(BaseModel):
+    data: list[DetectorAliasPublic]
+    count: int
+
+
 class JobPublic(BaseModel):
     """A long task run by the worker pool."""
 
@@ -255,7 +276,7 @@ class DatasetItemsPublic(BaseModel):
 class TrainingCreate(BaseModel):
     """Train the next version of ``detector`` on a dataset."""
 
-    detector: str = Field(pattern="^[a-z0-9][a-z0-9._-]{0,63}$", description="Detector name.")
+    detector: str = Field(pattern=f"^{NAME_PATTERN}$", description="Detector name.")
     seed: int = Field(default=0, ge=0)
     options: dict[str, Any] = Field(
         default_factory=dict,
@@ -266,7 +287,9 @@ class TrainingCreate(BaseModel):
 class EvaluationCreate(BaseModel):
     """Evaluate a detector on a dataset's split, by the paper's matching rule."""
 
-    detector: str = Field(description="NAME or NAME:VERSION.")
+    detector: str = Field(
+        pattern=REFERENCE_PATTERN, description="NAME, NAME:VERSION or NAME:ALIAS."
+    )
     dataset: str
     split: Literal["train", "test"] | None = Field(
         default=None, description="Default: test when the dataset marks one, else all items."

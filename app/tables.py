@@ -110,6 +110,20 @@ class DetectorRow(Base):
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)
 
 
+class DetectorAliasRow(Base):
+    """A movable name for one version of a detector (``NAME:ALIAS``, e.g.
+    ``default:production``)."""
+
+    __tablename__ = "detector_aliases"
+    __table_args__ = (UniqueConstraint("name", "alias"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    name: Mapped[str] = mapped_column(String(64))
+    alias: Mapped[str] = mapped_column(String(64))
+    version: Mapped[int] = mapped_column(Integer)
+    updated_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, onupdate=utc_now)
+
+
 class DetectionRow(Base):
     """The stored result of one detector version on one scan (DESIGN.md's JSON)."""
 

@@ -7,7 +7,7 @@ Shapes (also in the OpenAPI description):
   ``{"detail": "<what is wrong>"}``
 * a request parameter that fails validation, 422: FastAPI's
   ``{"detail": [{"loc": [...], "msg": "...", "type": "..."}]}``
-* everything else (400, 404, 413, 415, 500, 503, 504): ``{"detail": "<sentence>"}``
+* everything else (400, 404, 409, 413, 415, 500, 503, 504): ``{"detail": "<sentence>"}``
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from fastapi import FastAPI, Request
 from fastapi.responses import JSONResponse
 
 from app.errors import (
+    ConflictError,
     NotFoundError,
     NotReadyError,
     RejectedError,
@@ -41,6 +42,10 @@ async def _rejected(_request: Request, exc: RejectedError) -> JSONResponse:
 
 async def _not_found(_request: Request, exc: NotFoundError) -> JSONResponse:
     return JSONResponse(status_code=404, content={"detail": str(exc)})
+
+
+async def _conflict(_request: Request, exc: ConflictError) -> JSONResponse:
+    return JSONResponse(status_code=409, content={"detail": str(exc)})
 
 
 async def _not_ready(_request: Request, exc: NotReadyError) -> JSONResponse:
@@ -67,6 +72,7 @@ def install_error_handlers(app: FastAPI) -> None:
     app.add_exception_handler(ScanValidationError, _scan_rejected)
     app.add_exception_handler(RejectedError, _rejected)
     app.add_exception_handler(NotFoundError, _not_found)
+    app.add_exception_handler(ConflictError, _conflict)
     app.add_exception_handler(NotReadyError, _not_ready)
     app.add_exception_handler(TaskFailedError, _task_failed)
     app.add_exception_handler(StorageIntegrityError, _storage_fault)

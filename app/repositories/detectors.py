@@ -5,7 +5,7 @@ from __future__ import annotations
 from sqlalchemy import func, select
 from sqlalchemy.orm import Session
 
-from app.tables import DetectorRow
+from app.tables import DetectorAliasRow, DetectorRow
 
 
 def get(session: Session, name: str, version: int) -> DetectorRow | None:
@@ -29,3 +29,16 @@ def list_all(session: Session) -> list[DetectorRow]:
     """Every version, by name, then version."""
     query = select(DetectorRow).order_by(DetectorRow.name, DetectorRow.version)
     return list(session.scalars(query))
+
+
+def get_alias(session: Session, name: str, alias: str) -> DetectorAliasRow | None:
+    query = select(DetectorAliasRow).where(
+        DetectorAliasRow.name == name, DetectorAliasRow.alias == alias
+    )
+    return session.scalars(query).first()
+
+
+def aliases(session: Session, name: str) -> list[DetectorAliasRow]:
+    """The aliases of ``name``, by alias."""
+    query = select(DetectorAliasRow).where(DetectorAliasRow.name == name)
+    return list(session.scalars(query.order_by(DetectorAliasRow.alias)))

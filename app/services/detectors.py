@@ -2,7 +2,8 @@
 names, and training the ``default`` detector when the service first starts.
 
 A detector is named ``NAME:VERSION``; versions are immutable and numbered from 1. A
-request naming only ``NAME`` gets its highest version.
+request naming only ``NAME`` gets its highest version; ``NAME:ALIAS`` (e.g.
+``default:production``) gets the version the alias points to, which clients move.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from app.errors import NotFoundError, NotReadyError, RejectedError
 from app.repositories import detectors as detectors_repo
 from app.repositories import jobs as jobs_repo
 from app.settings import Settings
-from app.tables import DetectorRow, JobRow
+from app.tables import DetectorAliasRow, DetectorRow, JobRow
 from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, read_artifact, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
@@ -41,8 +42,10 @@ DEFAULT_DETECTOR = "default"
 BOOTSTRAP_JOB = "bootstrap-default-detector"
 #: Detector names: lowercase letters, digits, ``.``, ``_`` and ``-``; 1-64 characters.
 NAME_PATTERN = r"[a-z0-9][a-z0-9._-]{0,63}"
-#: ``NAME`` or ``NAME:VERSION``.
-REFERENCE_PATTERN = rf"^{NAME_PATTERN}(:[1-9][0-9]{{0,8}})?$"
+#: Aliases start with a letter, so that they never read as a version.
+ALIAS_PATTERN = r"[a-z][a-z0-9._-]{0,63}"
+#: ``NAME``, ``NAME:VERSION`` or ``NAME:ALIAS``.
+REFERENCE_PATTERN = rf"^{NAME_PATTERN}(:([1-9][0-9]{{0,8}}|{ALIAS_PATTERN}))?$"
 #: What a client is told to wait while the default detector trains, s.
 BOOTSTRAP_RETRY_AFTER_S = 60
 
@@ -124,20 +127,27 @@ def _check_expanded_size(data: bytes, max_uncompressed_bytes: int) -> None:
 
 
 def find_detector(session: Session, reference: str) -> DetectorRow:
-    """The detector ``NAME:VERSION``, or the highest version of ``NAME``.
+    """The detector ``NAME:VERSION``, the version ``NAME:ALIAS`` points to, or the
+    highest version of ``NAME``.
 
     Raises :class:`NotReadyError` while the default detector is being trained, or when
-    its training failed, and :class:`NotFoundError` for an unknown name or version.
+    its training failed, and :class:`NotFoundError` for an unknown name, version or
+    alias.
     """
-    name, _, version = reference.partition(":")
+    name, _, suffix = reference.partition(":")
+    if suffix and not suffix.isdigit():
+        alias = detectors_repo.get_alias(session, name, suffix)
+        if alias is None:
+            raise NotFoundError(f"no alias {suffix} of detector {name}")
+        suffix = str(alias.version)
     row = (
-        detectors_repo.get(session, name, int(version))
-        if version
+        detectors_repo.get(session, name, int(suffix))
+        if suffix
         else detectors_repo.latest(session, name)
     )
     if row is not None:
         return row
-    if name == DEFAULT_DETECTOR and not version:
+    if name == DEFAULT_DETECTOR and not suffix:
         job = jobs_repo.latest(session, BOOTSTRAP_JOB)
         if job is not None and job.status == jobs_repo.RUNNING:
             raise NotReadyError(
@@ -151,6 +161,23 @@ def find_detector(session: Session, reference: str) -> DetectorRow:
                 "restart the service to try again"
             )
     raise NotFoundError(f"no detector {reference}")
+
+
+def set_alias(
+    session: Session, name: str, alias: str, version: int
+) -> tuple[DetectorAliasRow, bool]:
+    """Point ``NAME:ALIAS`` at ``version`` of ``name`` (which must exist); returns the
+    alias and whether it is new."""
+    if detectors_repo.get(session, name, version) is None:
+        raise NotFoundError(f"no detector {name}:{version}")
+    row = detectors_repo.get_alias(session, name, alias)
+    created = row is None
+    if created:
+        row = DetectorAliasRow(name=name, alias=alias)
+        session.add(row)
+    row.version = version
+    session.flush()
+    return row, created
 
 
 def start_service_jobs(

@@ -1,4 +1,5 @@
-"""Create the jobs, detectors, detections, datasets, dataset items and evaluations tables.
+"""Create the jobs, detectors (versions and aliases), detections, datasets (and their items)
+and evaluations tables.
 
 Revision ID: 0002
 Revises: 0001
@@ -45,6 +46,16 @@ def upgrade() -> None:
         sa.UniqueConstraint("name", "version", name=op.f("uq_detectors_name")),
     )
     op.create_index(op.f("ix_detectors_name"), "detectors", ["name"], unique=False)
+    op.create_table(
+        "detector_aliases",
+        sa.Column("id", sa.Integer(), autoincrement=True, nullable=False),
+        sa.Column("name", sa.String(length=64), nullable=False),
+        sa.Column("alias", sa.String(length=64), nullable=False),
+        sa.Column("version", sa.Integer(), nullable=False),
+        sa.Column("updated_at", sa.DateTime(), nullable=False),
+        sa.PrimaryKeyConstraint("id", name=op.f("pk_detector_aliases")),
+        sa.UniqueConstraint("name", "alias", name=op.f("uq_detector_aliases_name")),
+    )
     op.create_table(
         "detections",
         sa.Column("id", sa.Integer(), autoincrement=True, nullable=False),
@@ -121,6 +132,7 @@ def downgrade() -> None:
     op.drop_table("datasets")
     op.drop_index(op.f("ix_detections_scan_id"), table_name="detections")
     op.drop_table("detections")
+    op.drop_table("detector_aliases")
     op.drop_index(op.f("ix_detectors_name"), table_name="detectors")
     op.drop_table("detectors")
     op.drop_index(op.f("ix_jobs_status"), table_name="jobs")

@@ -182,3 +182,19 @@ def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
     bad_protocol = {"detector": "small", "dataset": "rooms", "protocol": "sideways"}
     assert client.post("/v1/evaluations", json=bad_protocol).status_code == 422
     assert client.get("/v1/jobs").json()["count"] == 0
+
+
+def test_a_cancelled_training_ends_failed_and_registers_nothing(client, dataset, small_training):
+    fill_dataset(client, dataset)
+    job = client.post(
+        "/v1/datasets/rooms/trainings", json={"detector": "mine", "options": small_training}
+    ).json()
+    cancelled = client.post(f"/v1/jobs/{job['id']}/cancel")
+    assert cancelled.status_code == 200, cancelled.text
+    assert cancelled.json()["status"] == "failed"
+    assert cancelled.json()["error"] == "cancelled: a client cancelled it"
+    again = client.post(f"/v1/jobs/{job['id']}/cancel")
+    assert again.status_code == 409
+    assert again.json() == {"detail": f"job {job['id']} has already finished (failed)"}
+    assert client.post(f"/v1/jobs/{'f' * 32}/cancel").status_code == 404
+    assert client.get("/v1/detectors").json()["count"] == 0

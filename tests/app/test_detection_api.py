@@ -154,7 +154,7 @@ def test_unknown_scans_detectors_and_bad_references(client, model, dataset):
         assert response.status_code == 404 and response.json() == {
             "detail": f"no detector {reference}"
         }
-    for reference in ("Small", "small:0", "small:x", ""):
+    for reference in ("Small", "small:0", "small:-x", "small:1a", ""):
         response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": reference})
         assert response.status_code == 422, reference
     # No default detector and no start-up training: a plain 404.
@@ -291,3 +291,31 @@ def test_listing_jobs_pages_newest_first(make_settings, pool):
         rest = client.get("/v1/jobs", params={"limit": 2, "offset": 2}).json()
     assert first["count"] == rest["count"] == 3
     assert [job["id"] for job in first["data"] + rest["data"]] == [f"{i:032x}" for i in (2, 1, 0)]
+
+
+def test_aliases_point_at_versions_and_move(client, model, dataset):
+    upload_detector(client, model)
+    upload_detector(client, model)
+    scan_id = upload_scan(client, dataset / "scan0009.npz")
+    created = client.put("/v1/detectors/small/aliases/production", json={"version": 1})
+    assert created.status_code == 201 and created.json()["version"] == 1
+
+    def detector_used(reference: str) -> str:
+        response = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": reference})
+        assert response.status_code == 201, response.text
+        return response.json()["detector"]
+
+    assert detector_used("small:production") == "small:1"
+    assert detector_used("small") == "small:2"
+    moved = client.put("/v1/detectors/small/aliases/production", json={"version": 2})
+    assert moved.status_code == 200
+    assert detector_used("small:production") == "small:2"
+    listed = client.get("/v1/detectors/small/aliases").json()
+    assert [(a["alias"], a["version"]) for a in listed["data"]] == [("production", 2)]
+
+    missing = client.put("/v1/detectors/small/aliases/staging", json={"version": 9})
+    assert missing.status_code == 404 and missing.json() == {"detail": "no detector small:9"}
+    unknown = client.post(f"/v1/scans/{scan_id}/detections", params={"detector": "small:staging"})
+    assert unknown.status_code == 404
+    assert unknown.json() == {"detail": "no alias staging of detector small"}
+    assert client.put("/v1/detectors/small/aliases/9lives", json={"version": 1}).status_code == 422

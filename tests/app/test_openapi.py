@@ -32,6 +32,8 @@ def test_operation_ids_are_tag_and_function_name():
         "detectors-list_detectors",
         "detectors-get_detector",
         "detectors-upload_detector_version",
+        "detectors-set_detector_alias",
+        "detectors-list_detector_aliases",
         "datasets-create_named_dataset",
         "datasets-list_datasets",
         "datasets-get_named_dataset",
@@ -45,4 +47,5 @@ def test_operation_ids_are_tag_and_function_name():
         "evaluations-get_evaluation_plot",
         "jobs-list_jobs",
         "jobs-get_job",
+        "jobs-cancel_job",
     }

@@ -30,7 +30,7 @@ DetectorReference = Annotated[
     str,
     Query(
         pattern=REFERENCE_PATTERN,
-        description="NAME (its highest version) or NAME:VERSION of the detector to run.",
+        description="The detector to run: NAME (its highest version), NAME:VERSION or NAME:ALIAS.",
     ),
 ]
 

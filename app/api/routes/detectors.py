@@ -1,4 +1,5 @@
-"""``/v1/detectors``: detector versions, and uploading one trained by ``scandet train``."""
+"""``/v1/detectors``: detector versions, uploading one trained by ``scandet train``, and
+aliases (``NAME:ALIAS``) that point at a version."""
 
 from __future__ import annotations
 
@@ -10,8 +11,15 @@ from app.api.deps import SessionDep, SettingsDep
 from app.api.params import upload_body, uploaded_file
 from app.errors import NotFoundError
 from app.repositories import detectors as detectors_repo
-from app.schemas import DetectorPublic, DetectorsPublic, ErrorMessage
-from app.services.detectors import NAME_PATTERN, upload_detector
+from app.schemas import (
+    DetectorAliasesPublic,
+    DetectorAliasPublic,
+    DetectorAliasUpdate,
+    DetectorPublic,
+    DetectorsPublic,
+    ErrorMessage,
+)
+from app.services.detectors import ALIAS_PATTERN, NAME_PATTERN, set_alias, upload_detector
 
 router = APIRouter(prefix="/detectors", tags=["detectors"])
 
@@ -71,3 +79,36 @@ def upload_detector_version(
         request.url_for("get_detector", name=row.name, version=row.version)
     )
     return DetectorPublic.from_row(row)
+
+
+AliasName = Annotated[str, Path(pattern=f"^{ALIAS_PATTERN}$", description="Alias name.")]
+
+
+@router.put(
+    "/{name}/aliases/{alias}",
+    status_code=201,
+    summary="Point an alias at a version (201 new, 200 moved)",
+    description="Detection and evaluation requests may then name NAME:ALIAS.",
+    responses={
+        200: {"model": DetectorAliasPublic, "description": "Moved."},
+        404: {"model": ErrorMessage, "description": "No such version."},
+    },
+)
+def set_detector_alias(
+    name: DetectorName,
+    alias: AliasName,
+    body: DetectorAliasUpdate,
+    response: Response,
+    session: SessionDep,
+) -> DetectorAliasPublic:
+    row, created = set_alias(session, name, alias, body.version)
+    response.status_code = 201 if created else 200
+    return DetectorAliasPublic.model_validate(row)
+
+
+@router.get("/{name}/aliases", summary="The aliases of a detector, by alias")
+def list_detector_aliases(name: DetectorName, session: SessionDep) -> DetectorAliasesPublic:
+    rows = detectors_repo.aliases(session, name)
+    return DetectorAliasesPublic(
+        data=[DetectorAliasPublic.model_validate(r) for r in rows], count=len(rows)
+    )

@@ -1,4 +1,5 @@
-"""``/v1/jobs``: the long tasks of the worker pool (training the default detector)."""
+"""``/v1/jobs``: the long tasks of the worker pool (trainings, evaluations), and
+cancelling one."""
 
 from __future__ import annotations
 
@@ -6,8 +7,8 @@ from typing import Annotated
 
 from fastapi import APIRouter, Path, Query
 
-from app.api.deps import SessionDep
-from app.errors import NotFoundError
+from app.api.deps import DispatcherDep, SessionDep
+from app.errors import ConflictError, NotFoundError
 from app.repositories import jobs as jobs_repo
 from app.schemas import ErrorMessage, JobPublic, JobsPublic
 
@@ -26,16 +27,38 @@ def list_jobs(
     )
 
 
-@router.get(
-    "/{job_id}",
-    summary="A job's status, result or error",
-    responses={404: {"model": ErrorMessage, "description": "No job with this id."}},
-)
-def get_job(
-    job_id: Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="Job id.")],
-    session: SessionDep,
-) -> JobPublic:
+JobId = Annotated[str, Path(pattern="^[0-9a-f]{32}$", description="Job id.")]
+_NOT_FOUND = {404: {"model": ErrorMessage, "description": "No job with this id."}}
+
+
+def _get(session, job_id: str):
     row = jobs_repo.get(session, job_id)
     if row is None:
         raise NotFoundError(f"no job with id {job_id}")
+    return row
+
+
+@router.get("/{job_id}", summary="A job's status, result or error", responses=_NOT_FOUND)
+def get_job(job_id: JobId, session: SessionDep) -> JobPublic:
+    return JobPublic.model_validate(_get(session, job_id))
+
+
+@router.post(
+    "/{job_id}/cancel",
+    summary="Cancel a running job",
+    description="The job ends failed, 'cancelled: a client cancelled it'; a task already "
+    "running on a worker finishes there (Dask cannot stop it) and its result is dropped. "
+    "Answers the job as it is after the cancel.",
+    responses={
+        **_NOT_FOUND,
+        409: {"model": ErrorMessage, "description": "The job has already finished."},
+    },
+)
+def cancel_job(job_id: JobId, session: SessionDep, dispatcher: DispatcherDep) -> JobPublic:
+    row = _get(session, job_id)
+    if row.status != jobs_repo.RUNNING:
+        raise ConflictError(f"job {job_id} has already finished ({row.status})")
+    session.commit()  # no transaction open while the watcher records the cancel
+    dispatcher.cancel(job_id)
+    session.refresh(row)
     return JobPublic.model_validate(row)
