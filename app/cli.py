@@ -300,6 +300,41 @@ def _detect(args: argparse.Namespace) -> int:
     return 0
 
 
+def _segment(args: argparse.Namespace) -> int:
+    import time
+
+    from models.rgbd.frame import floor_plane_from_pose, read_frame
+    from models.rgbd.segmentation import SegmentationSettings, segment_frame
+
+    frame = read_frame(args.frame)
+    if args.pose is not None:
+        height, pitch, roll = args.pose
+        plane = floor_plane_from_pose({"height_m": height, "pitch_deg": pitch, "roll_deg": roll})
+    else:
+        plane = frame.floor_plane()
+    settings = SegmentationSettings(cell_m=args.cell, max_range_m=args.max_range)
+    start = time.perf_counter()
+    segmentation = segment_frame(frame.points(), plane, settings)
+    elapsed_ms = round((time.perf_counter() - start) * 1e3, 1)
+    if args.json:
+        result = {
+            **segmentation.to_json(),
+            "floor_plane": [round(float(v), 5) for v in segmentation.floor_plane],
+            "timings_ms": {"segment": elapsed_ms},
+        }
+        print(json.dumps(result))
+        return 0
+    print(f"{args.frame}: {len(segmentation.hypotheses)} object hypotheses ({elapsed_ms} ms)")
+    for index, hypothesis in enumerate(segmentation.hypotheses):
+        box = hypothesis.box3d
+        centre = " ".join(f"{v:.2f}" for v in box.center)
+        extent = " ".join(f"{v:.2f}" for v in box.extent)
+        print(
+            f"  {index:2d}  {hypothesis.n_points:7d} points  centre [{centre}] m  size [{extent}] m"
+        )
+    return 0
+
+
 def _ap(value) -> str:
     return "-" if value is None else f"{value:.3f}"
 
@@ -343,6 +378,7 @@ def _openapi(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from models.detection.training import DEFAULT_CLASSES
     from models.reclassify.cascade import CASCADE_DEFAULTS
+    from models.rgbd.segmentation import SegmentationSettings
     from models.scan.bearing_angle import Direction
 
     parser = argparse.ArgumentParser(
@@ -621,6 +657,34 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")
     evaluate.set_defaults(handler=_evaluate)
+
+    segment = verbs.add_parser(
+        "segment", help="object hypotheses of an RGB-D frame (floor removal, region growing)"
+    )
+    segment.add_argument(
+        "frame", help="the frame: NAME (or one of its files) of NAME.depth.png + .intrinsics.json"
+    )
+    segment.add_argument(
+        "--pose",
+        type=float,
+        nargs=3,
+        metavar=("HEIGHT_M", "PITCH_DEG", "ROLL_DEG"),
+        help="the camera's pose over the floor (default: NAME.pose.json)",
+    )
+    segment.add_argument(
+        "--cell",
+        type=float,
+        default=SegmentationSettings.cell_m,
+        help="region-growing grid cell, m (default %(default)s)",
+    )
+    segment.add_argument(
+        "--max-range",
+        type=float,
+        default=SegmentationSettings.max_range_m,
+        help="ignore points farther, m (default %(default)s)",
+    )
+    segment.add_argument("--json", action="store_true", help="print DESIGN.md's JSON")
+    segment.set_defaults(handler=_segment)
 
     openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
     openapi.add_argument("--out", default="-", help="file to write (default stdout)")

@@ -210,3 +210,33 @@ def test_render_needs_an_image_suffix(tmp_path, capsys):
 def test_render_of_a_folder_without_annotations(tmp_path, capsys):
     assert main(["render", str(tmp_path), "--out", str(tmp_path / "s.png")]) == 2
     assert "no NAME.json" in capsys.readouterr().err
+
+
+def test_segment_prints_the_hypotheses_of_a_frame(tmp_path, capsys):
+    from models.rgbd.frame import read_frame
+    from models.rgbd.segmentation import segment_frame
+    from models.sim.rgbd_dataset import fusion_sample
+
+    sample = fusion_sample(0, 7, frames_per_view=1)
+    for name, data in sample.files.items():
+        if "/" not in name:
+            (tmp_path / name).write_bytes(data)
+    stem = (
+        tmp_path / next(n for n in sample.files if n.endswith(".depth.png"))[: -len(".depth.png")]
+    )
+    assert main(["segment", str(stem), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    frame = read_frame(stem)
+    expected = segment_frame(frame.points(), frame.floor_plane()).to_json()
+    assert result["hypotheses"] == expected["hypotheses"] and result["hypotheses"]
+    for hypothesis in result["hypotheses"]:
+        assert set(hypothesis) == {"mask", "box3d", "n_points"}
+        assert hypothesis["mask"]["size"] == list(frame.depth_m.shape)
+    assert main(["segment", str(stem)]) == 0
+    assert "object hypotheses" in capsys.readouterr().out
+    stem.with_name(stem.name + ".pose.json").unlink()
+    assert main(["segment", str(stem)]) == 2
+    assert "the frame has no pose" in capsys.readouterr().err
+    assert main(["segment", str(stem), "--pose", "0.7", "-8", "0"]) == 0
+    assert main(["segment", str(stem), "--pose", "0.7", "-8", "0", "--cell", "0"]) == 2
+    assert "cell_m must be positive" in capsys.readouterr().err

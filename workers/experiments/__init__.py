@@ -56,6 +56,12 @@ def _foreground(out_dir: Path, reduced: bool) -> dict:
     return run(out_dir, reduced)
 
 
+def _segmentation(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.segmentation import run
+
+    return run(out_dir, reduced)
+
+
 EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "realism": _realism,
     "fig4b": _fig4b,
@@ -69,4 +75,5 @@ EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "fig15": _reclassify("fig15"),
     "fig16": _reclassify("fig16"),
     "foreground": _foreground,
+    "segmentation": _segmentation,
 }

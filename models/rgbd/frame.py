@@ -1,0 +1,127 @@
+"""An RGB-D frame (DESIGN.md): colour, depth, intrinsics and the camera's pose over the
+floor, read from files and back-projected to an organized point cloud.
+
+Files of a frame ``NAME``: ``NAME.color.png`` (or .jpg), ``NAME.depth.png`` (16-bit
+millimetres, 0 = invalid) or ``NAME.depth.npy`` (float32 metres), ``NAME.intrinsics.json``
+``{fx, fy, cx, cy, width, height}`` and, optionally, ``NAME.pose.json`` ``{height_m,
+pitch_deg, roll_deg}``. Camera frame: x right, y down, z forward (metres); the pose
+angles follow :class:`models.sim.rgbd.CameraPose` (the simulator writes the same files).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from models.sim.rgbd import CameraPose, back_project
+
+_SUFFIXES = (".color.png", ".color.jpg", ".depth.png", ".depth.npy", ".intrinsics.json")
+
+
+class FrameError(ValueError):
+    """A frame whose files are missing or do not fit together; the message names which."""
+
+
+@dataclass(frozen=True, eq=False)
+class RGBDFrame:
+    """``color``: uint8 (H, W, 3) RGB or None; ``depth_m``: float32 (H, W) metres along
+    the optical axis, 0 = invalid; ``intrinsics``: fx, fy, cx, cy (pixels), width,
+    height; ``pose``: ``{height_m, pitch_deg, roll_deg}`` or None."""
+
+    depth_m: np.ndarray
+    intrinsics: dict
+    color: np.ndarray | None = None
+    pose: dict | None = None
+
+    def points(self) -> np.ndarray:
+        """The organized cloud, (H, W, 3) metres in the camera frame, NaN where invalid."""
+        return back_project(self.depth_m, self.intrinsics)
+
+    def floor_plane(self) -> np.ndarray:
+        """The floor the pose implies, ``(a, b, c, d)`` with ``(a, b, c)`` the unit up
+        direction in the camera frame and ``a x + b y + c z + d`` a point's height over
+        the floor, metres. Raises :class:`FrameError` without a pose."""
+        if self.pose is None:
+            raise FrameError("the frame has no pose (NAME.pose.json): the floor is unknown")
+        return floor_plane_from_pose(self.pose)
+
+
+def floor_plane_from_pose(pose: dict) -> np.ndarray:
+    """``(a, b, c, d)`` of :meth:`RGBDFrame.floor_plane` for ``{height_m, pitch_deg,
+    roll_deg}``: the world's up axis seen from the camera, and the camera's height."""
+    camera = CameraPose(
+        position=(0.0, 0.0, float(pose["height_m"])),
+        yaw=0.0,
+        pitch=np.deg2rad(float(pose["pitch_deg"])),
+        roll=np.deg2rad(float(pose.get("roll_deg", 0.0))),
+    )
+    up = camera.rotation().T @ np.array([0.0, 0.0, 1.0])
+    return np.array([*up, float(pose["height_m"])])
+
+
+def _stem(path: Path) -> Path:
+    name = path.name
+    for suffix in _SUFFIXES + (".pose.json",):
+        if name.endswith(suffix):
+            return path.with_name(name[: -len(suffix)])
+    return path
+
+
+def read_frame(path) -> RGBDFrame:
+    """The frame whose files start with ``path`` (``NAME`` or any of its files)."""
+    stem = _stem(Path(path))
+    intrinsics_path = stem.with_name(stem.name + ".intrinsics.json")
+    try:
+        intrinsics = json.loads(intrinsics_path.read_text())
+        fx, fy, cx, cy = (float(intrinsics[k]) for k in ("fx", "fy", "cx", "cy"))
+        width, height = int(intrinsics["width"]), int(intrinsics["height"])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise FrameError(
+            f"{intrinsics_path}: needs fx, fy, cx, cy, width, height ({exc})"
+        ) from None
+    if min(fx, fy) <= 0 or width < 1 or height < 1:
+        raise FrameError(f"{intrinsics_path}: focal lengths and size must be positive")
+    depth = _read_depth(stem)
+    if depth.shape != (height, width):
+        raise FrameError(
+            f"{stem.name}: depth is {depth.shape[1]}x{depth.shape[0]}, "
+            f"intrinsics say {width}x{height}"
+        )
+    color = None
+    for suffix in (".color.png", ".color.jpg"):
+        color_path = stem.with_name(stem.name + suffix)
+        if color_path.exists():
+            bgr = cv2.imread(str(color_path), cv2.IMREAD_COLOR)
+            if bgr is None or bgr.shape[:2] != depth.shape:
+                raise FrameError(f"{color_path}: not a {width}x{height} colour image")
+            color = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+            break
+    pose = None
+    pose_path = stem.with_name(stem.name + ".pose.json")
+    if pose_path.exists():
+        try:
+            pose = json.loads(pose_path.read_text())
+            floor_plane_from_pose(pose)
+        except (ValueError, KeyError, TypeError) as exc:
+            raise FrameError(f"{pose_path}: needs height_m, pitch_deg, roll_deg ({exc})") from None
+    return RGBDFrame(depth, {**intrinsics, "width": width, "height": height}, color, pose)
+
+
+def _read_depth(stem: Path) -> np.ndarray:
+    png, npy = stem.with_name(stem.name + ".depth.png"), stem.with_name(stem.name + ".depth.npy")
+    if png.exists():
+        depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+        if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
+            raise FrameError(f"{png}: not a 16-bit single-channel PNG (millimetres)")
+        return depth.astype(np.float32) / 1000.0
+    if npy.exists():
+        depth = np.load(npy, allow_pickle=False)
+        if depth.ndim != 2 or not np.issubdtype(depth.dtype, np.floating):
+            raise FrameError(f"{npy}: not a 2-D float array (metres)")
+        depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
+        return np.where(depth > 0, depth, 0.0).astype(np.float32)
+    raise FrameError(f"{stem.name}: no depth ({png.name} or {npy.name})")
