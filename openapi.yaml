@@ -589,6 +589,12 @@ paths:
             Location:
               schema:
                 type: string
+        '400':
+          description: Malformed multipart body.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
         '413':
           description: Body over the upload limit.
           content:

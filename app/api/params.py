@@ -8,6 +8,7 @@ from fastapi import Path, Request
 from pydantic import AfterValidator
 
 from app.api.deps import SettingsDep
+from app.schemas import ErrorMessage, ScanRejected
 from app.upload import FILE_FIELD, MULTIPART_FORM, OCTET_STREAM, read_upload
 
 ScanId = Annotated[
@@ -43,6 +44,17 @@ def upload_body(what: str) -> dict:
         },
     }
 
+
+#: The error responses of every upload, and of a scan upload.
+UPLOAD_ERRORS = {
+    400: {"model": ErrorMessage, "description": "Malformed multipart body."},
+    413: {"model": ErrorMessage, "description": "Body over the upload limit."},
+    415: {"model": ErrorMessage, "description": "Neither octet-stream nor multipart."},
+}
+SCAN_UPLOAD_ERRORS = {
+    **UPLOAD_ERRORS,
+    422: {"model": ScanRejected, "description": "Not a valid scan; nothing stored."},
+}
 
 SCAN_UPLOAD_BODY = upload_body(
     "The scan archive (.npz with range, theta, phi and optional reflectance, c, epsilon, "

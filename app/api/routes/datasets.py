@@ -8,6 +8,7 @@ from typing import Annotated
 from fastapi import APIRouter, BackgroundTasks, Path, Request, Response
 
 from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
+from app.api.routes.jobs import accept_job
 from app.errors import NotFoundError
 from app.repositories import datasets as datasets_repo
 from app.schemas import (
@@ -138,6 +139,4 @@ def train_on_dataset(
     job, start = plan_training(
         session, blobs, settings, dispatcher, name, body.detector, body.seed, body.options
     )
-    background.add_task(start)  # after the commit: a task only for a stored job
-    response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
-    return JobPublic.model_validate(job)
+    return accept_job(job, start, background, request, response)

@@ -14,11 +14,11 @@ from fastapi import APIRouter, Depends, Query, Request, Response
 from sqlalchemy.orm import Session
 
 from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
-from app.api.params import SCAN_UPLOAD_BODY, ScanId, uploaded_file
+from app.api.params import SCAN_UPLOAD_BODY, SCAN_UPLOAD_ERRORS, ScanId, uploaded_file
 from app.blobstore import BlobStore
 from app.dispatcher import Dispatcher
 from app.repositories import detections as detections_repo
-from app.schemas import DetectionPublic, DetectionsPublic, ErrorMessage, ScanRejected
+from app.schemas import DetectionPublic, DetectionsPublic, ErrorMessage
 from app.services.detections import plan_detection, run_detection, store_detection
 from app.services.detectors import DEFAULT_DETECTOR, REFERENCE_PATTERN
 from app.services.scans import get_scan_row, store_scan
@@ -94,10 +94,7 @@ def detect_in_scan(
     "whatever happens to its detection.",
     responses={
         **_DETECTION_ERRORS,
-        400: {"model": ErrorMessage, "description": "Malformed multipart body."},
-        413: {"model": ErrorMessage, "description": "Body over the upload limit."},
-        415: {"model": ErrorMessage, "description": "Neither octet-stream nor multipart."},
-        422: {"model": ScanRejected, "description": "Not a valid scan; nothing stored."},
+        **SCAN_UPLOAD_ERRORS,
     },
     openapi_extra={"requestBody": SCAN_UPLOAD_BODY},
 )

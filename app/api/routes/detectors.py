@@ -8,7 +8,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Path, Request, Response
 
 from app.api.deps import SessionDep, SettingsDep
-from app.api.params import upload_body, uploaded_file
+from app.api.params import UPLOAD_ERRORS, upload_body, uploaded_file
 from app.errors import NotFoundError
 from app.repositories import detectors as detectors_repo
 from app.schemas import (
@@ -60,8 +60,7 @@ def get_detector(
     "registering it; versions are immutable. Location names the new version.",
     responses={
         201: {"headers": {"Location": {"schema": {"type": "string"}}}},
-        413: {"model": ErrorMessage, "description": "Body over the upload limit."},
-        415: {"model": ErrorMessage, "description": "Neither octet-stream nor multipart."},
+        **UPLOAD_ERRORS,
         422: {"model": ErrorMessage, "description": "Not a loadable detector; nothing stored."},
     },
     openapi_extra={"requestBody": _DETECTOR_BODY},

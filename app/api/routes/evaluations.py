@@ -9,6 +9,7 @@ from fastapi import APIRouter, BackgroundTasks, Path, Request, Response
 
 from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
 from app.api.params import BINARY_SCHEMA
+from app.api.routes.jobs import accept_job
 from app.blobstore import BlobCorruptedError, BlobNotFoundError
 from app.errors import NotFoundError, StorageIntegrityError
 from app.repositories import evaluations as evaluations_repo
@@ -68,9 +69,7 @@ def evaluate_detector(
     job, start = plan_evaluation(
         session, blobs, settings, dispatcher, body.detector, body.dataset, body.split, body.protocol
     )
-    background.add_task(start)  # after the commit: a task only for a stored job
-    response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
-    return JobPublic.model_validate(job)
+    return accept_job(job, start, background, request, response)
 
 
 @router.get("", summary="Every evaluation, newest first (without reports)")

@@ -3,9 +3,10 @@ cancelling one."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Annotated
 
-from fastapi import APIRouter, Path, Query
+from fastapi import APIRouter, BackgroundTasks, Path, Query, Request, Response
 
 from app.api.deps import DispatcherDep, SessionDep
 from app.errors import ConflictError, NotFoundError
@@ -13,6 +14,21 @@ from app.repositories import jobs as jobs_repo
 from app.schemas import ErrorMessage, JobPublic, JobsPublic
 
 router = APIRouter(prefix="/jobs", tags=["jobs"])
+
+
+def accept_job(
+    job,
+    start: Callable[[], None],
+    background: BackgroundTasks,
+    request: Request,
+    response: Response,
+) -> JobPublic:
+    """The 202 answer to a request that started ``job``: ``start`` runs after the
+    response, so after the commit (a task only ever runs for a stored job); Location
+    names the job."""
+    background.add_task(start)
+    response.headers["Location"] = str(request.url_for("get_job", job_id=job.id))
+    return JobPublic.model_validate(job)
 
 
 @router.get("", summary="List jobs, newest first")

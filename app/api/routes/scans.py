@@ -11,9 +11,15 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query, Request, Response
 
 from app.api.deps import BlobStoreDep, SessionDep, SettingsDep
-from app.api.params import BINARY_SCHEMA, SCAN_UPLOAD_BODY, ScanId, uploaded_file
+from app.api.params import (
+    BINARY_SCHEMA,
+    SCAN_UPLOAD_BODY,
+    SCAN_UPLOAD_ERRORS,
+    ScanId,
+    uploaded_file,
+)
 from app.repositories import scans as scans_repo
-from app.schemas import ErrorMessage, ScanPublic, ScanRejected, ScansPublic, ScanSummary
+from app.schemas import ErrorMessage, ScanPublic, ScansPublic, ScanSummary
 from app.services.renderings import DepthBits, ImageKind, points_ply, render_image
 from app.services.scans import get_scan_row, load_scan, store_scan
 from models.scan.bearing_angle import Direction
@@ -38,10 +44,7 @@ _NOT_FOUND = {404: {"model": ErrorMessage, "description": "No scan with this id.
     responses={
         200: {"model": ScanPublic, "description": "These bytes were already stored."},
         201: {"description": "Stored.", "headers": {"Location": {"schema": {"type": "string"}}}},
-        400: {"model": ErrorMessage, "description": "Malformed multipart body."},
-        413: {"model": ErrorMessage, "description": "Body over the upload limit."},
-        415: {"model": ErrorMessage, "description": "Neither octet-stream nor multipart."},
-        422: {"model": ScanRejected, "description": "Not a valid scan; nothing stored."},
+        **SCAN_UPLOAD_ERRORS,
     },
     openapi_extra={"requestBody": SCAN_UPLOAD_BODY},
 )
