@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from sqlalchemy import func, select
+from sqlalchemy import func, insert, select
 from sqlalchemy.orm import Session
 
-from app.tables import DetectorAliasRow, DetectorRow
+from app.tables import DetectorAliasRow, DetectorRow, utc_now
 
 
 def get(session: Session, name: str, version: int) -> DetectorRow | None:
@@ -19,10 +19,21 @@ def latest(session: Session, name: str) -> DetectorRow | None:
     return session.scalars(query.order_by(DetectorRow.version.desc()).limit(1)).first()
 
 
-def next_version(session: Session, name: str) -> int:
-    """1 for a new name, else one more than its highest version."""
-    highest = session.scalar(select(func.max(DetectorRow.version)).where(DetectorRow.name == name))
-    return (highest or 0) + 1
+def add_next_version(session: Session, row: DetectorRow) -> DetectorRow:
+    """Insert ``row`` as the next version of ``row.name`` (1 for a new name) and return
+    it. The version is computed inside the INSERT, so concurrent writers (serialised by
+    the database's write lock) never pick the same one."""
+    highest = select(func.max(DetectorRow.version)).where(DetectorRow.name == row.name)
+    values = {
+        "name": row.name,
+        "version": func.coalesce(highest.scalar_subquery(), 0) + 1,
+        "npz_sha256": row.npz_sha256,
+        "metadata_json": row.metadata_json,
+        "job_id": row.job_id,
+        "created_at": utc_now(),
+    }
+    new_id = session.scalar(insert(DetectorRow).values(values).returning(DetectorRow.id))
+    return session.get(DetectorRow, new_id)
 
 
 def list_all(session: Session) -> list[DetectorRow]:

@@ -63,15 +63,9 @@ def register_detector(
         raise ValueError(f"detector name {name!r} does not match {NAME_PATTERN}")
     metadata = json.loads(sidecar_path(model).read_text())
     row = DetectorRow(
-        name=name,
-        version=detectors_repo.next_version(session, name),
-        npz_sha256=metadata["npz_sha256"],
-        metadata_json=metadata,
-        job_id=job_id,
+        name=name, npz_sha256=metadata["npz_sha256"], metadata_json=metadata, job_id=job_id
     )
-    session.add(row)
-    session.flush()
-    return row
+    return detectors_repo.add_next_version(session, row)
 
 
 def registering(name: str) -> Callable[[Session, JobRow, dict], dict]:

@@ -319,3 +319,15 @@ def test_aliases_point_at_versions_and_move(client, model, dataset):
     assert unknown.status_code == 404
     assert unknown.json() == {"detail": "no alias staging of detector small"}
     assert client.put("/v1/detectors/small/aliases/9lives", json={"version": 1}).status_code == 422
+
+
+def test_concurrent_uploads_get_distinct_versions(client, model):
+    data = model.read_bytes()
+
+    def upload(_):
+        return client.post("/v1/detectors/small/versions", content=data, headers=OCTET)
+
+    with ThreadPoolExecutor(4) as pool:
+        responses = list(pool.map(upload, range(4)))
+    assert [r.status_code for r in responses] == [201] * 4, [r.text for r in responses]
+    assert sorted(r.json()["version"] for r in responses) == [1, 2, 3, 4]
