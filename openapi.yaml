@@ -942,9 +942,9 @@ paths:
       tags:
       - datasets
       summary: Train the next version of a detector on the dataset (a job)
-      description: Trains on the dataset's train items (every item when none is marked),
-        as `scandet train` does; the new version is registered when the job succeeds.
-        Location names the job.
+      description: Trains on the dataset's items not marked test (every item when
+        none is), as `scandet train` does; the new version is registered when the
+        job succeeds. Location names the job.
       operationId: datasets-train_on_dataset
       parameters:
       - name: name
@@ -1220,7 +1220,7 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '409':
-          description: The job has already finished.
+          description: The job has finished (or did first).
           content:
             application/json:
               schema:

@@ -36,6 +36,10 @@ _JOIN_TIMEOUT_S = 10
 _RECORD_ATTEMPTS, _RECORD_RETRY_S = 3, 1.0
 
 
+#: The error of a job a client cancelled.
+CANCELLED_BY_CLIENT = "cancelled: a client cancelled it"
+
+
 class TaskTimeoutError(RuntimeError):
     """A task did not finish in the time the request waits (504)."""
 
@@ -58,6 +62,7 @@ class Dispatcher:
         self.owns_pool = owns_pool
         self._watchers: dict[str, _Watcher] = {}  # by job id
         self._closing = threading.Event()
+        self._lock = threading.Lock()
 
     def run(self, task: Callable, *args, timeout_s: float):
         """``task(*args)`` on a worker; its result, or its exception raised here.
@@ -78,29 +83,37 @@ class Dispatcher:
         args: tuple,
         on_success: Callable[[Session, JobRow, dict], dict],
     ) -> None:
-        """Run ``task(*args)`` for the committed running job ``job_id``; when it returns
-        ``result``, what ``on_success(session, job, result)`` does and the job's
-        ``succeeded`` status, with the dict it returns as the job's result, are committed
-        together."""
-        future = self.client.submit(task, *args, pure=False, key=f"job-{job_id}")
-        thread = threading.Thread(
-            target=self._watch, args=(job_id, future, on_success), name=f"job-{job_id}"
-        )
-        thread.start()
-        # Forget finished jobs: a held future keeps its result in the cluster's memory.
-        self._watchers = {k: w for k, w in self._watchers.items() if w.thread.is_alive()}
-        self._watchers[job_id] = _Watcher(future, thread)
+        """Run ``task(*args)`` for the committed running job ``job_id``, unless it was
+        cancelled meanwhile; when it returns ``result``, what ``on_success(session, job,
+        result)`` does and the job's ``succeeded`` status, with the dict it returns as the
+        job's result, are committed together."""
+        with self._lock:  # a cancel sees either the watcher or a job not started
+            with self.session_factory() as session:
+                job = jobs_repo.get(session, job_id)
+                if job is None or job.status != jobs_repo.RUNNING:
+                    return
+            future = self.client.submit(task, *args, pure=False, key=f"job-{job_id}")
+            thread = threading.Thread(
+                target=self._watch, args=(job_id, future, on_success), name=f"job-{job_id}"
+            )
+            thread.start()
+            # Forget finished jobs: a held future keeps its result in the cluster's memory.
+            self._watchers = {k: w for k, w in self._watchers.items() if w.thread.is_alive()}
+            self._watchers[job_id] = _Watcher(future, thread)
 
-    def cancel(self, job_id: str, wait_s: float = _JOIN_TIMEOUT_S) -> bool:
-        """Cancel job ``job_id`` and wait up to ``wait_s`` for its watcher to record it
-        failed ("cancelled"); False when this dispatcher runs no such job. A task already
-        running finishes on its worker (Dask cannot stop it); its result is dropped."""
-        watcher = self._watchers.get(job_id)
-        if watcher is None or not watcher.thread.is_alive():
-            return False
+    def cancel(self, job_id: str, wait_s: float = _JOIN_TIMEOUT_S) -> None:
+        """Cancel the running job ``job_id``: it ends failed ("cancelled: a client
+        cancelled it"), recorded before this returns (its watcher is waited for up to
+        ``wait_s``). A job whose task has not started yet never starts; a task already
+        running finishes on its worker (Dask cannot stop it) and its result is dropped;
+        a job that finished first keeps its outcome."""
+        with self._lock:
+            watcher = self._watchers.get(job_id)
+            if watcher is None:
+                self._record_failure(job_id, CANCELLED_BY_CLIENT)
+                return
         watcher.future.cancel()
         watcher.thread.join(timeout=wait_s)
-        return True
 
     def close(self) -> None:
         """Cancel the jobs still running (stopping the pool if it is ours), then wait for
@@ -117,12 +130,8 @@ class Dispatcher:
         try:
             result = future.result()
         except CancelledError:
-            reason = (
-                "the service stopped before the job finished"
-                if self._closing.is_set()
-                else "a client cancelled it"
-            )
-            self._record_failure(job_id, f"cancelled: {reason}")
+            stopped = "cancelled: the service stopped before the job finished"
+            self._record_failure(job_id, stopped if self._closing.is_set() else CANCELLED_BY_CLIENT)
             return
         except Exception as exc:
             self._record_failure(job_id, f"{type(exc).__name__}: {exc}")
@@ -130,6 +139,8 @@ class Dispatcher:
         try:
             with self.session_factory() as session:
                 job = jobs_repo.get(session, job_id)
+                if job.status != jobs_repo.RUNNING:
+                    return  # cancelled while its result came in
                 outcome = on_success(session, job, result)
                 job.status, job.result, job.finished_at = jobs_repo.SUCCEEDED, outcome, utc_now()
                 session.commit()
@@ -143,8 +154,10 @@ class Dispatcher:
             try:
                 with self.session_factory() as session:
                     job = jobs_repo.get(session, job_id)
-                    job.status, job.error, job.finished_at = jobs_repo.FAILED, reason, utc_now()
-                    session.commit()
+                    if job is not None and job.status == jobs_repo.RUNNING:
+                        job.status, job.error = jobs_repo.FAILED, reason
+                        job.finished_at = utc_now()
+                        session.commit()
                 return
             except SQLAlchemyError:
                 logger.exception("job %s: recording its failure (attempt %d)", job_id, attempt + 1)

@@ -149,8 +149,9 @@ def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
 
     Each item is ``{"name", "scan_path", "scan_sha256", "annotation", "split"}``: it
     becomes ``NAME.npz`` (the scan's bytes, verified against ``scan_sha256``) and
-    ``NAME.json`` (the LabelMe document); ``SPLIT.txt`` lists the items of each split
-    used. The folder is written beside itself and renamed into place, so a half-written
+    ``NAME.json`` (the LabelMe document). When any item is marked, ``test.txt`` lists the
+    ``test`` items and ``train.txt`` all the others, so that a test item is never
+    trained on. The folder is written beside itself and renamed into place, so a half-written
     one is never taken for whole."""
     folder = Path(folder)
     if (folder / "dataset.json").exists():
@@ -158,17 +159,15 @@ def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
     partial = folder.with_name(f"{folder.name}.partial-{uuid.uuid4().hex}")
     shutil.rmtree(partial, ignore_errors=True)
     partial.mkdir(parents=True)
-    splits: dict[str, list[str]] = {}
     for item in items:
-        name = item["name"]
-        (partial / f"{name}.npz").write_bytes(
-            _read_verified(item["scan_path"], item["scan_sha256"])
-        )
-        (partial / f"{name}.json").write_text(json.dumps(item["annotation"], indent=1))
-        if item["split"] is not None:
-            splits.setdefault(item["split"], []).append(name)
-    for split, names in splits.items():
-        (partial / f"{split}.txt").write_text("".join(f"{name}\n" for name in names))
+        data = _read_verified(item["scan_path"], item["scan_sha256"])
+        (partial / f"{item['name']}.npz").write_bytes(data)
+        (partial / f"{item['name']}.json").write_text(json.dumps(item["annotation"], indent=1))
+    if any(item["split"] is not None for item in items):
+        test = [item["name"] for item in items if item["split"] == "test"]
+        train = [item["name"] for item in items if item["split"] != "test"]
+        for split, names in (("train", train), ("test", test)):
+            (partial / f"{split}.txt").write_text("".join(f"{name}\n" for name in names))
     manifest = {"source": "scandet datasets API", "images": len(items)}
     write_bytes_atomic(partial / "dataset.json", json.dumps(manifest).encode())
     try:

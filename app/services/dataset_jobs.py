@@ -48,7 +48,7 @@ def plan_training(
     options: dict,
 ) -> tuple[JobRow, Callable[[], None]]:
     """A job training the next version of ``detector_name`` on dataset
-    ``dataset_name`` (its ``train`` items, or all when none is marked) with ``seed`` and
+    ``dataset_name`` (the items not marked ``test``) with ``seed`` and
     training ``options`` (:func:`~workers.tasks.train_on_items`)."""
     try:
         check_training_options(options)

@@ -31,6 +31,8 @@ DATASET_NAME_PATTERN = r"[a-z0-9][a-z0-9._-]{0,63}"
 ITEM_NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9._-]{0,127}"
 #: The splits an item can belong to (or none).
 SPLITS = ("train", "test")
+#: Item names the dataset folder uses for itself (``dataset.json``).
+RESERVED_ITEM_NAMES = ("dataset",)
 
 
 def get_dataset(session: Session, name: str) -> DatasetRow:
@@ -62,6 +64,8 @@ def put_item(
     """Store (or replace) item ``name`` of ``dataset``: the stored scan ``scan_id``
     annotated by the LabelMe document ``annotation``, in ``split`` (or none). Returns
     the row and whether it is new. Raises :class:`~app.errors.RejectedError`."""
+    if name in RESERVED_ITEM_NAMES:
+        raise RejectedError(f"item name {name!r} is reserved")
     scan = scans_repo.get(session, scan_id)
     if scan is None:
         raise RejectedError(f"scan_id: no scan with id {scan_id}")

@@ -10,6 +10,7 @@ them directly, a polygon gives its bounding box.
 from __future__ import annotations
 
 import json
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,6 +49,8 @@ def _shape_box(points, where: str) -> tuple[float, float, float, float]:
         raise AnnotationError(f"{where}: points must be [[x, y], ...]") from exc
     if len(xs) < 2:
         raise AnnotationError(f"{where}: needs at least two points")
+    if not all(math.isfinite(v) for v in xs + ys):
+        raise AnnotationError(f"{where}: points must be finite numbers")
     box = (min(xs), min(ys), max(xs), max(ys))
     if box[2] <= box[0] or box[3] <= box[1]:
         raise AnnotationError(f"{where}: the shape has no area ({box})")
@@ -74,8 +77,13 @@ def parse_annotation(document: dict, source: str = "annotation") -> Annotation:
         if shape_type not in ("rectangle", "polygon"):
             raise AnnotationError(f"{where}: shape_type {shape_type!r} is not rectangle or polygon")
         box = _shape_box(shape.get("points"), where)
-        view_match = _VIEW.search(shape.get("description") or "")
+        description = shape.get("description")
+        if description is not None and not isinstance(description, str):
+            raise AnnotationError(f"{where}: description must be a string")
+        view_match = _VIEW.search(description or "")
         view = int(view_match.group(1)) if view_match else None
+        if view is not None and view < 0:
+            raise AnnotationError(f"{where}: view={view} is negative (views count from 0)")
         objects.append(AnnotatedObject(shape["label"], box, view, shape_type))
     return Annotation(height, width, tuple(objects))
 

@@ -53,6 +53,9 @@ class RGBDFrame:
 def floor_plane_from_pose(pose: dict) -> np.ndarray:
     """``(a, b, c, d)`` of :meth:`RGBDFrame.floor_plane` for ``{height_m, pitch_deg,
     roll_deg}``: the world's up axis seen from the camera, and the camera's height."""
+    values = [float(pose["height_m"]), float(pose["pitch_deg"]), float(pose.get("roll_deg", 0.0))]
+    if not all(np.isfinite(values)):
+        raise ValueError(f"the pose must be finite numbers, got {values}")
     camera = CameraPose(
         position=(0.0, 0.0, float(pose["height_m"])),
         yaw=0.0,
@@ -83,8 +86,8 @@ def read_frame(path) -> RGBDFrame:
         raise FrameError(
             f"{intrinsics_path}: needs fx, fy, cx, cy, width, height ({exc})"
         ) from None
-    if min(fx, fy) <= 0 or width < 1 or height < 1:
-        raise FrameError(f"{intrinsics_path}: focal lengths and size must be positive")
+    if not all(np.isfinite([fx, fy, cx, cy])) or min(fx, fy) <= 0 or width < 1 or height < 1:
+        raise FrameError(f"{intrinsics_path}: focal lengths and size must be positive numbers")
     depth = _read_depth(stem)
     if depth.shape != (height, width):
         raise FrameError(
@@ -108,7 +111,8 @@ def read_frame(path) -> RGBDFrame:
             floor_plane_from_pose(pose)
         except (ValueError, KeyError, TypeError) as exc:
             raise FrameError(f"{pose_path}: needs height_m, pitch_deg, roll_deg ({exc})") from None
-    return RGBDFrame(depth, {**intrinsics, "width": width, "height": height}, color, pose)
+    intrinsics = {"fx": fx, "fy": fy, "cx": cx, "cy": cy, "width": width, "height": height}
+    return RGBDFrame(depth, intrinsics, color, pose)
 
 
 def _read_depth(stem: Path) -> np.ndarray:

@@ -29,6 +29,11 @@ import numpy as np
 
 from models.reclassify.foreground import OrientedBox3D, oriented_box, rle_encode
 
+#: The finest region-growing grid, metres (1 mm; the Kinect resolves about that at 0.5 m).
+MIN_CELL_M = 0.001
+#: The largest region-growing grid (cells); its labels take 4 bytes a cell.
+MAX_GRID_CELLS = 64_000_000
+
 
 @dataclass(frozen=True)
 class SegmentationSettings:
@@ -44,9 +49,12 @@ class SegmentationSettings:
     normal_window_px: int = 7
 
     def __post_init__(self):
-        for name in ("max_range_m", "ground_distance_m", "floor_tolerance_m", "cell_m"):
+        for name in ("max_range_m", "ground_distance_m", "floor_tolerance_m"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if not self.cell_m >= MIN_CELL_M:
+            # The grid spans up to 2 max_range_m a side: finer cells would not fit memory.
+            raise ValueError(f"cell_m must be at least {MIN_CELL_M} m, got {self.cell_m}")
         if not 0 < self.ground_normal_deg < 90:
             raise ValueError(f"ground_normal_deg must be in (0, 90), got {self.ground_normal_deg}")
         if self.normal_window_px < 3 or self.normal_window_px % 2 == 0:
@@ -96,6 +104,11 @@ def organized_normals(points: np.ndarray, window_px: int = 7) -> np.ndarray:
     for axis in (1, 0):  # along a row (x), along a column (y)
         ahead, behind = np.roll(filled, -1, axis), np.roll(filled, 1, axis)
         both = valid & np.roll(valid, -1, axis) & np.roll(valid, 1, axis)
+        # np.roll wraps around: the first and last row / column have no two neighbours.
+        edges = [slice(None)] * 2
+        for edge in (0, -1):
+            edges[axis] = edge
+            both[tuple(edges)] = False
         diff = np.where(both[..., None], ahead - behind, 0.0)
         size = (window_px, window_px)
         summed = cv2.boxFilter(diff, -1, size, normalize=False, borderType=cv2.BORDER_CONSTANT)
@@ -183,7 +196,13 @@ def _grid_groups(xy: np.ndarray, cell_m: float) -> np.ndarray:
     if len(xy) == 0:
         return np.zeros(0, np.int64)
     cells = np.floor((xy - xy.min(axis=0)) / cell_m).astype(np.int64) + 1  # 1-cell margin
-    grid = np.zeros(cells.max(axis=0) + 2, np.uint8)
+    shape = cells.max(axis=0) + 2
+    if np.prod(shape) > MAX_GRID_CELLS:
+        raise ValueError(
+            f"the points span {shape[0]} x {shape[1]} cells of {cell_m} m, over "
+            f"{MAX_GRID_CELLS}: use coarser cells or a shorter max range"
+        )
+    grid = np.zeros(shape, np.uint8)
     grid[cells[:, 0], cells[:, 1]] = 1
     _, components = cv2.connectedComponents(grid, connectivity=8)
     _, dense = np.unique(components[cells[:, 0], cells[:, 1]], return_inverse=True)

@@ -239,4 +239,6 @@ def test_segment_prints_the_hypotheses_of_a_frame(tmp_path, capsys):
     assert "the frame has no pose" in capsys.readouterr().err
     assert main(["segment", str(stem), "--pose", "0.7", "-8", "0"]) == 0
     assert main(["segment", str(stem), "--pose", "0.7", "-8", "0", "--cell", "0"]) == 2
-    assert "cell_m must be positive" in capsys.readouterr().err
+    assert "cell_m must be at least" in capsys.readouterr().err
+    assert main(["segment", str(stem), "--pose", "nan", "-8", "0"]) == 2
+    assert "the pose must be finite numbers" in capsys.readouterr().err

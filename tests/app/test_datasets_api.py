@@ -73,6 +73,10 @@ def one_scan(client, dataset):
     return scan.json()["id"], annotation
 
 
+def _shape_changed(annotation, **change):
+    return {**annotation, "shapes": [{**annotation["shapes"][0], **change}]}
+
+
 def _shape_outside(annotation):
     shapes = [{**annotation["shapes"][0], "points": [[-5, 1], [20, 30]]}]
     return {**annotation, "shapes": shapes}
@@ -91,10 +95,34 @@ def _shape_outside(annotation):
             lambda scan, a: {"scan_id": scan, "annotation": {"imageHeight": 3}},
             "needs integer imageHeight, imageWidth and a shapes list",
         ),
+        (
+            lambda scan, a: {"scan_id": scan, "annotation": _shape_changed(a, description=7)},
+            "description must be a string",
+        ),
+        (
+            lambda scan, a: {
+                "scan_id": scan,
+                "annotation": _shape_changed(a, description="view=-2"),
+            },
+            "view=-2 is negative",
+        ),
+        (
+            lambda scan, a: {
+                "scan_id": scan,
+                "annotation": _shape_changed(a, points=[[float("nan"), 1], [20, 30]]),
+            },
+            "points must be finite numbers",
+        ),
     ],
 )
 def test_bad_items_are_refused_and_nothing_is_kept(client, one_scan, change, message):
-    response = client.put("/v1/datasets/rooms/items/scan0000", json=change(*one_scan))
+    # json.dumps writes NaN as the token NaN, as a careless client would.
+    body = json.dumps(change(*one_scan))
+    response = client.put(
+        "/v1/datasets/rooms/items/scan0000",
+        content=body,
+        headers={"Content-Type": "application/json"},
+    )
     assert response.status_code == 422
     assert message in response.json()["detail"]
     assert client.get("/v1/datasets/rooms").json()["items"] == 0
@@ -105,6 +133,11 @@ def test_bad_item_requests(client, one_scan):
     body = {"scan_id": scan_id, "annotation": annotation}
     assert client.put("/v1/datasets/nope/items/a", json=body).status_code == 404
     assert client.put("/v1/datasets/rooms/items/.hidden", json=body).status_code == 422
+    reserved = client.put("/v1/datasets/rooms/items/dataset", json=body)
+    assert (
+        reserved.status_code == 422
+        and reserved.json()["detail"] == "item name 'dataset' is reserved"
+    )
     bad_split = {**body, "split": "validation"}
     assert client.put("/v1/datasets/rooms/items/a", json=bad_split).status_code == 422
     assert client.get("/v1/datasets/rooms/items/a").status_code == 404

@@ -53,3 +53,16 @@ def test_detection_on_a_dying_worker_is_a_503(client, model, dataset, monkeypatc
     monkeypatch.undo()
     again = client.post("/v1/detect", params={"detector": "small"}, content=scan, headers=OCTET)
     assert again.status_code == 201
+
+
+def test_a_job_cancelled_before_it_starts_never_starts(dispatcher, client):
+    from app.tables import JobRow
+
+    with client.app.state.session_factory() as session:
+        session.add(JobRow(id="c" * 32, kind="k", status="running", params={}))
+        session.commit()
+    dispatcher.cancel("c" * 32)
+    dispatcher.start_job("c" * 32, os.getpid, (), lambda session, job, result: {"ran": True})
+    job = client.get(f"/v1/jobs/{'c' * 32}").json()
+    assert job["status"] == "failed" and job["error"] == "cancelled: a client cancelled it"
+    assert dispatcher._watchers == {}

@@ -51,3 +51,31 @@ def test_scandet_worker_joins_a_scheduler_and_runs_its_tasks():
 def test_scandet_worker_refuses_a_bad_thread_count(capsys):
     assert main(["worker", "tcp://127.0.0.1:8786", "--nthreads", "0"]) == 2
     assert "--nthreads must be at least 1, got 0" in capsys.readouterr().err
+
+
+def test_a_dataset_folder_never_trains_on_its_test_items(tmp_path):
+    import hashlib
+
+    from workers.tasks import write_dataset_folder
+
+    items = []
+    for name, split in (("a", "test"), ("b", None), ("c", "train")):
+        data = name.encode()
+        (tmp_path / name).write_bytes(data)
+        sha = hashlib.sha256(data).hexdigest()
+        items.append(
+            {
+                "name": name,
+                "scan_path": str(tmp_path / name),
+                "scan_sha256": sha,
+                "annotation": {"shapes": []},
+                "split": split,
+            }
+        )
+    folder = write_dataset_folder(str(tmp_path / "d"), items)
+    assert (folder / "train.txt").read_text().split() == ["b", "c"]
+    assert (folder / "test.txt").read_text().split() == ["a"]
+    assert (folder / "a.npz").read_bytes() == b"a" and (folder / "dataset.json").exists()
+    unmarked = [{**item, "split": None} for item in items]
+    plain = write_dataset_folder(str(tmp_path / "e"), unmarked)
+    assert not (plain / "train.txt").exists() and not (plain / "test.txt").exists()

@@ -106,7 +106,7 @@ def _real(name: str, folder: Path) -> dict:
         mask = objects & (labels // 10 == obj)
         ious = [_iou(h.mask, mask) for h in segmentation.hypotheses]
         best.append(max(ious, default=0.0))
-        owners.append(int(np.argmax(ious)) if ious else -1)
+        owners.append(int(np.argmax(ious)) if max(ious, default=0.0) > 0 else -1)
     hypotheses_with_objects = len({o for o in owners if o >= 0})
     return {
         "name": name,

@@ -120,7 +120,7 @@ def get_dataset_item(name: DatasetName, item: ItemName, session: SessionDep) -> 
     "/{name}/trainings",
     status_code=202,
     summary="Train the next version of a detector on the dataset (a job)",
-    description="Trains on the dataset's train items (every item when none is marked), as "
+    description="Trains on the dataset's items not marked test (every item when none is), as "
     "`scandet train` does; the new version is registered when the job succeeds. Location "
     "names the job.",
     responses={**_NO_DATASET, **_REJECTED},

@@ -67,7 +67,7 @@ def get_job(job_id: JobId, session: SessionDep) -> JobPublic:
     "Answers the job as it is after the cancel.",
     responses={
         **_NOT_FOUND,
-        409: {"model": ErrorMessage, "description": "The job has already finished."},
+        409: {"model": ErrorMessage, "description": "The job has finished (or did first)."},
     },
 )
 def cancel_job(job_id: JobId, session: SessionDep, dispatcher: DispatcherDep) -> JobPublic:
@@ -77,4 +77,6 @@ def cancel_job(job_id: JobId, session: SessionDep, dispatcher: DispatcherDep) ->
     session.commit()  # no transaction open while the watcher records the cancel
     dispatcher.cancel(job_id)
     session.refresh(row)
+    if row.status == jobs_repo.SUCCEEDED:
+        raise ConflictError(f"job {job_id} finished before it could be cancelled")
     return JobPublic.model_validate(row)

@@ -39,9 +39,8 @@ def test_normals_of_a_plane_are_its_normal_facing_the_camera():
     normal = np.array([0.1, -0.9, -0.3])
     normal /= np.linalg.norm(normal)
     points = back_project(plane_depth(normal, 1.5), INTRINSICS)
-    normals = organized_normals(points, window_px=5)
-    inner = normals[5:-5, 5:-5].reshape(-1, 3)
-    np.testing.assert_allclose(inner, np.tile(normal, (len(inner), 1)), atol=1e-9)
+    normals = organized_normals(points, window_px=5).reshape(-1, 3)  # border included
+    np.testing.assert_allclose(normals, np.tile(normal, (len(normals), 1)), atol=1e-9)
     assert np.isnan(organized_normals(np.full((4, 4, 3), np.nan))).all()
 
 
@@ -109,8 +108,8 @@ def test_a_pose_a_few_degrees_or_centimetres_off_still_finds_the_floor(
 
 
 def test_settings_are_checked():
-    with pytest.raises(ValueError, match="cell_m must be positive"):
-        SegmentationSettings(cell_m=0)
+    with pytest.raises(ValueError, match="cell_m must be at least 0.001 m"):
+        SegmentationSettings(cell_m=1e-7)
     with pytest.raises(ValueError, match="normal_window_px must be odd"):
         SegmentationSettings(normal_window_px=4)
 
@@ -151,3 +150,10 @@ def test_real_tabletop_frames_against_their_labels(real_data, name):
                 (h.mask & mask).sum() / (h.mask | mask).sum() for h in segmentation.hypotheses
             )
             assert best > 0.85, (name, obj, best)
+
+
+def test_a_grid_too_large_for_memory_is_refused():
+    points = np.array([[[900.0, 0.5, 1.0], [0.0, 0.5, 900.0]]])  # 900 m right, 900 m ahead
+    floor = np.array([0.0, -1.0, 0.0, 1.0])
+    with pytest.raises(ValueError, match="use coarser cells or a shorter max range"):
+        segment_frame(points, floor, SegmentationSettings(max_range_m=1000.0, min_points=1))
