@@ -11,6 +11,7 @@ from distributed import Client
 from fastapi import FastAPI
 from fastapi.routing import APIRoute
 
+from app.api.body_limit import JsonBodyLimit
 from app.api.errors import install_error_handlers
 from app.api.routes import datasets, detections, detectors, evaluations, health, jobs, scans
 from app.blobstore import BlobStore
@@ -107,4 +108,5 @@ def create_app(settings: Settings | None = None, pool: Client | None = None) -> 
     app.include_router(evaluations.router, prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
     install_error_handlers(app)
+    app.add_middleware(JsonBodyLimit, max_bytes=settings.max_json_bytes)
     return app

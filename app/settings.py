@@ -50,6 +50,9 @@ class Settings(BaseSettings):
     max_upload_bytes: PositiveInt = Field(
         default=256 * MIB, description="Largest accepted request body, bytes (else 413)."
     )
+    max_json_bytes: PositiveInt = Field(
+        default=16 * MIB, description="Largest accepted JSON request body, bytes (else 413)."
+    )
     max_uncompressed_bytes: PositiveInt = Field(
         default=GIB, description="Largest decompressed size of an uploaded .npz, bytes."
     )

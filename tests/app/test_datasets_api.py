@@ -231,3 +231,42 @@ def test_a_cancelled_training_ends_failed_and_registers_nothing(client, dataset,
     assert again.json() == {"detail": f"job {job['id']} has already finished (failed)"}
     assert client.post(f"/v1/jobs/{'f' * 32}/cancel").status_code == 404
     assert client.get("/v1/detectors").json()["count"] == 0
+
+
+def test_json_bodies_over_the_limit_are_413_declared_or_streamed(make_client, dataset):
+    client = make_client(max_json_bytes=2000)
+    assert client.put("/v1/datasets/rooms").status_code == 201
+    annotation = json.loads((dataset / "scan0000.json").read_text())
+    body = json.dumps({"scan_id": "0" * 64, "annotation": annotation, "pad": "x" * 3000})
+    headers = {"Content-Type": "application/json"}
+    declared = client.put("/v1/datasets/rooms/items/a", content=body, headers=headers)
+    assert declared.status_code == 413
+    assert declared.json() == {"detail": "JSON body is larger than the limit of 2000 bytes"}
+
+    def chunks():  # no Content-Length: the body is counted as it streams
+        for start in range(0, len(body), 500):
+            yield body[start : start + 500].encode()
+
+    streamed = client.put("/v1/datasets/rooms/items/a", content=chunks(), headers=headers)
+    assert streamed.status_code == 413 and streamed.json() == declared.json()
+    small = client.put("/v1/datasets/rooms/items/a", json={"scan_id": "0" * 64, "annotation": {}})
+    assert small.status_code == 422  # under the limit: read and judged
+
+
+def test_a_multiview_detector_trained_and_evaluated_over_http(client, dataset, small_training):
+    fill_dataset(client, dataset)
+    options = {**small_training, "classes": ["chair"], "n_views": 2, "use_range": False}
+    training = client.post(
+        "/v1/datasets/rooms/trainings", json={"detector": "chairs", "options": options}
+    )
+    job = wait_for_job(client, training.json()["id"])
+    assert job["status"] == "succeeded", job["error"]
+    detector = client.get("/v1/detectors/chairs/versions/1").json()
+    assert detector["classes"] == ["chair"] and detector["n_views"] == 2
+    evaluation = client.post("/v1/evaluations", json={"detector": "chairs:1", "dataset": "rooms"})
+    job = wait_for_job(client, evaluation.json()["id"])
+    assert job["status"] == "succeeded", job["error"]
+    stored = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()
+    assert stored["plots"] == ["pr.png", "pr_views.png"]
+    assert set(stored["report"]["classes"]) == {"chair"}
+    assert client.get(f"/v1/evaluations/{stored['id']}/plots/pr_views.png").status_code == 200
