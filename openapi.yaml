@@ -723,6 +723,8 @@ paths:
       tags:
       - datasets
       summary: Create a dataset (201), or find the one of that name (200)
+      description: 'An optional JSON body `{"n_views": V}` says how many views per
+        class its annotations count (`view=K`, K in 0..V-1; default 12, DUT-3-D''s).'
       operationId: datasets-create_named_dataset
       parameters:
       - name: name
@@ -734,6 +736,14 @@ paths:
           description: Dataset name.
           title: Name
         description: Dataset name.
+      requestBody:
+        content:
+          application/json:
+            schema:
+              anyOf:
+              - $ref: '#/components/schemas/DatasetCreate'
+              - type: 'null'
+              title: Body
       responses:
         '201':
           description: Successful Response
@@ -747,6 +757,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/DatasetPublic'
+        '409':
+          description: It exists with another n_views.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
         '422':
           description: Validation Error
           content:
@@ -1278,6 +1294,17 @@ components:
       title: Box3D
       description: 'An oriented 3-D box in the sensor frame: centre and extent (metres),
         yaw (rad).'
+    DatasetCreate:
+      properties:
+        n_views:
+          type: integer
+          maximum: 360.0
+          minimum: 1.0
+          title: N Views
+          description: Views per class the annotations count (view=K, K in 0..n_views-1).
+          default: 12
+      type: object
+      title: DatasetCreate
     DatasetItemCreate:
       properties:
         scan_id:
@@ -1365,6 +1392,10 @@ components:
         name:
           type: string
           title: Name
+        n_views:
+          type: integer
+          title: N Views
+          description: Views per class its annotations count.
         created_at:
           type: string
           format: date-time
@@ -1387,6 +1418,7 @@ components:
       type: object
       required:
       - name
+      - n_views
       - created_at
       - items
       - splits

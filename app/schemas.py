@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN
 from app.tables import DatasetItemRow, DetectionRow, DetectorRow, EvaluationRow, ScanRow
+from models.detection.detector import DEFAULT_SOURCE_VIEWS
 
 
 class AngleSpan(BaseModel):
@@ -218,10 +219,20 @@ class JobsPublic(BaseModel):
     count: int = Field(description="Number of jobs in total, over all pages.")
 
 
+class DatasetCreate(BaseModel):
+    n_views: int = Field(
+        default=DEFAULT_SOURCE_VIEWS,
+        ge=1,
+        le=360,
+        description="Views per class the annotations count (view=K, K in 0..n_views-1).",
+    )
+
+
 class DatasetPublic(BaseModel):
     """A dataset and what it holds."""
 
     name: str
+    n_views: int = Field(description="Views per class its annotations count.")
     created_at: datetime
     items: int
     splits: dict[str, int] = Field(description="Items per split; 'none' for unmarked ones.")

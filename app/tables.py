@@ -143,6 +143,8 @@ class DatasetRow(Base):
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
     name: Mapped[str] = mapped_column(String(64), unique=True)
+    #: Views per class the annotations' ``view=K`` count (K in 0..n_views-1).
+    n_views: Mapped[int] = mapped_column(Integer)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)
 
 

@@ -143,7 +143,7 @@ def train_default_detector(
     return _train_and_store(dataset, detector_dir, seed, options)
 
 
-def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
+def write_dataset_folder(folder: str, items: Sequence[dict], n_views: int) -> Path:
     """The dataset folder (DESIGN.md) of ``items`` at ``folder``, written unless it is
     there already (its name must therefore change with its content).
 
@@ -151,8 +151,9 @@ def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
     becomes ``NAME.npz`` (the scan's bytes, verified against ``scan_sha256``) and
     ``NAME.json`` (the LabelMe document). When any item is marked, ``test.txt`` lists the
     ``test`` items and ``train.txt`` all the others, so that a test item is never
-    trained on. The folder is written beside itself and renamed into place, so a half-written
-    one is never taken for whole."""
+    trained on. ``dataset.json`` records ``n_views``, the views the annotations count.
+    The folder is written beside itself and renamed into place, so a half-written one is
+    never taken for whole."""
     folder = Path(folder)
     if (folder / "dataset.json").exists():
         return folder
@@ -168,7 +169,7 @@ def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
         train = [item["name"] for item in items if item["split"] != "test"]
         for split, names in (("train", train), ("test", test)):
             (partial / f"{split}.txt").write_text("".join(f"{name}\n" for name in names))
-    manifest = {"source": "scandet datasets API", "images": len(items)}
+    manifest = {"source": "scandet datasets API", "images": len(items), "n_views": n_views}
     write_bytes_atomic(partial / "dataset.json", json.dumps(manifest).encode())
     try:
         partial.rename(folder)
@@ -179,7 +180,7 @@ def write_dataset_folder(folder: str, items: Sequence[dict]) -> Path:
 
 
 def train_on_items(
-    folder: str, items: Sequence[dict], detector_dir: str, seed: int, options: dict
+    folder: str, items: Sequence[dict], n_views: int, detector_dir: str, seed: int, options: dict
 ) -> dict:
     """Train a detector on the dataset of ``items`` (:func:`write_dataset_folder` at
     ``folder``; its train split, or every item when none is marked) and store it in
@@ -188,7 +189,8 @@ def train_on_items(
     :data:`TRAINING_ARGUMENTS`; ``reclassify`` (default ``{}``: the reclassifier's
     defaults) overrides :data:`~models.reclassify.cascade.CASCADE_DEFAULTS`, null trains
     the voting stage only. Returns the summary of :func:`train_default_detector`."""
-    return _train_and_store(write_dataset_folder(folder, items), detector_dir, seed, options)
+    dataset = write_dataset_folder(folder, items, n_views)
+    return _train_and_store(dataset, detector_dir, seed, options)
 
 
 def evaluate_on_items(
@@ -196,6 +198,7 @@ def evaluate_on_items(
     detector_name: str,
     folder: str,
     items: Sequence[dict],
+    n_views: int,
     out_dir: str,
     split: str | None,
     protocol: str,
@@ -204,7 +207,7 @@ def evaluate_on_items(
     detector ``model_path`` on the dataset of ``items`` (``split``: None for ``test``
     when marked, else every item), with ``detector`` set to ``detector_name``; its PNG
     plots are written to ``out_dir``."""
-    dataset = write_dataset_folder(folder, items)
+    dataset = write_dataset_folder(folder, items, n_views)
     report = evaluate_detector(Path(model_path), dataset, Path(out_dir), split, protocol=protocol)
     report["detector"] = detector_name
     return report

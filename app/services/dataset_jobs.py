@@ -64,7 +64,7 @@ def plan_training(
         "options": options,
     }
     job = _new_job(session, TRAINING_JOB, params)
-    args = (folder, items, str(settings.detector_dir), seed, options)
+    args = (folder, items, dataset.n_views, str(settings.detector_dir), seed, options)
     on_success = registering(detector_name)
     return job, lambda: dispatcher.start_job(job.id, train_on_items, args, on_success)
 
@@ -111,5 +111,13 @@ def plan_evaluation(
         shutil.rmtree(out_dir, ignore_errors=True)  # the plots are blobs now
         return {"evaluation_id": row.id, "map": report["map"]}
 
-    args = (str(detector_file(settings, detector)), name, folder, items, str(out_dir), split)
+    args = (
+        str(detector_file(settings, detector)),
+        name,
+        folder,
+        items,
+        dataset.n_views,
+        str(out_dir),
+        split,
+    )
     return job, lambda: dispatcher.start_job(job.id, evaluate_on_items, (*args, protocol), record)

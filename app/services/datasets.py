@@ -18,7 +18,7 @@ from pathlib import Path
 from sqlalchemy.orm import Session
 
 from app.blobstore import BlobStore
-from app.errors import NotFoundError, RejectedError
+from app.errors import ConflictError, NotFoundError, RejectedError
 from app.repositories import datasets as datasets_repo
 from app.repositories import scans as scans_repo
 from app.settings import Settings
@@ -42,12 +42,16 @@ def get_dataset(session: Session, name: str) -> DatasetRow:
     return row
 
 
-def create_dataset(session: Session, name: str) -> tuple[DatasetRow, bool]:
-    """The dataset ``name``, created if it is new; and whether it was."""
+def create_dataset(session: Session, name: str, n_views: int) -> tuple[DatasetRow, bool]:
+    """The dataset ``name`` whose annotations count ``n_views`` views per class,
+    created if it is new; and whether it was. :class:`~app.errors.ConflictError` when it
+    exists with another view count."""
     row = datasets_repo.get(session, name)
     if row is not None:
+        if row.n_views != n_views:
+            raise ConflictError(f"dataset {name} exists with n_views={row.n_views}")
         return row, False
-    row = DatasetRow(name=name)
+    row = DatasetRow(name=name, n_views=n_views)
     session.add(row)
     session.flush()
     return row, True
@@ -80,6 +84,11 @@ def put_item(
             f"{parsed.image_width} differs from the scan's images {scan.n_beam}x{scan.n_rot}"
         )
     for index, obj in enumerate(parsed.objects):
+        if obj.view is not None and obj.view >= dataset.n_views:
+            raise RejectedError(
+                f"annotation: shapes[{index}] ({obj.label!r}) has view={obj.view}; dataset "
+                f"{dataset.name} counts {dataset.n_views} views (0..{dataset.n_views - 1})"
+            )
         x0, y0, x1, y1 = obj.box
         if x0 < 0 or y0 < 0 or x1 > scan.n_rot or y1 > scan.n_beam:
             raise RejectedError(
@@ -116,8 +125,9 @@ def dataset_task_input(
     session: Session, blobs: BlobStore, settings: Settings, dataset: DatasetRow
 ) -> tuple[str, list[dict]]:
     """What :func:`~workers.tasks.write_dataset_folder` takes for ``dataset`` as it is
-    now: the folder (named after the dataset and a digest of its content, so a changed
-    dataset gets a new folder and an unchanged one is written once) and the items.
+    now (besides its ``n_views``): the folder (named after the dataset and a digest of
+    its content, so a changed dataset gets a new folder and an unchanged one is written
+    once) and the items.
     Raises :class:`~app.errors.RejectedError` for an empty dataset."""
     rows = datasets_repo.items(session, dataset.id)
     if not rows:
@@ -132,7 +142,7 @@ def dataset_task_input(
         }
         for row in rows
     ]
-    digest = hashlib.sha256()
+    digest = hashlib.sha256(f"n_views={dataset.n_views}\n".encode())
     for item in items:
         content = [item["name"], item["scan_sha256"], item["annotation"], item["split"]]
         digest.update(json.dumps(content, sort_keys=True).encode() + b"\n")

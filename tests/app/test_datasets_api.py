@@ -270,3 +270,19 @@ def test_a_multiview_detector_trained_and_evaluated_over_http(client, dataset, s
     assert stored["plots"] == ["pr.png", "pr_views.png"]
     assert set(stored["report"]["classes"]) == {"chair"}
     assert client.get(f"/v1/evaluations/{stored['id']}/plots/pr_views.png").status_code == 200
+
+
+def test_a_dataset_counts_its_own_views(client, one_scan):
+    scan_id, annotation = one_scan  # "rooms" exists with DUT-3-D's 12 views
+    assert client.get("/v1/datasets/rooms").json()["n_views"] == 12
+    conflict = client.put("/v1/datasets/rooms", json={"n_views": 4})
+    assert conflict.status_code == 409
+    assert conflict.json() == {"detail": "dataset rooms exists with n_views=12"}
+    created = client.put("/v1/datasets/four", json={"n_views": 4})
+    assert created.status_code == 201 and created.json()["n_views"] == 4
+    body = {"scan_id": scan_id, "annotation": _shape_changed(annotation, description="view=5")}
+    response = client.put("/v1/datasets/four/items/a", json=body)
+    assert response.status_code == 422
+    assert "has view=5; dataset four counts 4 views (0..3)" in response.json()["detail"]
+    body["annotation"] = _shape_changed(annotation, description="view=3")
+    assert client.put("/v1/datasets/four/items/a", json=body).status_code == 201

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import signal
@@ -72,10 +73,11 @@ def test_a_dataset_folder_never_trains_on_its_test_items(tmp_path):
                 "split": split,
             }
         )
-    folder = write_dataset_folder(str(tmp_path / "d"), items)
+    folder = write_dataset_folder(str(tmp_path / "d"), items, n_views=4)
     assert (folder / "train.txt").read_text().split() == ["b", "c"]
     assert (folder / "test.txt").read_text().split() == ["a"]
-    assert (folder / "a.npz").read_bytes() == b"a" and (folder / "dataset.json").exists()
+    assert (folder / "a.npz").read_bytes() == b"a"
+    assert json.loads((folder / "dataset.json").read_text())["n_views"] == 4
     unmarked = [{**item, "split": None} for item in items]
-    plain = write_dataset_folder(str(tmp_path / "e"), unmarked)
+    plain = write_dataset_folder(str(tmp_path / "e"), unmarked, n_views=12)
     assert not (plain / "train.txt").exists() and not (plain / "test.txt").exists()

@@ -12,6 +12,7 @@ from app.api.routes.jobs import accept_job
 from app.errors import NotFoundError
 from app.repositories import datasets as datasets_repo
 from app.schemas import (
+    DatasetCreate,
     DatasetItemCreate,
     DatasetItemPublic,
     DatasetItemsPublic,
@@ -43,19 +44,32 @@ _REJECTED = {422: {"model": ErrorMessage, "description": "Rejected; nothing stor
 
 
 def _public(session, row) -> DatasetPublic:
-    return DatasetPublic(name=row.name, created_at=row.created_at, **dataset_counts(session, row))
+    return DatasetPublic(
+        name=row.name,
+        n_views=row.n_views,
+        created_at=row.created_at,
+        **dataset_counts(session, row),
+    )
 
 
 @router.put(
     "/{name}",
     status_code=201,
     summary="Create a dataset (201), or find the one of that name (200)",
-    responses={200: {"model": DatasetPublic, "description": "It existed."}},
+    description='An optional JSON body `{"n_views": V}` says how many views per class its '
+    "annotations count (`view=K`, K in 0..V-1; default 12, DUT-3-D's).",
+    responses={
+        200: {"model": DatasetPublic, "description": "It existed."},
+        409: {"model": ErrorMessage, "description": "It exists with another n_views."},
+    },
 )
 def create_named_dataset(
-    name: DatasetName, response: Response, session: SessionDep
+    name: DatasetName,
+    response: Response,
+    session: SessionDep,
+    body: DatasetCreate | None = None,
 ) -> DatasetPublic:
-    row, created = create_dataset(session, name)
+    row, created = create_dataset(session, name, (body or DatasetCreate()).n_views)
     response.status_code = 201 if created else 200
     return _public(session, row)
 
