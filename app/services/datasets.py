@@ -21,12 +21,13 @@ from app.blobstore import BlobStore
 from app.errors import ConflictError, NotFoundError, RejectedError
 from app.repositories import datasets as datasets_repo
 from app.repositories import scans as scans_repo
+from app.services.detectors import NAME_PATTERN
 from app.settings import Settings
 from app.tables import DatasetItemRow, DatasetRow
 from models.dataset.labelme import AnnotationError, parse_annotation
 
-#: Dataset names, as detector names.
-DATASET_NAME_PATTERN = r"[a-z0-9][a-z0-9._-]{0,63}"
+#: Dataset names follow the detector names' rule.
+DATASET_NAME_PATTERN = NAME_PATTERN
 #: Item names become file names (``NAME.npz``, ``NAME.json``): no separators, no dot first.
 ITEM_NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9._-]{0,127}"
 #: The splits an item can belong to (or none).

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import os
+import time
 from collections.abc import Callable, Iterator
 from contextlib import ExitStack
 from pathlib import Path
@@ -168,3 +169,19 @@ def model(dataset, tmp_path_factory) -> Path:
     path = tmp_path_factory.mktemp("model") / "model.npz"
     assert main(["train", str(dataset), "--out", str(path), "--quiet", *SMALL_TRAINING_ARGS]) == 0
     return path
+
+
+@pytest.fixture
+def wait_for_job() -> Callable[..., dict]:
+    """``wait(client, job_id, timeout_s=300)``: the job once it is no longer running."""
+
+    def wait(client: TestClient, job_id: str, timeout_s: float = 300) -> dict:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            job = client.get(f"/v1/jobs/{job_id}").json()
+            if job["status"] != "running":
+                return job
+            time.sleep(0.5)
+        raise AssertionError(f"job {job_id} still running after {timeout_s} s")
+
+    return wait

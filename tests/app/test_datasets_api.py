@@ -5,7 +5,6 @@ the same files."""
 from __future__ import annotations
 
 import json
-import time
 
 import cv2
 import numpy as np
@@ -14,16 +13,6 @@ import pytest
 from workers.detectors import evaluate_detector
 
 OCTET = {"Content-Type": "application/octet-stream"}
-
-
-def wait_for_job(client, job_id: str, timeout_s: float = 300) -> dict:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        job = client.get(f"/v1/jobs/{job_id}").json()
-        if job["status"] != "running":
-            return job
-        time.sleep(0.5)
-    raise AssertionError(f"job {job_id} still running after {timeout_s} s")
 
 
 def fill_dataset(client, folder, name: str = "rooms") -> list[str]:
@@ -148,7 +137,9 @@ def test_bad_item_requests(client, one_scan):
     assert client.get("/v1/datasets/rooms").json()["splits"] == {"test": 1}
 
 
-def test_training_on_a_dataset_equals_the_command_line(client, dataset, model, small_training):
+def test_training_on_a_dataset_equals_the_command_line(
+    wait_for_job, client, dataset, model, small_training
+):
     fill_dataset(client, dataset)
     body = {"detector": "mine", "options": small_training}
     response = client.post("/v1/datasets/rooms/trainings", json=body)
@@ -169,7 +160,9 @@ def test_training_on_a_dataset_equals_the_command_line(client, dataset, model, s
                 np.testing.assert_array_equal(mine[name], reference[name], err_msg=name)
 
 
-def test_evaluation_of_a_detector_equals_the_command_line(client, dataset, model, tmp_path):
+def test_evaluation_of_a_detector_equals_the_command_line(
+    wait_for_job, client, dataset, model, tmp_path
+):
     fill_dataset(client, dataset)
     client.post("/v1/detectors/small/versions", content=model.read_bytes(), headers=OCTET)
     response = client.post("/v1/evaluations", json={"detector": "small", "dataset": "rooms"})
@@ -253,7 +246,9 @@ def test_json_bodies_over_the_limit_are_413_declared_or_streamed(make_client, da
     assert small.status_code == 422  # under the limit: read and judged
 
 
-def test_a_multiview_detector_trained_and_evaluated_over_http(client, dataset, small_training):
+def test_a_multiview_detector_trained_and_evaluated_over_http(
+    wait_for_job, client, dataset, small_training
+):
     fill_dataset(client, dataset)
     options = {**small_training, "classes": ["chair"], "n_views": 2, "use_range": False}
     training = client.post(

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import io
 import json
-import time
 import zipfile
 from concurrent.futures import ThreadPoolExecutor
 from datetime import UTC, datetime, timedelta
@@ -204,17 +203,9 @@ def test_detection_past_its_timeout_is_a_504(make_client, model, dataset):
     assert "took longer than 0.001 s" in response.json()["detail"]
 
 
-def _wait_for_job(client: TestClient, job_id: str, timeout_s: float = 300) -> dict:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        job = client.get(f"/v1/jobs/{job_id}").json()
-        if job["status"] != "running":
-            return job
-        time.sleep(0.5)
-    raise AssertionError(f"job {job_id} still running after {timeout_s} s")
-
-
-def test_first_start_trains_the_default_detector(make_client, small_training, dataset):
+def test_first_start_trains_the_default_detector(
+    wait_for_job, make_client, small_training, dataset
+):
     client = make_client(
         bootstrap_detector=True, bootstrap_scenes=12, bootstrap_training=small_training
     )
@@ -229,7 +220,7 @@ def test_first_start_trains_the_default_detector(make_client, small_training, da
         f"the default detector is being trained (job {job['id']}"
     )
 
-    job = _wait_for_job(client, job["id"])
+    job = wait_for_job(client, job["id"])
     assert job["status"] == "succeeded", job["error"]
     (detector,) = client.get("/v1/detectors").json()["data"]
     assert detector["reference"] == "default:1" and detector["job_id"] == job["id"]
@@ -256,13 +247,13 @@ def test_a_job_cut_off_by_a_stop_is_marked_failed_at_the_next_start(make_setting
     assert job["finished_at"] is not None
 
 
-def test_a_failed_default_training_is_reported_on_detection(make_client, dataset):
+def test_a_failed_default_training_is_reported_on_detection(wait_for_job, make_client, dataset):
     # A value JointBoost refuses: the job fails in the worker.
     client = make_client(
         bootstrap_detector=True, bootstrap_scenes=2, bootstrap_training={"search": "sideways"}
     )
     (job,) = client.get("/v1/jobs").json()["data"]
-    job = _wait_for_job(client, job["id"])
+    job = wait_for_job(client, job["id"])
     assert job["status"] == "failed" and "sideways" in job["error"]
     response = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
