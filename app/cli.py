@@ -215,6 +215,17 @@ def _fraction(closed: bool):
     return parse
 
 
+def _probability(text: str) -> float:
+    """A number in [0, 1]."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}")
+    return value
+
+
 def _train(args: argparse.Namespace) -> int:
     from models.detection.detector import DetectionSettings
     from workers.detectors import train_detector
@@ -331,6 +342,85 @@ def _segment(args: argparse.Namespace) -> int:
         extent = " ".join(f"{v:.2f}" for v in box.extent)
         print(
             f"  {index:2d}  {hypothesis.n_points:7d} points  centre [{centre}] m  size [{extent}] m"
+        )
+    return 0
+
+
+def _recognition_settings(args: argparse.Namespace):
+    from models.rgbd.recognition import RecognitionSettings
+
+    return RecognitionSettings(
+        modalities=tuple(m.strip() for m in args.modalities.split(",") if m.strip()),
+        n_words=args.words,
+        surflet_pairs=args.pairs,
+        hidden=args.hidden,
+        rejection_threshold=args.rejection,
+        min_match_iou=args.min_match_iou,
+        seed=args.seed,
+    )
+
+
+def _train_recognizer(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from workers.recognizers import train_recognizer
+
+    settings = _recognition_settings(args)
+    with tqdm(unit="frame", disable=args.quiet or None, desc="describe") as bar:
+        summary = train_recognizer(
+            Path(args.dataset), Path(args.out), args.split, settings, args.workers, bar.update
+        )
+    if args.json:
+        print(json.dumps(summary))
+    elif not args.quiet:
+        counts = ", ".join(f"{c} {n}" for c, n in summary["training"]["examples"].items())
+        dataset = summary["training"]["dataset"]
+        print(
+            f"{args.out}: {'+'.join(summary['modalities'])} on {dataset['frames']} frames "
+            f"({dataset['split']}): {counts}; {len(summary['left_out'])} objects not "
+            f"segmented; {summary['seconds']} s"
+        )
+    return 0
+
+
+def _recognize(args: argparse.Namespace) -> int:
+    from workers.recognizers import recognize_files
+
+    for result in recognize_files(Path(args.model), [Path(f) for f in args.frames], args.threshold):
+        if args.json:
+            print(json.dumps(result))
+            continue
+        hypotheses = result["hypotheses"]
+        print(f"{result['frame']}: {len(hypotheses)} object hypotheses")
+        for index, h in enumerate(hypotheses):
+            best = max(h["probabilities"], key=h["probabilities"].get)
+            label = h["label"] if h["label"] is not None else f"rejected ({best}?)"
+            box = " ".join(str(v) for v in h["box"])
+            print(f"  {index:2d}  {label:<20} {h['score']:.3f}  [{box}]  {h['n_points']} points")
+    return 0
+
+
+def _evaluate_recognizer(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from workers.recognizers import evaluate_recognizer
+
+    with tqdm(unit="frame", disable=args.quiet or None, desc="evaluate") as bar:
+        report = evaluate_recognizer(
+            Path(args.model),
+            Path(args.dataset),
+            Path(args.out),
+            args.split,
+            args.workers,
+            bar.update,
+        )
+    if not args.quiet:
+        accepted = report["accuracy_accepted"]
+        print(
+            f"accuracy {report['accuracy']:.3f} on {report['n_objects']} objects "
+            f"({len(report['left_out'])} not segmented); at threshold "
+            f"{report['rejection_threshold']}: {report['accepted']:.0%} accepted, "
+            f"{'-' if accepted is None else f'{accepted:.3f}'} right -> {args.out}"
         )
     return 0
 
@@ -685,6 +775,67 @@ def build_parser() -> argparse.ArgumentParser:
     )
     segment.add_argument("--json", action="store_true", help="print DESIGN.md's JSON")
     segment.set_defaults(handler=_segment)
+
+    recognizer_options = argparse.ArgumentParser(add_help=False)
+    recognizer_options.add_argument(
+        "--split", default=None, help="SPLIT.txt of the dataset, or 'all' (default as listed)"
+    )
+    recognizer_options.add_argument("--workers", type=_positive(int), default=1, help="processes")
+    recognizer_options.add_argument("--quiet", action="store_true", help="no progress or summary")
+
+    train_recognizer = verbs.add_parser(
+        "train-recognizer",
+        parents=[recognizer_options],
+        help="train an RGB-D recognizer (paper 001) on annotated frames",
+        description="Segment each annotated frame, describe the hypothesis of each "
+        "annotated object (SIFT and hue bags of words, surflet histogram) and fit the "
+        "rejecting K-50-N perceptron. The split defaults to train.txt when present.",
+    )
+    train_recognizer.add_argument("dataset", help="folder of frames + LabelMe NAME.json")
+    train_recognizer.add_argument("--out", required=True, help="MODEL.npz to write (+ MODEL.json)")
+    train_recognizer.add_argument(
+        "--modalities", default="sift,hue,surflet", help="comma-separated: sift, hue, surflet"
+    )
+    train_recognizer.add_argument(
+        "--words", type=_positive(int), default=100, help="words per vocabulary"
+    )
+    train_recognizer.add_argument(
+        "--pairs", type=_positive(int), default=20_000, help="surflet pairs per object"
+    )
+    train_recognizer.add_argument("--hidden", type=_positive(int), default=50, help="hidden units")
+    train_recognizer.add_argument(
+        "--rejection", type=_probability, default=0.5, help="rejection threshold"
+    )
+    train_recognizer.add_argument(
+        "--min-match-iou",
+        type=_probability,
+        default=0.5,
+        help="box IoU an annotated object needs with its segment to be a training example",
+    )
+    train_recognizer.add_argument("--seed", type=int, default=0)
+    train_recognizer.add_argument("--json", action="store_true", help="print the summary as JSON")
+    train_recognizer.set_defaults(handler=_train_recognizer)
+
+    recognize = verbs.add_parser("recognize", help="segment RGB-D frames and recognise objects")
+    recognize.add_argument("model", help="recognizer .npz")
+    recognize.add_argument("frames", nargs="+", help="frames: NAME or any of its files")
+    recognize.add_argument(
+        "--threshold", type=_probability, default=None, help="override the rejection threshold"
+    )
+    recognize.add_argument("--json", action="store_true", help="one JSON result per frame per line")
+    recognize.set_defaults(handler=_recognize)
+
+    evaluate_recognizer = verbs.add_parser(
+        "evaluate-recognizer",
+        parents=[recognizer_options],
+        help="recognition and rejection ratios of a recognizer on annotated frames",
+    )
+    evaluate_recognizer.add_argument("model", help="recognizer .npz")
+    evaluate_recognizer.add_argument("dataset", help="folder of frames + LabelMe NAME.json")
+    evaluate_recognizer.add_argument(
+        "--out", required=True, help="folder for report.json and rejection.png"
+    )
+    evaluate_recognizer.set_defaults(handler=_evaluate_recognizer)
 
     openapi = verbs.add_parser("openapi", help="print or write the service's OpenAPI YAML")
     openapi.add_argument("--out", default="-", help="file to write (default stdout)")

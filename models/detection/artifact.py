@@ -1,4 +1,5 @@
 """A trained detector on disk: ``MODEL.npz`` (every array) + ``MODEL.json`` (metadata).
+RGB-D recognizers use the same container with their own format name.
 
 The archive holds the fragment dictionary (``fragments/*``), the JointBoost stumps
 (``jointboost/*``), the per-label box sizes, class and view maps, the pyramid scales and
@@ -67,18 +68,28 @@ def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
     return buffer.getvalue()
 
 
+def _noun(format: str) -> str:
+    """What a format's files hold, for messages: ``scandet.detector`` -> ``detector``."""
+    return format.rsplit(".", 1)[-1]
+
+
 def write_artifact(
-    path, arrays: dict[str, np.ndarray], metadata: dict, version: int = FORMAT_VERSION
+    path,
+    arrays: dict[str, np.ndarray],
+    metadata: dict,
+    version: int = FORMAT_VERSION,
+    format: str = FORMAT,
 ) -> str:
-    """Write ``path`` (.npz: ``arrays`` + ``metadata`` as JSON, format ``version``) and
-    its sidecar JSON (``metadata`` + ``npz_sha256``), each atomically; returns the
-    archive's SHA-256."""
+    """Write ``path`` (.npz: ``arrays`` + ``metadata`` as JSON, ``format`` version
+    ``version``) and its sidecar JSON (``metadata`` + ``npz_sha256``), each atomically;
+    returns the archive's SHA-256. The same container holds detectors and (with
+    ``format="scandet.recognizer"``) RGB-D recognizers."""
     path = Path(path)
     if path.suffix != ".npz":
-        raise ValueError(f"a detector file must end in .npz, got {path.name!r}")
-    if version not in READABLE_VERSIONS:
+        raise ValueError(f"a {_noun(format)} file must end in .npz, got {path.name!r}")
+    if format == FORMAT and version not in READABLE_VERSIONS:
         raise ValueError(f"unknown detector format version {version}")
-    metadata = {"format": FORMAT, "format_version": version, **metadata}
+    metadata = {"format": format, "format_version": version, **metadata}
     document = json.dumps(metadata, sort_keys=True)
     data = npz_bytes({**arrays, "metadata": np.array(document)})
     digest = sha256_bytes(data)
@@ -88,24 +99,27 @@ def write_artifact(
     return digest
 
 
-def read_artifact(path) -> tuple[dict[str, np.ndarray], dict]:
-    """The arrays and metadata of a detector archive written by :func:`write_artifact`.
+def read_artifact(
+    path, format: str = FORMAT, versions: tuple[int, ...] = READABLE_VERSIONS
+) -> tuple[dict[str, np.ndarray], dict]:
+    """The arrays and metadata of an archive of ``format`` (one of ``versions``) written
+    by :func:`write_artifact`.
 
     When the sidecar JSON exists its ``npz_sha256`` must match the archive's bytes (a
     model file replaced or damaged after training is refused). Raises
     :class:`ArtifactError` naming the file and the problem.
     """
-    path = Path(path)
+    path, noun = Path(path), _noun(format)
     try:
         data = path.read_bytes()
     except OSError as error:
-        raise ArtifactError(f"{path}: cannot read detector: {error.strerror or error}") from None
+        raise ArtifactError(f"{path}: cannot read {noun}: {error.strerror or error}") from None
     sidecar = sidecar_path(path)
     if sidecar.exists():
         try:
             expected = json.loads(sidecar.read_text()).get("npz_sha256")
         except (OSError, ValueError) as error:
-            raise ArtifactError(f"{sidecar}: not a detector sidecar JSON ({error})") from None
+            raise ArtifactError(f"{sidecar}: not a {noun} sidecar JSON ({error})") from None
         if expected != sha256_bytes(data):
             raise ArtifactError(
                 f"{path}: SHA-256 {sha256_bytes(data)[:12]}... does not match "
@@ -115,19 +129,19 @@ def read_artifact(path) -> tuple[dict[str, np.ndarray], dict]:
         with np.load(io.BytesIO(data), allow_pickle=False) as archive:
             arrays = {name: archive[name] for name in archive.files}
     except (ValueError, OSError, zipfile.BadZipFile, EOFError) as error:
-        raise ArtifactError(f"{path}: not a detector archive ({error})") from None
+        raise ArtifactError(f"{path}: not a {noun} archive ({error})") from None
     if "metadata" not in arrays:
-        raise ArtifactError(f"{path}: not a detector archive (no metadata)")
+        raise ArtifactError(f"{path}: not a {noun} archive (no metadata)")
     try:
         metadata = json.loads(str(arrays.pop("metadata")))
     except ValueError as error:
         raise ArtifactError(f"{path}: metadata is not JSON ({error})") from None
-    if metadata.get("format") != FORMAT:
-        raise ArtifactError(f"{path}: format {metadata.get('format')!r}, expected {FORMAT!r}")
-    if metadata.get("format_version") not in READABLE_VERSIONS:
+    if metadata.get("format") != format:
+        raise ArtifactError(f"{path}: format {metadata.get('format')!r}, expected {format!r}")
+    if metadata.get("format_version") not in versions:
         raise ArtifactError(
-            f"{path}: detector format version {metadata.get('format_version')!r}; this "
-            f"scandet reads versions {', '.join(map(str, READABLE_VERSIONS))}"
+            f"{path}: {noun} format version {metadata.get('format_version')!r}; this "
+            f"scandet reads versions {', '.join(map(str, versions))}"
         )
     return arrays, metadata
 

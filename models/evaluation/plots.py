@@ -16,14 +16,15 @@ import numpy as np
 from models.atomic_write import write_bytes_atomic
 
 
-def figure(ncols: int = 1, size: tuple[float, float] = (6.0, 4.5)):
-    """A figure of ``ncols`` side-by-side axes on an Agg canvas: ``(fig, [axes...])``."""
+def figure(ncols: int = 1, size: tuple[float, float] = (6.0, 4.5), nrows: int = 1):
+    """A figure of ``nrows`` x ``ncols`` axes on an Agg canvas: ``(fig, [axes...])``, the
+    axes row by row."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=size, dpi=100)
     FigureCanvasAgg(fig)
-    return fig, [fig.add_subplot(1, ncols, i + 1) for i in range(ncols)]
+    return fig, [fig.add_subplot(nrows, ncols, i + 1) for i in range(nrows * ncols)]
 
 
 def _figure():

@@ -82,11 +82,13 @@ class Hypothesis:
 class Segmentation:
     """``labels``: int32 (H, W): 0 ignored (invalid, too far, noise), 1 floor, 2
     structure, 3 + k object hypothesis k. ``floor_plane``: the fitted ``(a, b, c, d)``
-    (unit up normal, height offset) in the camera frame."""
+    (unit up normal, height offset) in the camera frame. ``normals``: (H, W, 3) unit
+    normals of :func:`organized_normals`, NaN where undefined."""
 
     labels: np.ndarray
     hypotheses: list[Hypothesis]
     floor_plane: np.ndarray
+    normals: np.ndarray
 
     IGNORED, FLOOR, STRUCTURE, FIRST_OBJECT = 0, 1, 2, 3
 
@@ -188,7 +190,7 @@ def segment_frame(
         mask[rows[members], cols[members]] = True
         labels[mask] = Segmentation.FIRST_OBJECT + len(hypotheses)
         hypotheses.append(Hypothesis(mask, n, box))
-    return Segmentation(labels, hypotheses, plane)
+    return Segmentation(labels, hypotheses, plane, normals)
 
 
 def _grid_groups(xy: np.ndarray, cell_m: float) -> np.ndarray:

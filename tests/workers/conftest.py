@@ -24,3 +24,15 @@ def run_experiment(tmp_path_factory, tmp_path, monkeypatch):
         return json.loads((tmp_path / f"{name}.json").read_text())
 
     return run
+
+
+@pytest.fixture(scope="session")
+def fusion_series1(tmp_path_factory):
+    """The first 42 ``fusion`` samples (paper 001's first series: 7 objects of cabinet,
+    chair and sofa, 6 views, 4 frames each), in the cache ``run_experiment`` uses, so
+    the reduced ``fusion`` experiment finds it there."""
+    from workers.experiments.datasets import ensure_preset
+
+    return ensure_preset(
+        "fusion", 0, 42, root=tmp_path_factory.getbasetemp() / "cache" / "datasets"
+    )

@@ -62,6 +62,12 @@ def _segmentation(out_dir: Path, reduced: bool) -> dict:
     return run(out_dir, reduced)
 
 
+def _fusion(out_dir: Path, reduced: bool) -> dict:
+    from workers.experiments.fusion import run
+
+    return run(out_dir, reduced)
+
+
 EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "realism": _realism,
     "fig4b": _fig4b,
@@ -76,4 +82,5 @@ EXPERIMENTS: dict[str, Callable[[Path, bool], dict]] = {
     "fig16": _reclassify("fig16"),
     "foreground": _foreground,
     "segmentation": _segmentation,
+    "fusion": _fusion,
 }

@@ -1,0 +1,353 @@
+"""Paper 001's recognition (Sec. 2.2): each object hypothesis of the depth segmentation
+is described by a SIFT bag of words (texture), a hue bag of words (colour) and a
+surflet-pair histogram (3-D shape); the chosen descriptors are concatenated and
+classified by the rejecting K-50-N perceptron.
+
+- :func:`describe` computes the raw descriptors of one hypothesis (the SIFT and hue
+  descriptor sets and the surflet histogram), independent of any training.
+- :func:`frame_examples` turns an annotated frame into training examples: the frame is
+  segmented as at recognition time ("this database is segmented using the algorithm
+  described in Sec. 2.1 to get cropped images and point clouds of the objects"), and
+  each annotated object takes the hypothesis whose image box overlaps its LabelMe box
+  best (IoU at least ``min_match_iou``); objects without one are reported, not used.
+- :func:`fit_recognizer` learns the vocabularies (k-means on the training descriptors)
+  and the perceptron; :class:`Recognizer` recognises the hypotheses of new frames and
+  is stored as one .npz + JSON without pickle.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from models.dataset.labelme import Annotation
+from models.detection.artifact import (
+    ArtifactError,
+    prefixed,
+    read_artifact,
+    unprefixed,
+    write_artifact,
+)
+from models.rgbd.bag_of_words import DEFAULT_WORDS, Vocabulary, hue_descriptors, sift_descriptors
+from models.rgbd.frame import FrameError, RGBDFrame
+from models.rgbd.fusion import RejectingMLPClassifier
+from models.rgbd.segmentation import Hypothesis, Segmentation, SegmentationSettings, segment_frame
+from models.rgbd.surflets import DEFAULT_BINS, DEFAULT_PAIRS, surflet_histogram
+
+#: The descriptors, in the order their histograms are concatenated.
+MODALITIES = ("sift", "hue", "surflet")
+#: Modalities that read the colour image.
+COLOUR_MODALITIES = ("sift", "hue")
+FORMAT = "scandet.recognizer"
+FORMAT_VERSION = 1
+
+
+@dataclass(frozen=True)
+class RecognitionSettings:
+    """What a recognizer describes and how it is trained.
+
+    ``modalities``: a non-empty subset of :data:`MODALITIES` (all three is the paper's
+    fusion); ``n_words``: words per bag of words (the paper: 100); ``surflet_pairs``,
+    ``surflet_bins``: pairs sampled per hypothesis and bins per surflet feature (the
+    paper: 5, 625 cells); ``hidden``: hidden units (the paper: 50);
+    ``rejection_threshold``: the top class probability must exceed it for a decision;
+    ``min_match_iou``: a training object's box must overlap its hypothesis' box this
+    much; ``seed``: k-means, the perceptron's initial weights and the surflet pairs.
+    """
+
+    modalities: tuple[str, ...] = MODALITIES
+    n_words: int = DEFAULT_WORDS
+    surflet_pairs: int = DEFAULT_PAIRS
+    surflet_bins: int = DEFAULT_BINS
+    hidden: int = 50
+    rejection_threshold: float = 0.5
+    min_match_iou: float = 0.5
+    seed: int = 0
+
+    def __post_init__(self):
+        modalities = tuple(self.modalities)
+        unknown = sorted(set(modalities) - set(MODALITIES))
+        if not modalities or unknown or len(set(modalities)) != len(modalities):
+            raise ValueError(
+                f"modalities must be distinct names from {', '.join(MODALITIES)}, "
+                f"got {', '.join(modalities) or 'none'}"
+            )
+        # Always in MODALITIES order, so the feature layout does not depend on spelling.
+        object.__setattr__(self, "modalities", tuple(m for m in MODALITIES if m in modalities))
+        for name in ("n_words", "surflet_pairs", "surflet_bins", "hidden"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
+        for name in ("rejection_threshold", "min_match_iou"):
+            if not 0.0 <= float(getattr(self, name)) <= 1.0:
+                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+
+
+@dataclass(frozen=True, eq=False)
+class Descriptors:
+    """The raw descriptors of one hypothesis: ``sift`` (n, 128) uint8 (OpenCV's SIFT
+    values are whole numbers 0-255), ``hue`` (m, 37) float32 local hue histograms,
+    ``surflet`` (bins ** 4,) float64 histogram. Empty sets where a modality was not
+    computed."""
+
+    sift: np.ndarray
+    hue: np.ndarray
+    surflet: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class Example:
+    """A training or test example: the frame's name, the annotated class, the hypothesis'
+    descriptors."""
+
+    name: str
+    label: str
+    descriptors: Descriptors
+
+
+def describe(
+    frame: RGBDFrame,
+    segmentation: Segmentation,
+    hypothesis: Hypothesis,
+    settings: RecognitionSettings,
+    points: np.ndarray | None = None,
+) -> Descriptors:
+    """The descriptors ``settings.modalities`` need of ``hypothesis`` (one of
+    ``segmentation``'s hypotheses of ``frame``); ``points``: the frame's organized cloud
+    (H, W, 3), computed when not given."""
+    needs_colour = [m for m in settings.modalities if m in COLOUR_MODALITIES]
+    if needs_colour and frame.color is None:
+        raise FrameError(f"the frame has no colour image, which {', '.join(needs_colour)} need")
+    mask = hypothesis.mask
+    sift = np.zeros((0, 128), np.uint8)
+    hue = np.zeros((0, 37), np.float32)
+    surflet = np.zeros(0)
+    if "sift" in settings.modalities:
+        sift = np.clip(np.rint(sift_descriptors(frame.color, mask)), 0, 255).astype(np.uint8)
+    if "hue" in settings.modalities:
+        hue = hue_descriptors(frame.color, mask)
+    if "surflet" in settings.modalities:
+        points = frame.points() if points is None else points
+        normals = segmentation.normals[mask]
+        defined = np.isfinite(normals).all(axis=1)
+        surflet = surflet_histogram(
+            points[mask][defined],
+            normals[defined],
+            n_pairs=settings.surflet_pairs,
+            bins=settings.surflet_bins,
+            rng=settings.seed,
+        )
+    return Descriptors(sift, hue, surflet)
+
+
+def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
+    """IoU of two ``[x0, y0, x1, y1]`` boxes (pixel edges)."""
+    width = min(a[2], b[2]) - max(a[0], b[0])
+    height = min(a[3], b[3]) - max(a[1], b[1])
+    if width <= 0 or height <= 0:
+        return 0.0
+    inter = width * height
+    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
+
+
+def mask_box(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """``[x0, y0, x1, y1]`` pixel edges of a non-empty (H, W) mask."""
+    rows, cols = np.nonzero(mask)
+    return int(cols.min()), int(rows.min()), int(cols.max()) + 1, int(rows.max()) + 1
+
+
+def frame_examples(
+    name: str,
+    frame: RGBDFrame,
+    annotation: Annotation,
+    settings: RecognitionSettings,
+    segmentation: SegmentationSettings | None = None,
+) -> tuple[list[Example], list[str]]:
+    """The examples of one annotated frame and the objects left out (``"NAME: label"``
+    with the reason). The frame needs its pose (the segmentation's floor)."""
+    if (annotation.image_height, annotation.image_width) != frame.depth_m.shape:
+        raise FrameError(
+            f"{name}: the annotation is for {annotation.image_width}x{annotation.image_height}"
+            f" images, the frame is {frame.depth_m.shape[1]}x{frame.depth_m.shape[0]}"
+        )
+    points = frame.points()
+    segmentation = segment_frame(points, frame.floor_plane(), segmentation)
+    boxes = [mask_box(h.mask) for h in segmentation.hypotheses]
+    examples, left_out = [], []
+    for obj in annotation.objects:
+        overlaps = [box_iou(obj.box, box) for box in boxes]
+        best = int(np.argmax(overlaps)) if overlaps else -1
+        if best < 0 or overlaps[best] < settings.min_match_iou:
+            found = f"best IoU {overlaps[best]:.2f}" if overlaps else "no hypothesis"
+            left_out.append(f"{name}: {obj.label} not segmented ({found})")
+            continue
+        descriptors = describe(frame, segmentation, segmentation.hypotheses[best], settings, points)
+        examples.append(Example(name, obj.label, descriptors))
+    return examples, left_out
+
+
+@dataclass(eq=False)
+class Recognizer:
+    """A trained recognizer: its settings, the vocabularies of its bag-of-words
+    modalities, the perceptron, the segmentation it runs and what it was trained on."""
+
+    settings: RecognitionSettings
+    vocabularies: dict[str, Vocabulary]
+    classifier: RejectingMLPClassifier
+    segmentation: SegmentationSettings = field(default_factory=SegmentationSettings)
+    training: dict = field(default_factory=dict)
+
+    @property
+    def classes(self) -> list[str]:
+        return [str(c) for c in self.classifier.classes_]
+
+    def features(self, descriptors: Sequence[Descriptors]) -> np.ndarray:
+        """The classifier's input (n, K): the histograms of ``settings.modalities``
+        concatenated in :data:`MODALITIES` order."""
+        return feature_matrix(descriptors, self.vocabularies, self.settings.modalities)
+
+    def recognize(self, frame: RGBDFrame, threshold: float | None = None) -> dict:
+        """Segment ``frame`` and classify each hypothesis. A JSON-ready dict:
+        ``{"hypotheses": [{"mask", "box3d", "n_points", "box", "label", "score",
+        "probabilities"}], "floor_plane", "timings_ms"}``; ``label`` is None where the
+        top probability ``score`` does not exceed the rejection threshold (``threshold``,
+        default the recognizer's)."""
+        start = time.perf_counter()
+        points = frame.points()
+        segmentation = segment_frame(points, frame.floor_plane(), self.segmentation)
+        segmented = time.perf_counter()
+        descriptors = [
+            describe(frame, segmentation, h, self.settings, points) for h in segmentation.hypotheses
+        ]
+        described = time.perf_counter()
+        results = []
+        if descriptors:
+            probabilities = self.classifier.predict_proba(self.features(descriptors))
+            if threshold is None:
+                threshold = self.settings.rejection_threshold
+            for h, p in zip(segmentation.hypotheses, probabilities, strict=True):
+                results.append(
+                    {
+                        **h.to_json(),
+                        "box": list(mask_box(h.mask)),
+                        "label": self.classes[p.argmax()] if p.max() > threshold else None,
+                        "score": float(p.max()),
+                        "probabilities": dict(zip(self.classes, map(float, p), strict=True)),
+                    }
+                )
+        end = time.perf_counter()
+        return {
+            "hypotheses": results,
+            "floor_plane": [float(v) for v in segmentation.floor_plane],
+            "timings_ms": {
+                "segmentation": round(1e3 * (segmented - start), 2),
+                "descriptors": round(1e3 * (described - segmented), 2),
+                "classification": round(1e3 * (end - described), 2),
+                "total": round(1e3 * (end - start), 2),
+            },
+        }
+
+    def save(self, path) -> str:
+        """Write ``path`` (.npz) and its sidecar JSON; returns the archive's SHA-256."""
+        arrays = prefixed(self.classifier.to_arrays(), "mlp")
+        for name, vocabulary in self.vocabularies.items():
+            arrays[f"vocabulary/{name}"] = vocabulary.centres
+        metadata = {
+            "kind": "recognizer",
+            "classes": self.classes,
+            "settings": {**asdict(self.settings), "modalities": list(self.settings.modalities)},
+            "segmentation": asdict(self.segmentation),
+            "training": self.training,
+        }
+        return write_artifact(path, arrays, metadata, format=FORMAT, version=FORMAT_VERSION)
+
+    @classmethod
+    def load(cls, path) -> Recognizer:
+        """Read a recognizer written by :meth:`save`; :class:`ArtifactError` names what
+        is wrong with the file."""
+        arrays, metadata = read_artifact(path, format=FORMAT, versions=(FORMAT_VERSION,))
+        try:
+            raw = dict(metadata["settings"])
+            settings = RecognitionSettings(**{**raw, "modalities": tuple(raw["modalities"])})
+            segmentation = SegmentationSettings(**metadata["segmentation"])
+            centres = unprefixed(arrays, "vocabulary")
+            vocabularies = {name: Vocabulary(words) for name, words in centres.items()}
+            missing = set(settings.modalities) & set(COLOUR_MODALITIES) - set(vocabularies)
+            if missing:
+                raise ValueError(f"no vocabulary for {', '.join(sorted(missing))}")
+            classifier = RejectingMLPClassifier.from_arrays(
+                unprefixed(arrays, "mlp"),
+                rejection_threshold=settings.rejection_threshold,
+                random_state=settings.seed,
+            )
+            expected = feature_width(vocabularies, settings)
+            if classifier.n_features_in_ != expected:
+                raise ValueError(
+                    f"the perceptron takes {classifier.n_features_in_} features, the "
+                    f"descriptors give {expected}"
+                )
+        except (KeyError, TypeError, ValueError) as error:
+            raise ArtifactError(f"{path}: not a valid recognizer ({error})") from None
+        return cls(settings, vocabularies, classifier, segmentation, metadata.get("training", {}))
+
+
+def feature_width(vocabularies: dict[str, Vocabulary], settings: RecognitionSettings) -> int:
+    """K, the length of the concatenated histograms."""
+    widths = {"surflet": settings.surflet_bins**4}
+    widths.update({name: v.n_words for name, v in vocabularies.items()})
+    return sum(widths[m] for m in settings.modalities)
+
+
+def feature_matrix(
+    descriptors: Sequence[Descriptors], vocabularies: dict[str, Vocabulary], modalities
+) -> np.ndarray:
+    """(n, K) concatenated histograms of ``modalities`` for each descriptor set."""
+    rows = []
+    for d in descriptors:
+        parts = []
+        for modality in modalities:
+            if modality == "surflet":
+                parts.append(d.surflet)
+            else:
+                parts.append(vocabularies[modality].histogram(getattr(d, modality)))
+        rows.append(np.concatenate(parts))
+    return np.asarray(rows, np.float64)
+
+
+def fit_recognizer(
+    examples: Sequence[Example],
+    settings: RecognitionSettings | None = None,
+    segmentation: SegmentationSettings | None = None,
+    training: dict | None = None,
+) -> Recognizer:
+    """Learn the vocabularies from the examples' descriptors and fit the perceptron on
+    their concatenated histograms. ``training``: what to record about the data."""
+    settings = settings or RecognitionSettings()
+    counts = Counter(e.label for e in examples)
+    if len(counts) < 2:
+        raise ValueError(
+            f"training needs examples of at least two classes, got {dict(counts) or 'none'}"
+        )
+    vocabularies = {}
+    for modality in settings.modalities:
+        if modality in COLOUR_MODALITIES:
+            stacked = np.concatenate([getattr(e.descriptors, modality) for e in examples])
+            if len(stacked) < settings.n_words:
+                raise ValueError(
+                    f"the training objects have {len(stacked)} {modality} descriptors, "
+                    f"fewer than the {settings.n_words} words of its vocabulary"
+                )
+            vocabularies[modality] = Vocabulary.fit(stacked, settings.n_words, settings.seed)
+    X = feature_matrix([e.descriptors for e in examples], vocabularies, settings.modalities)
+    classifier = RejectingMLPClassifier(
+        hidden=settings.hidden,
+        rejection_threshold=settings.rejection_threshold,
+        random_state=settings.seed,
+    ).fit(X, np.array([e.label for e in examples]))
+    record = {"examples": dict(sorted(counts.items())), **(training or {})}
+    return Recognizer(
+        settings, vocabularies, classifier, segmentation or SegmentationSettings(), record
+    )

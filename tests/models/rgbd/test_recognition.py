@@ -1,0 +1,154 @@
+"""Paper 001's recognition pieces: training examples from segmented frames, the
+recognizer's features, its file, and what it refuses."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from models.dataset.labelme import parse_annotation
+from models.detection.artifact import ArtifactError, sidecar_path
+from models.rgbd.frame import FrameError, RGBDFrame, read_frame
+from models.rgbd.recognition import (
+    Descriptors,
+    Example,
+    RecognitionSettings,
+    Recognizer,
+    box_iou,
+    fit_recognizer,
+    frame_examples,
+    mask_box,
+)
+from models.sim.rgbd_dataset import fusion_sample
+
+
+@pytest.fixture(scope="module")
+def frame_stem(tmp_path_factory):
+    """A simulated chair frame (object 0, view 0) on disk; returns its stem."""
+    folder = tmp_path_factory.mktemp("frame")
+    sample = fusion_sample(0, 0, frames_per_view=1)
+    for name, data in sample.files.items():
+        if "/" not in name:
+            (folder / name).write_bytes(data)
+    return folder / next(n for n in sample.files if n.endswith(".json") and "." not in n[:-5])
+
+
+def _annotation(stem):
+    return parse_annotation(json.loads(stem.read_text()))
+
+
+def test_box_overlap_and_mask_box_by_hand():
+    assert box_iou([0, 0, 10, 10], [5, 0, 15, 10]) == pytest.approx(50 / 150)
+    assert box_iou([0, 0, 10, 10], [10, 0, 20, 10]) == 0.0
+    mask = np.zeros((6, 8), bool)
+    mask[2:4, 3:7] = True
+    assert mask_box(mask) == (3, 2, 7, 4)
+
+
+def test_settings_are_checked_and_ordered():
+    assert RecognitionSettings(modalities=("surflet", "sift")).modalities == ("sift", "surflet")
+    with pytest.raises(ValueError, match="modalities must be distinct names"):
+        RecognitionSettings(modalities=("sift", "colour"))
+    with pytest.raises(ValueError, match="rejection_threshold must be in"):
+        RecognitionSettings(rejection_threshold=1.5)
+
+
+def test_an_annotated_frame_gives_its_segmented_object(frame_stem):
+    frame = read_frame(frame_stem.with_suffix(""))
+    annotation = _annotation(frame_stem)
+    settings = RecognitionSettings(surflet_pairs=5000)
+    examples, left_out = frame_examples(frame_stem.stem, frame, annotation, settings)
+    assert left_out == [] and [e.label for e in examples] == ["chair"]
+    d = examples[0].descriptors
+    assert d.sift.dtype == np.uint8 and d.sift.shape[1] == 128 and len(d.sift) > 10
+    np.testing.assert_allclose(d.hue.sum(axis=1), 1.0, rtol=1e-5)
+    assert d.surflet.shape == (625,) and d.surflet.sum() == pytest.approx(1.0)
+
+    # A box where nothing stands (the top left corner) finds no segment.
+    document = json.loads(frame_stem.read_text())
+    document["shapes"][0]["points"] = [[0, 0], [40, 30]]
+    examples, left_out = frame_examples("f", frame, parse_annotation(document), settings)
+    assert examples == [] and "f: chair not segmented" in left_out[0]
+
+
+def test_frames_that_cannot_be_described(frame_stem):
+    frame = read_frame(frame_stem.with_suffix(""))
+    document = json.loads(frame_stem.read_text())
+    document["imageWidth"] = 320
+    with pytest.raises(FrameError, match="annotation is for 320x480 images, the frame is 640x480"):
+        frame_examples("f", frame, parse_annotation(document), RecognitionSettings())
+    grey = RGBDFrame(frame.depth_m, frame.intrinsics, None, frame.pose)
+    with pytest.raises(FrameError, match="no colour image, which sift, hue need"):
+        frame_examples("f", grey, _annotation(frame_stem), RecognitionSettings())
+    shape_only = RecognitionSettings(modalities=("surflet",), surflet_pairs=2000)
+    assert len(frame_examples("f", grey, _annotation(frame_stem), shape_only)[0]) == 1
+    no_pose = RGBDFrame(frame.depth_m, frame.intrinsics, frame.color, None)
+    with pytest.raises(FrameError, match="no pose"):
+        frame_examples("f", no_pose, _annotation(frame_stem), RecognitionSettings())
+
+
+def _examples(rng, n_per_class=20):
+    """Synthetic descriptors: each class its own SIFT, hue and surflet pattern."""
+    examples = []
+    for k, label in enumerate(["cabinet", "chair", "sofa"]):
+        for i in range(n_per_class):
+            sift = np.clip(rng.normal(40 + 60 * k, 10, (30, 128)), 0, 255).astype(np.uint8)
+            hue = rng.dirichlet(np.full(37, 0.3) + 5 * (np.arange(37) == 10 * k), 40)
+            surflet = rng.dirichlet(np.full(625, 0.5) + 20 * (np.arange(625) % 3 == k))
+            examples.append(Example(f"{label}{i}", label, Descriptors(sift, hue, surflet)))
+    return examples
+
+
+def test_fit_save_load_round_trip(tmp_path, rng):
+    examples = _examples(rng)
+    settings = RecognitionSettings(n_words=8, seed=3)
+    recognizer = fit_recognizer(examples, settings, training={"dataset": {"frames": 60}})
+    X = recognizer.features([e.descriptors for e in examples])
+    assert X.shape == (60, 8 + 8 + 625)
+    assert (recognizer.classifier.predict(X) == [e.label for e in examples]).mean() == 1.0
+
+    digest = recognizer.save(tmp_path / "r.npz")
+    loaded = Recognizer.load(tmp_path / "r.npz")
+    np.testing.assert_array_equal(
+        loaded.classifier.predict_proba(loaded.features([e.descriptors for e in examples])),
+        recognizer.classifier.predict_proba(X),
+    )
+    assert loaded.settings == settings and loaded.classes == ["cabinet", "chair", "sofa"]
+    assert loaded.training == {
+        "examples": {"cabinet": 20, "chair": 20, "sofa": 20},
+        "dataset": {"frames": 60},
+    }
+    # Same data, same seed: the same bytes.
+    again = fit_recognizer(examples, settings, training={"dataset": {"frames": 60}})
+    assert again.save(tmp_path / "again.npz") == digest
+
+    data = bytearray((tmp_path / "r.npz").read_bytes())
+    data[100] ^= 0xFF
+    (tmp_path / "r.npz").write_bytes(bytes(data))
+    with pytest.raises(ArtifactError, match="the archive was changed"):
+        Recognizer.load(tmp_path / "r.npz")
+
+
+def test_a_file_of_another_kind_is_refused(tmp_path, rng):
+    from models.detection.artifact import write_artifact
+
+    write_artifact(tmp_path / "d.npz", {"x": np.zeros(2)}, {"classes": ["chair"]})
+    with pytest.raises(
+        ArtifactError, match="format 'scandet.detector', expected 'scandet.recognizer'"
+    ):
+        Recognizer.load(tmp_path / "d.npz")
+    recognizer = fit_recognizer(_examples(rng, 5), RecognitionSettings(n_words=4))
+    recognizer.save(tmp_path / "r.npz")
+    sidecar_path(tmp_path / "r.npz").unlink()  # the archive alone is enough to load
+    assert Recognizer.load(tmp_path / "r.npz").classes == recognizer.classes
+
+
+def test_training_data_that_cannot_make_a_recognizer(rng):
+    examples = _examples(rng, 3)
+    with pytest.raises(ValueError, match="at least two classes"):
+        fit_recognizer([e for e in examples if e.label == "chair"])
+    with pytest.raises(ValueError, match="fewer than the 5000 words"):
+        fit_recognizer(examples, replace(RecognitionSettings(), n_words=5000))
