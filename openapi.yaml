@@ -1247,6 +1247,215 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/HTTPValidationError'
+  /v1/frames/segmentations:
+    post:
+      tags:
+      - frames
+      summary: Segment an RGB-D frame into object hypotheses
+      description: 'Paper 001''s depth segmentation: the floor the pose implies is
+        refitted and removed, the rest grouped by region growing on the floor plane;
+        walls apart.'
+      operationId: frames-segment_frame
+      requestBody:
+        description: The frame's files as the parts of a multipart form; the body's
+          size is limited while it streams (413).
+        content:
+          multipart/form-data:
+            schema:
+              properties:
+                color:
+                  type: string
+                  format: binary
+                  description: Colour image, PNG or JPEG, the depth's size (needed
+                    by recognizers that describe colour).
+                depth:
+                  type: string
+                  format: binary
+                  description: 'Depth along the optical axis: 16-bit PNG in millimetres
+                    (0 = none), or .npy float32 in metres.'
+                intrinsics:
+                  type: string
+                  format: binary
+                  description: JSON {"fx", "fy", "cx", "cy", "width", "height"} (pixels).
+                pose:
+                  type: string
+                  format: binary
+                  description: 'JSON {"height_m", "pitch_deg", "roll_deg"}: the camera
+                    over the floor (pitch negative looking down). The segmentation
+                    removes the floor it implies.'
+              type: object
+              required:
+              - depth
+              - intrinsics
+              - pose
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FrameSegmentation'
+        '400':
+          description: Malformed multipart body.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '413':
+          description: Body over the upload limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '415':
+          description: Neither octet-stream nor multipart.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: A part is missing or does not decode, the parts do not fit
+            together, or the model named is not a recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The worker running the task died.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '504':
+          description: The task outran SCANDET_DETECT_TIMEOUT_S.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+  /v1/frames/recognitions:
+    post:
+      tags:
+      - frames
+      summary: Segment an RGB-D frame and recognise each object hypothesis
+      description: Segments as /v1/frames/segmentations, then describes each hypothesis
+        (SIFT and hue bags of words, surflet histogram, as the recognizer was trained)
+        and classifies it with the recognizer's perceptron; below its rejection threshold
+        a hypothesis gets no label.
+      operationId: frames-recognize_frame
+      parameters:
+      - name: recognizer
+        in: query
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:([1-9][0-9]{0,8}|[a-z][a-z0-9._-]{0,63}))?$
+          description: 'The recognizer: NAME (its highest version), NAME:VERSION or
+            NAME:ALIAS, uploaded to /v1/detectors/{name}/versions.'
+          title: Recognizer
+        description: 'The recognizer: NAME (its highest version), NAME:VERSION or
+          NAME:ALIAS, uploaded to /v1/detectors/{name}/versions.'
+      - name: threshold
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: number
+            maximum: 1.0
+            minimum: 0.0
+          - type: 'null'
+          description: Rejection threshold instead of the recognizer's.
+          title: Threshold
+        description: Rejection threshold instead of the recognizer's.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FrameRecognition'
+        '400':
+          description: Malformed multipart body.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '413':
+          description: Body over the upload limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '415':
+          description: Neither octet-stream nor multipart.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: A part is missing or does not decode, the parts do not fit
+            together, or the model named is not a recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The worker running the task died.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '504':
+          description: The task outran SCANDET_DETECT_TIMEOUT_S.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '404':
+          description: No such recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '500':
+          description: The stored recognizer no longer reads.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+      requestBody:
+        required: true
+        description: The frame's files as the parts of a multipart form; the body's
+          size is limited while it streams (413).
+        content:
+          multipart/form-data:
+            schema:
+              type: object
+              required:
+              - depth
+              - intrinsics
+              - pose
+              properties:
+                color:
+                  type: string
+                  format: binary
+                  description: Colour image, PNG or JPEG, the depth's size (needed
+                    by recognizers that describe colour).
+                depth:
+                  type: string
+                  format: binary
+                  description: 'Depth along the optical axis: 16-bit PNG in millimetres
+                    (0 = none), or .npy float32 in metres.'
+                intrinsics:
+                  type: string
+                  format: binary
+                  description: JSON {"fx", "fy", "cx", "cy", "width", "height"} (pixels).
+                pose:
+                  type: string
+                  format: binary
+                  description: 'JSON {"height_m", "pitch_deg", "roll_deg"}: the camera
+                    over the floor (pitch negative looking down). The segmentation
+                    removes the floor it implies.'
 components:
   schemas:
     AngleSpan:
@@ -1633,6 +1842,11 @@ components:
         version:
           type: integer
           title: Version
+        kind:
+          type: string
+          title: Kind
+          description: '''detector'' (laser scans, /v1/detect) or ''recognizer'' (RGB-D
+            frames, /v1/frames/recognitions).'
         reference:
           type: string
           title: Reference
@@ -1665,7 +1879,8 @@ components:
         image_kind:
           type: string
           title: Image Kind
-          description: The scan image it detects on (bearing_angle, depth).
+          description: 'The image it works on: bearing_angle or depth scan images,
+            rgbd frames.'
         two_stage:
           type: boolean
           title: Two Stage
@@ -1683,6 +1898,7 @@ components:
       required:
       - name
       - version
+      - kind
       - reference
       - npz_sha256
       - created_at
@@ -1849,6 +2065,88 @@ components:
       - field
       - message
       title: FieldProblem
+    FrameHypothesis:
+      properties:
+        mask:
+          additionalProperties:
+            items:
+              type: integer
+            type: array
+          type: object
+          title: Mask
+          description: 'COCO uncompressed RLE over the image: {size: [H, W], counts}.'
+        box3d:
+          additionalProperties: true
+          type: object
+          title: Box3D
+          description: 'Gravity-aligned box in the floor frame (x right, y forward,
+            z up; metres): {center, extent, yaw}.'
+        n_points:
+          type: integer
+          title: N Points
+      type: object
+      required:
+      - mask
+      - box3d
+      - n_points
+      title: FrameHypothesis
+      description: An object hypothesis of the depth segmentation (paper 001, Sec.
+        2.1).
+    FrameRecognition:
+      properties:
+        recognizer:
+          type: string
+          title: Recognizer
+          description: NAME:VERSION of the recognizer that ran.
+        hypotheses:
+          items:
+            $ref: '#/components/schemas/RecognizedHypothesis'
+          type: array
+          title: Hypotheses
+        floor_plane:
+          items:
+            type: number
+          type: array
+          title: Floor Plane
+        timings_ms:
+          additionalProperties:
+            type: number
+          type: object
+          title: Timings Ms
+      type: object
+      required:
+      - recognizer
+      - hypotheses
+      - floor_plane
+      - timings_ms
+      title: FrameRecognition
+      description: '``scandet recognize --json``''s result, without the file name.'
+    FrameSegmentation:
+      properties:
+        hypotheses:
+          items:
+            $ref: '#/components/schemas/FrameHypothesis'
+          type: array
+          title: Hypotheses
+        floor_plane:
+          items:
+            type: number
+          type: array
+          title: Floor Plane
+          description: '(a, b, c, d) of the fitted floor in the camera frame: unit
+            up normal, a x + b y + c z + d is a point''s height, metres.'
+        timings_ms:
+          additionalProperties:
+            type: number
+          type: object
+          title: Timings Ms
+      type: object
+      required:
+      - hypotheses
+      - floor_plane
+      - timings_ms
+      title: FrameSegmentation
+      description: '``scandet segment --json``''s result.'
     HTTPValidationError:
       properties:
         detail:
@@ -1982,6 +2280,58 @@ components:
       - max
       title: RangeSpan
       description: Smallest and largest valid range, metres.
+    RecognizedHypothesis:
+      properties:
+        mask:
+          additionalProperties:
+            items:
+              type: integer
+            type: array
+          type: object
+          title: Mask
+          description: 'COCO uncompressed RLE over the image: {size: [H, W], counts}.'
+        box3d:
+          additionalProperties: true
+          type: object
+          title: Box3D
+          description: 'Gravity-aligned box in the floor frame (x right, y forward,
+            z up; metres): {center, extent, yaw}.'
+        n_points:
+          type: integer
+          title: N Points
+        box:
+          items:
+            type: integer
+          type: array
+          title: Box
+          description: '[x0, y0, x1, y1] of the mask, pixel edges.'
+        label:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Label
+          description: The most probable class, or null when its probability does
+            not exceed the rejection threshold (no decision).
+        score:
+          type: number
+          title: Score
+          description: The most probable class's probability.
+        probabilities:
+          additionalProperties:
+            type: number
+          type: object
+          title: Probabilities
+      type: object
+      required:
+      - mask
+      - box3d
+      - n_points
+      - box
+      - label
+      - score
+      - probabilities
+      title: RecognizedHypothesis
+      description: A hypothesis with its class (paper 001, Sec. 2.2).
     ScanMetadata:
       properties:
         n_rot:

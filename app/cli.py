@@ -312,36 +312,30 @@ def _detect(args: argparse.Namespace) -> int:
 
 
 def _segment(args: argparse.Namespace) -> int:
-    import time
-
     from models.rgbd.frame import floor_plane_from_pose, read_frame
-    from models.rgbd.segmentation import SegmentationSettings, segment_frame
+    from models.rgbd.segmentation import SegmentationSettings
+    from workers.recognizers import segmentation_result
 
     frame = read_frame(args.frame)
+    plane = None
     if args.pose is not None:
         height, pitch, roll = args.pose
         plane = floor_plane_from_pose({"height_m": height, "pitch_deg": pitch, "roll_deg": roll})
-    else:
-        plane = frame.floor_plane()
     settings = SegmentationSettings(cell_m=args.cell, max_range_m=args.max_range)
-    start = time.perf_counter()
-    segmentation = segment_frame(frame.points(), plane, settings)
-    elapsed_ms = round((time.perf_counter() - start) * 1e3, 1)
+    result = segmentation_result(frame, plane, settings)
     if args.json:
-        result = {
-            **segmentation.to_json(),
-            "floor_plane": [round(float(v), 5) for v in segmentation.floor_plane],
-            "timings_ms": {"segment": elapsed_ms},
-        }
         print(json.dumps(result))
         return 0
-    print(f"{args.frame}: {len(segmentation.hypotheses)} object hypotheses ({elapsed_ms} ms)")
-    for index, hypothesis in enumerate(segmentation.hypotheses):
-        box = hypothesis.box3d
-        centre = " ".join(f"{v:.2f}" for v in box.center)
-        extent = " ".join(f"{v:.2f}" for v in box.extent)
+    hypotheses = result["hypotheses"]
+    elapsed_ms = result["timings_ms"]["segment"]
+    print(f"{args.frame}: {len(hypotheses)} object hypotheses ({elapsed_ms} ms)")
+    for index, hypothesis in enumerate(hypotheses):
+        box = hypothesis["box3d"]
+        centre = " ".join(f"{v:.2f}" for v in box["center"])
+        extent = " ".join(f"{v:.2f}" for v in box["extent"])
         print(
-            f"  {index:2d}  {hypothesis.n_points:7d} points  centre [{centre}] m  size [{extent}] m"
+            f"  {index:2d}  {hypothesis['n_points']:7d} points  centre [{centre}] m  "
+            f"size [{extent}] m"
         )
     return 0
 

@@ -20,10 +20,11 @@ from collections.abc import Callable
 from concurrent.futures import CancelledError
 from dataclasses import dataclass
 
-from distributed import Client, Future
+from distributed import Client, Future, KilledWorker
 from sqlalchemy.exc import SQLAlchemyError
 from sqlalchemy.orm import Session, sessionmaker
 
+from app.errors import TaskFailedError
 from app.repositories import jobs as jobs_repo
 from app.tables import JobRow, utc_now
 from workers.pool import stop_pool
@@ -75,6 +76,20 @@ class Dispatcher:
         except TimeoutError as exc:
             future.cancel()
             raise TaskTimeoutError(f"the task took longer than {timeout_s:g} s") from exc
+
+    def run_for_request(self, what: str, task: Callable, *args, timeout_s: float):
+        """:meth:`run` for a request that waits: the pool's failures become
+        :class:`~app.errors.TaskFailedError` naming ``what`` (503 when the worker died or
+        the pool is unreachable, 504 on timeout). The task's own exceptions pass."""
+        try:
+            return self.run(task, *args, timeout_s=timeout_s)
+        except TaskTimeoutError as exc:
+            raise TaskFailedError(f"{what}: {exc}", 504) from exc
+        except KilledWorker as exc:
+            raise TaskFailedError(f"the worker {what} died; try again", 503) from exc
+        except (OSError, CancelledError) as exc:
+            # The connection to the scheduler broke, or it dropped the task.
+            raise TaskFailedError(f"{what}: the worker pool is unreachable ({exc})", 503) from exc
 
     def start_job(
         self,

@@ -13,7 +13,16 @@ from fastapi.routing import APIRoute
 
 from app.api.body_limit import JsonBodyLimit
 from app.api.errors import install_error_handlers
-from app.api.routes import datasets, detections, detectors, evaluations, health, jobs, scans
+from app.api.routes import (
+    datasets,
+    detections,
+    detectors,
+    evaluations,
+    frames,
+    health,
+    jobs,
+    scans,
+)
 from app.blobstore import BlobStore
 from app.db import create_db_engine, create_session_factory
 from app.dispatcher import Dispatcher
@@ -107,6 +116,7 @@ def create_app(settings: Settings | None = None, pool: Client | None = None) -> 
     app.include_router(datasets.router, prefix=API_PREFIX)
     app.include_router(evaluations.router, prefix=API_PREFIX)
     app.include_router(jobs.router, prefix=API_PREFIX)
+    app.include_router(frames.router, prefix=API_PREFIX)
     install_error_handlers(app)
     app.add_middleware(JsonBodyLimit, max_bytes=settings.max_json_bytes)
     return app

@@ -7,7 +7,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN
+from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN, model_kind
 from app.tables import DatasetItemRow, DetectionRow, DetectorRow, EvaluationRow, ScanRow
 from models.detection.detector import DEFAULT_SOURCE_VIEWS
 
@@ -140,13 +140,19 @@ class DetectorPublic(BaseModel):
 
     name: str
     version: int
+    kind: str = Field(
+        description="'detector' (laser scans, /v1/detect) or 'recognizer' (RGB-D frames, "
+        "/v1/frames/recognitions)."
+    )
     reference: str = Field(description="NAME:VERSION, as detection requests name it.")
     npz_sha256: str = Field(description="SHA-256 of the detector archive.")
     created_at: datetime
     job_id: str | None = Field(description="The job that trained it, if the service did.")
     classes: list[str]
     n_views: int | None = Field(description="Views per class of a multiview detector.")
-    image_kind: str = Field(description="The scan image it detects on (bearing_angle, depth).")
+    image_kind: str = Field(
+        description="The image it works on: bearing_angle or depth scan images, rgbd frames."
+    )
     two_stage: bool = Field(description="Whether it reclassifies low-confidence boxes.")
     calibrated: bool = Field(description="Whether its scores are calibrated log-odds.")
     metadata: dict[str, Any] = Field(description="The whole sidecar JSON of the archive.")
@@ -157,13 +163,14 @@ class DetectorPublic(BaseModel):
         return cls(
             name=row.name,
             version=row.version,
+            kind=model_kind(meta),
             reference=f"{row.name}:{row.version}",
             npz_sha256=row.npz_sha256,
             created_at=row.created_at,
             job_id=row.job_id,
             classes=meta["classes"],
             n_views=meta.get("n_views"),
-            image_kind=meta["image_kind"],
+            image_kind=meta.get("image_kind", "rgbd"),
             two_stage=meta.get("reclassification") is not None,
             calibrated=meta.get("calibration") is not None,
             metadata=meta,
@@ -349,6 +356,51 @@ class EvaluationsPublic(BaseModel):
 
 class HealthStatus(BaseModel):
     status: Literal["ok"] = "ok"
+
+
+class FrameHypothesis(BaseModel):
+    """An object hypothesis of the depth segmentation (paper 001, Sec. 2.1)."""
+
+    mask: dict[str, list[int]] = Field(
+        description="COCO uncompressed RLE over the image: {size: [H, W], counts}."
+    )
+    box3d: dict[str, Any] = Field(
+        description="Gravity-aligned box in the floor frame (x right, y forward, z up; "
+        "metres): {center, extent, yaw}."
+    )
+    n_points: int
+
+
+class FrameSegmentation(BaseModel):
+    """``scandet segment --json``'s result."""
+
+    hypotheses: list[FrameHypothesis]
+    floor_plane: list[float] = Field(
+        description="(a, b, c, d) of the fitted floor in the camera frame: unit up normal, "
+        "a x + b y + c z + d is a point's height, metres."
+    )
+    timings_ms: dict[str, float]
+
+
+class RecognizedHypothesis(FrameHypothesis):
+    """A hypothesis with its class (paper 001, Sec. 2.2)."""
+
+    box: list[int] = Field(description="[x0, y0, x1, y1] of the mask, pixel edges.")
+    label: str | None = Field(
+        description="The most probable class, or null when its probability does not exceed "
+        "the rejection threshold (no decision)."
+    )
+    score: float = Field(description="The most probable class's probability.")
+    probabilities: dict[str, float]
+
+
+class FrameRecognition(BaseModel):
+    """``scandet recognize --json``'s result, without the file name."""
+
+    recognizer: str = Field(description="NAME:VERSION of the recognizer that ran.")
+    hypotheses: list[RecognizedHypothesis]
+    floor_plane: list[float]
+    timings_ms: dict[str, float]
 
 
 class ErrorMessage(BaseModel):

@@ -82,11 +82,63 @@ async def _limited_stream(request: Request, max_upload_bytes: int) -> AsyncItera
             yield chunk
 
 
+async def read_upload_parts(
+    request: Request, max_upload_bytes: int, names: tuple[str, ...], required: tuple[str, ...]
+) -> dict[str, bytes]:
+    """The parts ``names`` of a ``multipart/form-data`` body (several files of one
+    upload, e.g. an RGB-D frame), size-limited as :func:`read_upload`. Parts not in
+    ``names`` are skipped unread. Raises ``HTTPException`` 415 / 413 / 400 as
+    :func:`read_upload` does, and 422 when a part of ``required`` is missing or empty or
+    a part comes twice."""
+    media_type, options = parse_options_header(request.headers.get("content-type"))
+    if media_type != MULTIPART_FORM.encode():
+        raise HTTPException(
+            status_code=415,
+            detail=f"unsupported Content-Type {request.headers.get('content-type')!r}: send "
+            f"the parts {', '.join(names)} as {MULTIPART_FORM}",
+        )
+    declared = _declared_length(request)
+    if declared is not None and declared > max_upload_bytes:
+        raise _too_large(max_upload_bytes)
+    try:
+        parts = await _read_parts(
+            _limited_stream(request, max_upload_bytes), options.get(b"boundary"), names
+        )
+    except _DuplicatePart as exc:
+        raise HTTPException(status_code=422, detail=str(exc)) from None
+    missing = [name for name in required if not parts.get(name)]
+    if missing:
+        raise HTTPException(
+            status_code=422,
+            detail=f"the multipart body needs the non-empty parts {', '.join(required)}; "
+            f"missing or empty: {', '.join(missing)}",
+        )
+    return {name: bytes(data) for name, data in parts.items() if data}
+
+
 async def _read_file_part(chunks: AsyncIterator[bytes], boundary: bytes | None) -> bytearray:
-    """Feed the body to a streaming multipart parser; return the ``file`` part's bytes."""
+    """The ``file`` part's bytes of a multipart body."""
+    try:
+        parts = await _read_parts(chunks, boundary, (FILE_FIELD,))
+    except _DuplicatePart:
+        raise ScanValidationError(
+            FILE_FIELD, f"the multipart body has two '{FILE_FIELD}' parts"
+        ) from None
+    if FILE_FIELD not in parts:
+        raise ScanValidationError(
+            FILE_FIELD, f"the multipart body has no part named '{FILE_FIELD}'"
+        )
+    return parts[FILE_FIELD]
+
+
+async def _read_parts(
+    chunks: AsyncIterator[bytes], boundary: bytes | None, names: tuple[str, ...]
+) -> dict[str, bytearray]:
+    """Feed the body to a streaming multipart parser; return the bytes of the parts
+    ``names`` that it has."""
     if not boundary:
         raise HTTPException(status_code=400, detail="multipart Content-Type has no boundary")
-    collector = _FilePartCollector()
+    collector = _PartCollector(names)
     try:
         parser = MultipartParser(boundary, collector.callbacks())
         async for chunk in chunks:
@@ -97,23 +149,24 @@ async def _read_file_part(chunks: AsyncIterator[bytes], boundary: bytes | None) 
         raise HTTPException(
             status_code=400, detail="malformed multipart body: it ends before its closing boundary"
         )
-    if collector.file is None:
-        raise ScanValidationError(
-            FILE_FIELD, f"the multipart body has no part named '{FILE_FIELD}'"
-        )
-    return collector.file
+    return collector.parts
 
 
-class _FilePartCollector:
-    """python-multipart callbacks that keep the bytes of the part named ``file``."""
+class _DuplicatePart(ValueError):
+    """A wanted part that comes twice."""
 
-    def __init__(self) -> None:
-        self.file: bytearray | None = None
+
+class _PartCollector:
+    """python-multipart callbacks that keep the bytes of the parts named ``names``."""
+
+    def __init__(self, names: tuple[str, ...]) -> None:
+        self.names = {name.encode() for name in names}
+        self.parts: dict[str, bytearray] = {}
         self.complete = False
         self._header_name = bytearray()
         self._header_value = bytearray()
         self._headers: dict[bytes, bytes] = {}
-        self._in_file_part = False
+        self._current: bytearray | None = None
 
     def callbacks(self) -> dict:
         return {
@@ -128,7 +181,7 @@ class _FilePartCollector:
 
     def _on_part_begin(self) -> None:
         self._headers = {}
-        self._in_file_part = False
+        self._current = None
 
     def _on_header_end(self) -> None:
         self._headers[bytes(self._header_name).lower()] = bytes(self._header_value)
@@ -137,19 +190,17 @@ class _FilePartCollector:
 
     def _on_headers_finished(self) -> None:
         _, options = parse_options_header(self._headers.get(b"content-disposition"))
-        if options.get(b"name") != FILE_FIELD.encode():
+        name = options.get(b"name")
+        if name not in self.names:
             return
-        if self.file is not None:
-            raise ScanValidationError(
-                FILE_FIELD, f"the multipart body has two '{FILE_FIELD}' parts"
-            )
-        self.file = bytearray()
-        self._in_file_part = True
+        if name.decode() in self.parts:
+            raise _DuplicatePart(f"the multipart body has two '{name.decode()}' parts")
+        self._current = self.parts[name.decode()] = bytearray()
 
     def _on_part_data(self, data: bytes, start: int, end: int) -> None:
-        # Parts other than the file are skipped, never buffered.
-        if self._in_file_part:
-            self.file.extend(data[start:end])
+        # Parts not asked for are skipped, never buffered.
+        if self._current is not None:
+            self._current.extend(data[start:end])
 
     def _on_end(self) -> None:
         self.complete = True

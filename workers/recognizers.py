@@ -24,7 +24,7 @@ from models.dataset.labelme import read_annotation
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.evaluation.plots import figure, save_png
 from models.evaluation.rejection import rejection_curves
-from models.rgbd.frame import read_frame
+from models.rgbd.frame import RGBDFrame, read_frame
 from models.rgbd.recognition import (
     Example,
     RecognitionSettings,
@@ -32,7 +32,7 @@ from models.rgbd.recognition import (
     fit_recognizer,
     frame_examples,
 )
-from models.rgbd.segmentation import SegmentationSettings
+from models.rgbd.segmentation import SegmentationSettings, segment_frame
 from workers.detectors import split_names
 
 #: The files of a frame that the dataset digest covers (those that exist).
@@ -129,6 +129,25 @@ def train_recognizer(
         "modalities": list(settings.modalities),
         "training": recognizer.training,
         "left_out": left_out,
+    }
+
+
+def segmentation_result(
+    frame: RGBDFrame,
+    floor_plane: np.ndarray | None = None,
+    settings: SegmentationSettings | None = None,
+) -> dict:
+    """``scandet segment --json``'s result: DESIGN.md's ``{"hypotheses": [{"mask",
+    "box3d", "n_points"}]}`` plus the fitted ``floor_plane`` and ``timings_ms``.
+    ``floor_plane`` defaults to the one the frame's pose implies."""
+    plane = frame.floor_plane() if floor_plane is None else floor_plane
+    start = time.perf_counter()
+    segmentation = segment_frame(frame.points(), plane, settings)
+    elapsed_ms = round((time.perf_counter() - start) * 1e3, 1)
+    return {
+        **segmentation.to_json(),
+        "floor_plane": [round(float(v), 5) for v in segmentation.floor_plane],
+        "timings_ms": {"segment": elapsed_ms},
     }
 
 

@@ -22,10 +22,13 @@ from models.detection.artifact import ArtifactError, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
 from models.detection.training import TRAINING_DEFAULTS
 from models.reclassify.cascade import CASCADE_DEFAULTS
+from models.rgbd.frame import RGBDFrame
+from models.rgbd.recognition import Recognizer
 from models.scan.formats.npz import read_npz_bytes
 from models.scan.polar import ScanValidationError
 from workers.detectors import detect_scan, evaluate_detector, train_detector
 from workers.experiments.datasets import ensure_preset
+from workers.recognizers import segmentation_result
 
 #: The simulated preset the default detector is trained on (its train split).
 BOOTSTRAP_PRESET = "dut3d"
@@ -115,6 +118,30 @@ def detect_stored_scan(
     except (ScanValidationError, ArtifactError) as exc:
         raise StoredFileError(str(exc)) from exc
     return detect_scan(detector, detector_name, scan)
+
+
+@lru_cache(maxsize=4)
+def _stored_recognizer(model_path: str) -> Recognizer:
+    return Recognizer.load(model_path)  # content-addressed, as detectors
+
+
+def segment_frame_task(frame: RGBDFrame) -> dict:
+    """``scandet segment --json``'s result for ``frame`` (it has its pose)."""
+    return segmentation_result(frame)
+
+
+def recognize_frame_task(
+    model_path: str, recognizer_name: str, frame: RGBDFrame, threshold: float | None
+) -> dict:
+    """The recognition result (:meth:`~models.rgbd.recognition.Recognizer.recognize`) of
+    the stored recognizer ``model_path`` on ``frame``, with ``recognizer`` set to
+    ``recognizer_name``. A stored file that cannot be used raises
+    :class:`StoredFileError`."""
+    try:
+        recognizer = _stored_recognizer(model_path)
+    except ArtifactError as exc:
+        raise StoredFileError(str(exc)) from exc
+    return {"recognizer": recognizer_name, **recognizer.recognize(frame, threshold)}
 
 
 def _train_and_store(dataset: Path, detector_dir: str, seed: int, options: dict) -> dict:

@@ -9,15 +9,13 @@ the caller commits, :func:`run_detection` waits for the worker, and
 
 from __future__ import annotations
 
-from concurrent.futures import CancelledError
 from dataclasses import dataclass
 
-from distributed import KilledWorker
 from sqlalchemy.orm import Session
 
 from app.blobstore import BlobStore
-from app.dispatcher import Dispatcher, TaskTimeoutError
-from app.errors import StorageIntegrityError, TaskFailedError
+from app.dispatcher import Dispatcher
+from app.errors import StorageIntegrityError
 from app.repositories import detections as detections_repo
 from app.services.detectors import detector_file, find_detector
 from app.services.scans import get_scan_row
@@ -61,9 +59,9 @@ def run_detection(dispatcher: Dispatcher, settings: Settings, plan: PlannedDetec
     unreachable, 504 when the task outran ``settings.detect_timeout_s``; and
     :class:`StorageIntegrityError` when a stored file no longer reads.
     """
-    what = f"detecting with {plan.detector_name} on scan {plan.scan_id}"
     try:
-        return dispatcher.run(
+        return dispatcher.run_for_request(
+            f"detecting with {plan.detector_name} on scan {plan.scan_id}",
             detect_stored_scan,
             plan.detector_path,
             plan.detector_name,
@@ -72,18 +70,11 @@ def run_detection(dispatcher: Dispatcher, settings: Settings, plan: PlannedDetec
             settings.max_uncompressed_bytes,
             timeout_s=settings.detect_timeout_s,
         )
-    except TaskTimeoutError as exc:
-        raise TaskFailedError(f"{what}: {exc}", 504) from exc
-    except KilledWorker as exc:
-        raise TaskFailedError(f"the worker {what} died; try again", 503) from exc
     except StoredFileError as exc:
         raise StorageIntegrityError(
             f"the stored files of scan {plan.scan_id} or detector {plan.detector_name} "
             "cannot be read"
         ) from exc
-    except (OSError, CancelledError) as exc:
-        # The connection to the scheduler broke, or it dropped the task.
-        raise TaskFailedError(f"{what}: the worker pool is unreachable ({exc})", 503) from exc
 
 
 def store_detection(session: Session, plan: PlannedDetection, result: dict) -> DetectionRow:

@@ -17,6 +17,7 @@ import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.dispatcher import Dispatcher
@@ -29,6 +30,9 @@ from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, read_artifact, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
 from models.detection.training import IMAGE_KINDS
+from models.rgbd.recognition import FORMAT as RECOGNIZER_FORMAT
+from models.rgbd.recognition import FORMAT_VERSION as RECOGNIZER_VERSION
+from models.rgbd.recognition import Recognizer
 from workers.tasks import (
     BOOTSTRAP_PRESET,
     SCRATCH_PREFIX,
@@ -48,6 +52,11 @@ ALIAS_PATTERN = r"[a-z][a-z0-9._-]{0,63}"
 REFERENCE_PATTERN = rf"^{NAME_PATTERN}(:([1-9][0-9]{{0,8}}|{ALIAS_PATTERN}))?$"
 #: What a client is told to wait while the default detector trains, s.
 BOOTSTRAP_RETRY_AFTER_S = 60
+
+
+def model_kind(metadata: dict) -> str:
+    """``"recognizer"`` for an RGB-D recognizer's sidecar, else ``"detector"``."""
+    return "recognizer" if metadata.get("format") == RECOGNIZER_FORMAT else "detector"
 
 
 def detector_file(settings: Settings, row: DetectorRow) -> Path:
@@ -82,28 +91,44 @@ def registering(name: str) -> Callable[[Session, JobRow, dict], dict]:
 
 def upload_detector(session: Session, settings: Settings, name: str, data: bytes) -> DetectorRow:
     """Validate an uploaded detector archive (``MODEL.npz`` as ``scandet train`` writes
-    it), store it with a sidecar rebuilt from its embedded metadata, and register it as
-    the next version of ``name``. Raises :class:`RejectedError` (nothing
-    registered) when the bytes are not a whole detector this scandet can load."""
+    it) or RGB-D recognizer (as ``scandet train-recognizer`` writes it), store it with a
+    sidecar rebuilt from its embedded metadata, and register it as the next version of
+    ``name``. Raises :class:`RejectedError` (nothing registered) when the bytes are not a
+    whole detector or recognizer this scandet can load."""
     _check_expanded_size(data, settings.max_uncompressed_bytes)
     with tempfile.TemporaryDirectory(dir=settings.detector_dir, prefix=SCRATCH_PREFIX) as scratch:
         path = Path(scratch) / "upload.npz"
         write_bytes_atomic(path, data)
         try:
-            _, metadata = read_artifact(path)
+            recognizer = _declared_format(data) == RECOGNIZER_FORMAT
+            if recognizer:
+                _, metadata = read_artifact(path, RECOGNIZER_FORMAT, (RECOGNIZER_VERSION,))
+            else:
+                _, metadata = read_artifact(path)
             sidecar = {**metadata, "npz_sha256": sha256_bytes(data)}
             write_bytes_atomic(sidecar_path(path), (json.dumps(sidecar, indent=1) + "\n").encode())
-            detector = Detector.load(path)  # every member present and well-formed
+            # Every member present and well-formed:
+            model = Recognizer.load(path) if recognizer else Detector.load(path)
         except Exception as exc:  # noqa: BLE001 - untrusted bytes: any failure is a bad upload
             reason = str(exc) if isinstance(exc, ArtifactError) else f"{type(exc).__name__}: {exc}"
             raise RejectedError(reason.replace(str(path), "the upload")) from None
-        if detector.image_kind not in IMAGE_KINDS:
+        if not recognizer and model.image_kind not in IMAGE_KINDS:
             raise RejectedError(
-                f"the upload detects on {detector.image_kind!r} images; this scandet makes "
+                f"the upload detects on {model.image_kind!r} images; this scandet makes "
                 f"{', '.join(IMAGE_KINDS)}"
             )
         stored = store_detector_files(path, settings.detector_dir)
     return register_detector(session, name, stored)
+
+
+def _declared_format(data: bytes) -> str | None:
+    """The ``format`` of an archive's embedded metadata (only that member is read), or
+    None when there is none to read; :func:`read_artifact` then says what is wrong."""
+    try:
+        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
+            return json.loads(str(archive["metadata"])).get("format")
+    except Exception:  # noqa: BLE001 - untrusted bytes: the full read reports the problem
+        return None
 
 
 def _check_expanded_size(data: bytes, max_uncompressed_bytes: int) -> None:
@@ -120,13 +145,14 @@ def _check_expanded_size(data: bytes, max_uncompressed_bytes: int) -> None:
         )
 
 
-def find_detector(session: Session, reference: str) -> DetectorRow:
+def find_detector(session: Session, reference: str, kind: str = "detector") -> DetectorRow:
     """The detector ``NAME:VERSION``, the version ``NAME:ALIAS`` points to, or the
-    highest version of ``NAME``.
+    highest version of ``NAME``; it must be of ``kind`` (``"detector"`` or
+    ``"recognizer"``, :func:`model_kind`).
 
     Raises :class:`NotReadyError` while the default detector is being trained, or when
-    its training failed, and :class:`NotFoundError` for an unknown name, version or
-    alias.
+    its training failed, :class:`NotFoundError` for an unknown name, version or alias,
+    and :class:`RejectedError` for a model of the other kind.
     """
     name, _, suffix = reference.partition(":")
     if suffix and not suffix.isdigit():
@@ -140,6 +166,12 @@ def find_detector(session: Session, reference: str) -> DetectorRow:
         else detectors_repo.latest(session, name)
     )
     if row is not None:
+        found = model_kind(row.metadata_json)
+        if found != kind:
+            use = "/v1/frames/recognitions" if found == "recognizer" else "/v1/detect"
+            raise RejectedError(
+                f"{row.name}:{row.version} is a {found}, not a {kind}; it runs on {use}"
+            )
         return row
     if name == DEFAULT_DETECTOR and not suffix:
         job = jobs_repo.latest(session, BOOTSTRAP_JOB)

@@ -10,6 +10,7 @@ angles follow :class:`models.sim.rgbd.CameraPose` (the simulator writes the same
 
 from __future__ import annotations
 
+import io
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,13 @@ import numpy as np
 from models.sim.rgbd import CameraPose, back_project
 
 _SUFFIXES = (".color.png", ".color.jpg", ".depth.png", ".depth.npy", ".intrinsics.json")
+#: A frame's parts and the file suffixes each may come from, in order of preference.
+_PART_FILES = {
+    "intrinsics": (".intrinsics.json",),
+    "depth": (".depth.png", ".depth.npy"),
+    "color": (".color.png", ".color.jpg"),
+    "pose": (".pose.json",),
+}
 
 
 class FrameError(ValueError):
@@ -77,55 +85,80 @@ def _stem(path: Path) -> Path:
 def read_frame(path) -> RGBDFrame:
     """The frame whose files start with ``path`` (``NAME`` or any of its files)."""
     stem = _stem(Path(path))
-    intrinsics_path = stem.with_name(stem.name + ".intrinsics.json")
+    parts, names = {}, {}
+    for part, suffixes in _PART_FILES.items():
+        for suffix in suffixes:
+            file = stem.with_name(stem.name + suffix)
+            names.setdefault(part, str(file))
+            if file.exists():
+                try:
+                    parts[part] = file.read_bytes()
+                except OSError as exc:
+                    raise FrameError(f"{file}: cannot read ({exc.strerror or exc})") from None
+                names[part] = str(file)
+                break
+    if "intrinsics" not in parts:
+        raise FrameError(
+            f"{names['intrinsics']}: no such file (the intrinsics: needs fx, fy, cx, cy, "
+            "width, height)"
+        )
+    if "depth" not in parts:
+        raise FrameError(f"{stem.name}: no depth ({stem.name}.depth.png or .depth.npy)")
+    return decode_frame(parts, names, stem.name)
+
+
+def decode_frame(parts: dict[str, bytes], names: dict[str, str], frame_name: str) -> RGBDFrame:
+    """A frame from the bytes of its parts: ``depth`` (16-bit PNG, millimetres, or .npy
+    float metres) and ``intrinsics`` (JSON) required, ``color`` (PNG / JPEG) and ``pose``
+    (JSON) optional. ``names`` says what to call each part in errors (a file, a form
+    field); ``frame_name`` the frame. Raises :class:`FrameError`."""
+    intrinsics_name = names.get("intrinsics", "intrinsics")
     try:
-        intrinsics = json.loads(intrinsics_path.read_text())
+        intrinsics = json.loads(parts["intrinsics"])
         fx, fy, cx, cy = (float(intrinsics[k]) for k in ("fx", "fy", "cx", "cy"))
         width, height = int(intrinsics["width"]), int(intrinsics["height"])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError) as exc:
         raise FrameError(
-            f"{intrinsics_path}: needs fx, fy, cx, cy, width, height ({exc})"
+            f"{intrinsics_name}: needs fx, fy, cx, cy, width, height ({exc})"
         ) from None
     if not all(np.isfinite([fx, fy, cx, cy])) or min(fx, fy) <= 0 or width < 1 or height < 1:
-        raise FrameError(f"{intrinsics_path}: focal lengths and size must be positive numbers")
-    depth = _read_depth(stem)
+        raise FrameError(f"{intrinsics_name}: focal lengths and size must be positive numbers")
+    depth = _decode_depth(parts["depth"], names.get("depth", "depth"))
     if depth.shape != (height, width):
         raise FrameError(
-            f"{stem.name}: depth is {depth.shape[1]}x{depth.shape[0]}, "
+            f"{frame_name}: depth is {depth.shape[1]}x{depth.shape[0]}, "
             f"intrinsics say {width}x{height}"
         )
     color = None
-    for suffix in (".color.png", ".color.jpg"):
-        color_path = stem.with_name(stem.name + suffix)
-        if color_path.exists():
-            bgr = cv2.imread(str(color_path), cv2.IMREAD_COLOR)
-            if bgr is None or bgr.shape[:2] != depth.shape:
-                raise FrameError(f"{color_path}: not a {width}x{height} colour image")
-            color = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-            break
+    if parts.get("color") is not None:
+        bgr = cv2.imdecode(np.frombuffer(parts["color"], np.uint8), cv2.IMREAD_COLOR)
+        if bgr is None or bgr.shape[:2] != depth.shape:
+            raise FrameError(f"{names.get('color', 'color')}: not a {width}x{height} colour image")
+        color = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
     pose = None
-    pose_path = stem.with_name(stem.name + ".pose.json")
-    if pose_path.exists():
+    if parts.get("pose") is not None:
         try:
-            pose = json.loads(pose_path.read_text())
+            pose = json.loads(parts["pose"])
             floor_plane_from_pose(pose)
         except (ValueError, KeyError, TypeError) as exc:
-            raise FrameError(f"{pose_path}: needs height_m, pitch_deg, roll_deg ({exc})") from None
+            raise FrameError(
+                f"{names.get('pose', 'pose')}: needs height_m, pitch_deg, roll_deg ({exc})"
+            ) from None
     intrinsics = {"fx": fx, "fy": fy, "cx": cx, "cy": cy, "width": width, "height": height}
     return RGBDFrame(depth, intrinsics, color, pose)
 
 
-def _read_depth(stem: Path) -> np.ndarray:
-    png, npy = stem.with_name(stem.name + ".depth.png"), stem.with_name(stem.name + ".depth.npy")
-    if png.exists():
-        depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
-        if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
-            raise FrameError(f"{png}: not a 16-bit single-channel PNG (millimetres)")
-        return depth.astype(np.float32) / 1000.0
-    if npy.exists():
-        depth = np.load(npy, allow_pickle=False)
+def _decode_depth(data: bytes, name: str) -> np.ndarray:
+    if data.startswith(b"\x93NUMPY"):
+        try:
+            depth = np.load(io.BytesIO(data), allow_pickle=False)
+        except (ValueError, OSError, EOFError) as exc:
+            raise FrameError(f"{name}: not a .npy array ({exc})") from None
         if depth.ndim != 2 or not np.issubdtype(depth.dtype, np.floating):
-            raise FrameError(f"{npy}: not a 2-D float array (metres)")
+            raise FrameError(f"{name}: not a 2-D float array (metres)")
         depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
         return np.where(depth > 0, depth, 0.0).astype(np.float32)
-    raise FrameError(f"{stem.name}: no depth ({png.name} or {npy.name})")
+    depth = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
+        raise FrameError(f"{name}: not a 16-bit single-channel PNG (millimetres)")
+    return depth.astype(np.float32) / 1000.0

@@ -48,4 +48,6 @@ def test_operation_ids_are_tag_and_function_name():
         "jobs-list_jobs",
         "jobs-get_job",
         "jobs-cancel_job",
+        "frames-segment_frame",
+        "frames-recognize_frame",
     }
