@@ -24,7 +24,7 @@ from models.dataset.labelme import read_annotation
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.evaluation.plots import figure, save_png
 from models.evaluation.rejection import rejection_curves
-from models.rgbd.frame import RGBDFrame, read_frame
+from models.rgbd.frame import FrameError, RGBDFrame, read_frame
 from models.rgbd.recognition import (
     Example,
     RecognitionSettings,
@@ -36,22 +36,34 @@ from models.rgbd.segmentation import SegmentationSettings, segment_frame
 from workers.detectors import split_names
 
 #: The files of a frame that the dataset digest covers (those that exist).
-FRAME_FILES = (".color.png", ".depth.png", ".depth.npy", ".intrinsics.json", ".pose.json", ".json")
+FRAME_FILES = (
+    ".color.png",
+    ".color.jpg",
+    ".depth.png",
+    ".depth.npy",
+    ".intrinsics.json",
+    ".pose.json",
+    ".json",
+)
 
 
 def frame_names(folder: Path, split: str | None, default: str) -> tuple[str, list[str]]:
     """The split used and the annotated frames in it (``NAME.json`` beside
-    ``NAME.color.png``), sorted; ``split`` as :func:`~workers.detectors.split_names`."""
+    ``NAME.color.png`` or ``.color.jpg``), sorted; ``split`` as
+    :func:`~workers.detectors.split_names`."""
     chosen, names = split_names(folder, split, default)
-    annotated = {color.name[: -len(".color.png")] for color, _ in dataset_items(folder)}
-    annotated = {n for n in annotated if (folder / f"{n}.json").is_file()}
+    annotated = {
+        annotation.name[: -len(".json")]
+        for color, annotation in dataset_items(folder)
+        if color.name.endswith((".color.png", ".color.jpg"))
+    }
     if names is None:
         return chosen, sorted(annotated)
     missing = [n for n in names if n not in annotated]
     if missing:
         raise ValueError(
-            f"{folder}: {len(missing)} frames of {chosen}.txt have no NAME.color.png + "
-            f"NAME.json, e.g. {missing[0]}"
+            f"{folder}: {len(missing)} frames of {chosen}.txt have no NAME.color.png (or "
+            f".jpg) + NAME.json, e.g. {missing[0]}"
         )
     return chosen, list(names)
 
@@ -59,7 +71,10 @@ def frame_names(folder: Path, split: str | None, default: str) -> tuple[str, lis
 def _examples_of(args) -> tuple[list[Example], list[str]]:
     folder, name, settings, segmentation = args
     frame, annotation = read_frame(folder / name), read_annotation(folder / f"{name}.json")
-    return frame_examples(name, frame, annotation, settings, segmentation)
+    try:
+        return frame_examples(name, frame, annotation, settings, segmentation)
+    except FrameError as exc:
+        raise FrameError(f"{folder / name}: {exc}") from None
 
 
 def dataset_examples(
@@ -162,7 +177,10 @@ def recognize_files(model: Path, frames: Sequence[Path], threshold: float | None
     ``recognizer``)."""
     recognizer, name = load_named(model)
     for path in frames:
-        result = recognizer.recognize(read_frame(path), threshold)
+        try:
+            result = recognizer.recognize(read_frame(path), threshold)
+        except FrameError as exc:
+            raise FrameError(f"{path}: {exc}") from None
         yield {"frame": str(path), "recognizer": name, **result}
 
 
@@ -176,13 +194,16 @@ def evaluate_recognizer(
 ) -> dict:
     """Recognise the annotated objects of ``dataset``'s ``split`` (default ``test``) and
     write ``out/report.json`` and ``out/rejection.png``. Objects the segmentation misses
-    are counted apart (``left_out``); the others are classified as training saw them."""
+    are listed apart (``left_out``), as are, counted by label, objects of classes the
+    recognizer does not know (``unknown_labels``); the others are classified as training
+    saw them."""
     recognizer, name = load_named(model)
     chosen, names = frame_names(Path(dataset), split, "test")
     examples, left_out = dataset_examples(
         Path(dataset), names, recognizer.settings, recognizer.segmentation, workers, progress
     )
-    report = recognition_report(recognizer, examples)
+    unknown = Counter(e.label for e in examples if e.label not in recognizer.classes)
+    report = recognition_report(recognizer, [e for e in examples if e.label in recognizer.classes])
     report.update(
         {
             "recognizer": name,
@@ -192,6 +213,7 @@ def evaluate_recognizer(
                 "frames": len(names),
             },
             "left_out": left_out,
+            "unknown_labels": dict(sorted(unknown.items())),
         }
     )
     out = Path(out)
@@ -207,9 +229,8 @@ def recognition_report(recognizer: Recognizer, examples: Sequence[Example]) -> d
     if not len(examples):
         raise ValueError("no object of the split was segmented: nothing to evaluate")
     truth = np.array([e.label for e in examples])
-    known = np.isin(truth, recognizer.classes)
-    if not known.all():
-        unknown = sorted(set(truth[~known]))
+    unknown = sorted(set(truth) - set(recognizer.classes))
+    if unknown:
         raise ValueError(f"classes the recognizer was not trained on: {', '.join(unknown)}")
     probabilities = recognizer.classifier.predict_proba(
         recognizer.features([e.descriptors for e in examples])

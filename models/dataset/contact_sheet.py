@@ -25,11 +25,12 @@ THUMB_WIDTH = 360
 
 def dataset_items(folder: Path) -> list[tuple[Path, Path]]:
     """(image source, annotation) pairs of a dataset folder, sorted by name: a scan
-    ``NAME.npz`` or a colour frame ``NAME.color.png`` beside each ``NAME.json``."""
+    ``NAME.npz`` or a colour frame ``NAME.color.png`` / ``.color.jpg`` beside each
+    ``NAME.json``."""
     items = []
     for annotation in sorted(Path(folder).glob("*.json")):
         stem = annotation.name[: -len(".json")]
-        for candidate in (f"{stem}.npz", f"{stem}.color.png"):
+        for candidate in (f"{stem}.npz", f"{stem}.color.png", f"{stem}.color.jpg"):
             if (annotation.parent / candidate).is_file():
                 items.append((annotation.parent / candidate, annotation))
                 break

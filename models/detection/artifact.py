@@ -117,7 +117,10 @@ def read_artifact(
     sidecar = sidecar_path(path)
     if sidecar.exists():
         try:
-            expected = json.loads(sidecar.read_text()).get("npz_sha256")
+            document = json.loads(sidecar.read_text())
+            if not isinstance(document, dict):
+                raise ValueError("not a JSON object")
+            expected = document.get("npz_sha256")
         except (OSError, ValueError) as error:
             raise ArtifactError(f"{sidecar}: not a {noun} sidecar JSON ({error})") from None
         if expected != sha256_bytes(data):
@@ -136,6 +139,8 @@ def read_artifact(
         metadata = json.loads(str(arrays.pop("metadata")))
     except ValueError as error:
         raise ArtifactError(f"{path}: metadata is not JSON ({error})") from None
+    if not isinstance(metadata, dict):
+        raise ArtifactError(f"{path}: metadata is not a JSON object")
     if metadata.get("format") != format:
         raise ArtifactError(f"{path}: format {metadata.get('format')!r}, expected {format!r}")
     if metadata.get("format_version") not in versions:

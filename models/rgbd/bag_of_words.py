@@ -53,34 +53,51 @@ def hue_descriptors(
     bins: int = HUE_BINS,
 ) -> np.ndarray:
     """Local hue histograms (n, bins + 1) float32 of ``color`` (H, W, 3) uint8 RGB: one
-    per ``window_px`` square window on a ``step_px`` grid whose pixels are at least half
-    in ``mask`` (H, W) bool, counting masked pixels only. Columns ``0..bins-1``: hue bins
-    of ``360 / bins`` degrees, each pixel weighted by its saturation; column ``bins``:
-    the achromatic weight ``1 - saturation``. Rows sum to 1."""
-    hsv = cv2.cvtColor(np.ascontiguousarray(color).astype(np.float32) / 255.0, cv2.COLOR_RGB2HSV)
-    hue, saturation = hsv[..., 0], hsv[..., 1]  # degrees in [0, 360), [0, 1]
+    per ``window_px`` square window on a ``step_px`` grid (``window_px`` a multiple of
+    ``step_px``) whose pixels are at least half in ``mask`` (H, W) bool, counting masked
+    pixels only; windows in row-major order. Columns ``0..bins-1``: hue bins of
+    ``360 / bins`` degrees, each pixel weighted by its saturation; column ``bins``: the
+    achromatic weight ``1 - saturation``. Rows sum to 1."""
+    if window_px % step_px:
+        raise ValueError(f"window_px {window_px} must be a multiple of step_px {step_px}")
+    empty = np.zeros((0, bins + 1), np.float32)
     inside = np.asarray(mask, bool)
-    index = np.minimum((hue * (bins / 360.0)).astype(np.int64), bins - 1)
-    # Per-bin weight maps, then window sums by box filters: O(pixels x bins).
-    weights = np.zeros(inside.shape + (bins + 1,), np.float32)
+    # Only windows that overlap the mask's box can count: work on the grid-aligned crop
+    # that holds them.
+    crop = []
+    for axis, size in enumerate(inside.shape):
+        occupied = np.flatnonzero(inside.any(axis=1 - axis))
+        if occupied.size == 0:
+            return empty
+        first = max(0, -(-(occupied[0] - window_px + 1) // step_px) * step_px)
+        last = min(occupied[-1], size - window_px) // step_px * step_px
+        if last < first:
+            return empty
+        crop.append(slice(first, last + window_px))
+    inside = inside[tuple(crop)]
     rows, cols = np.nonzero(inside)
-    weights[rows, cols, index[rows, cols]] = saturation[rows, cols]
-    weights[rows, cols, bins] = 1.0 - saturation[rows, cols]
-    size = (window_px, window_px)
-    sums = np.stack(
-        [
-            cv2.boxFilter(weights[..., b], -1, size, normalize=False, anchor=(0, 0))
-            for b in range(bins + 1)
-        ],
-        axis=-1,
+    rgb = color[tuple(crop)][rows, cols].astype(np.float32)[None] / 255.0
+    hsv = cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)[0]
+    hue, saturation = hsv[:, 0], hsv[:, 1].astype(np.float64)  # degrees in [0, 360), [0, 1]
+    index = np.minimum((hue * (bins / 360.0)).astype(np.int64), bins - 1)
+    # Histograms of the step x step blocks the crop tiles into (one pass over the masked
+    # pixels); a window is the sum of its k x k blocks.
+    blocks = (inside.shape[0] // step_px, inside.shape[1] // step_px)
+    block = (rows // step_px) * blocks[1] + cols // step_px
+    n_cells = blocks[0] * blocks[1] * (bins + 1)
+    sums = np.bincount(block * (bins + 1) + index, saturation, n_cells)
+    sums += np.bincount(block * (bins + 1) + bins, 1.0 - saturation, n_cells)
+    sums = sums.reshape(*blocks, bins + 1)
+    cover = np.bincount(block, minlength=blocks[0] * blocks[1]).reshape(blocks)
+    k = window_px // step_px
+    windows = (blocks[0] - k + 1, blocks[1] - k + 1)
+    window_sums = sum(
+        sums[i : i + windows[0], j : j + windows[1]] for i in range(k) for j in range(k)
     )
-    cover = cv2.boxFilter(inside.astype(np.float32), -1, size, normalize=False, anchor=(0, 0))
-    height, width = inside.shape
-    top = np.arange(0, height - window_px + 1, step_px)
-    left = np.arange(0, width - window_px + 1, step_px)
-    grid = np.ix_(top, left)
-    keep = cover[grid] >= HUE_MIN_COVER * window_px * window_px
-    histograms = sums[grid][keep]
+    window_cover = sum(
+        cover[i : i + windows[0], j : j + windows[1]] for i in range(k) for j in range(k)
+    )
+    histograms = window_sums[window_cover >= HUE_MIN_COVER * window_px * window_px]
     return (histograms / histograms.sum(axis=1, keepdims=True)).astype(np.float32)
 
 

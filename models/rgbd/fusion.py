@@ -21,6 +21,17 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
+#: The arrays of :meth:`RejectingMLPClassifier.to_arrays`, classes first.
+_ARRAYS = (
+    "classes",
+    "mean",
+    "scale",
+    "hidden_weights",
+    "hidden_bias",
+    "output_weights",
+    "output_bias",
+)
+
 
 def _sigmoid(z: np.ndarray) -> np.ndarray:
     return 0.5 * (1.0 + np.tanh(0.5 * z))  # = 1 / (1 + e^-z), without overflow
@@ -102,7 +113,8 @@ class RejectingMLPClassifier(ClassifierMixin, BaseEstimator):
         return labels, probabilities.max(axis=1) > threshold
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """The fitted state as plain arrays (classes as unicode)."""
+        """The fitted state as plain arrays (classes as unicode: a classifier read back
+        by :meth:`from_arrays` predicts names)."""
         check_is_fitted(self)
         return {
             "classes": np.asarray(self.classes_).astype(str),
@@ -118,17 +130,43 @@ class RejectingMLPClassifier(ClassifierMixin, BaseEstimator):
     def from_arrays(cls, arrays: dict[str, np.ndarray], **params) -> RejectingMLPClassifier:
         """A fitted classifier from :meth:`to_arrays`' arrays; ``params`` as ``__init__``."""
         model = cls(**params)
-        weights = arrays["hidden_weights"], arrays["output_weights"]
-        n_features, hidden = weights[0].shape
-        n_classes = len(arrays["classes"])
-        if weights[1].shape != (hidden, 1 if n_classes == 2 else n_classes):
-            raise ValueError(f"output weights {weights[1].shape} do not fit {n_classes} classes")
-        if arrays["mean"].shape != (n_features,) or arrays["scale"].shape != (n_features,):
-            raise ValueError(f"scaler arrays do not fit {n_features} features")
-        model.classes_ = np.asarray(arrays["classes"]).astype(str)
-        model.mean_, model.scale_ = arrays["mean"], arrays["scale"]
-        model.coefs_ = list(weights)
-        model.intercepts_ = [arrays["hidden_bias"], arrays["output_bias"]]
+        missing = sorted(set(_ARRAYS) - set(arrays))
+        if missing:
+            raise ValueError(f"missing arrays {', '.join(missing)}")
+        classes = np.asarray(arrays["classes"])
+        if classes.ndim != 1 or classes.dtype.kind != "U" or len(set(classes)) != len(classes):
+            raise ValueError("classes must be distinct names")
+        if len(classes) < 2:
+            raise ValueError(f"needs at least two classes, got {classes.tolist()}")
+        numbers = {}
+        for name in _ARRAYS[1:]:
+            value = np.asarray(arrays[name])
+            if value.dtype.kind != "f" or not np.isfinite(value).all():
+                raise ValueError(f"{name} must be finite floating-point numbers")
+            numbers[name] = value.astype(np.float64)
+        if numbers["hidden_weights"].ndim != 2:
+            raise ValueError(f"hidden_weights must be 2-D, got {numbers['hidden_weights'].shape}")
+        n_features, hidden = numbers["hidden_weights"].shape
+        outputs = 1 if len(classes) == 2 else len(classes)
+        expected = {
+            "mean": (n_features,),
+            "scale": (n_features,),
+            "hidden_bias": (hidden,),
+            "output_weights": (hidden, outputs),
+            "output_bias": (outputs,),
+        }
+        for name, shape in expected.items():
+            if numbers[name].shape != shape:
+                raise ValueError(
+                    f"{name} is {numbers[name].shape}, expected {shape} for {n_features} "
+                    f"features, {hidden} hidden units and {len(classes)} classes"
+                )
+        if not (numbers["scale"] > 0).all():
+            raise ValueError("scale must be positive")
+        model.classes_ = classes.astype(str)
+        model.mean_, model.scale_ = numbers["mean"], numbers["scale"]
+        model.coefs_ = [numbers["hidden_weights"], numbers["output_weights"]]
+        model.intercepts_ = [numbers["hidden_bias"], numbers["output_bias"]]
         model.n_features_in_ = n_features
         model.hidden = hidden
         return model

@@ -32,7 +32,13 @@ from models.detection.artifact import (
     unprefixed,
     write_artifact,
 )
-from models.rgbd.bag_of_words import DEFAULT_WORDS, Vocabulary, hue_descriptors, sift_descriptors
+from models.rgbd.bag_of_words import (
+    DEFAULT_WORDS,
+    HUE_BINS,
+    Vocabulary,
+    hue_descriptors,
+    sift_descriptors,
+)
 from models.rgbd.frame import FrameError, RGBDFrame
 from models.rgbd.fusion import RejectingMLPClassifier
 from models.rgbd.segmentation import Hypothesis, Segmentation, SegmentationSettings, segment_frame
@@ -78,12 +84,22 @@ class RecognitionSettings:
             )
         # Always in MODALITIES order, so the feature layout does not depend on spelling.
         object.__setattr__(self, "modalities", tuple(m for m in MODALITIES if m in modalities))
-        for name in ("n_words", "surflet_pairs", "surflet_bins", "hidden"):
-            if int(getattr(self, name)) < 1:
-                raise ValueError(f"{name} must be a positive integer, got {getattr(self, name)}")
+        for name in ("n_words", "surflet_pairs", "surflet_bins", "hidden", "seed"):
+            value = getattr(self, name)
+            if not _is_int(value) or value < (0 if name == "seed" else 1):
+                raise ValueError(f"{name} must be a positive integer, got {value!r}")
         for name in ("rejection_threshold", "min_match_iou"):
-            if not 0.0 <= float(getattr(self, name)) <= 1.0:
-                raise ValueError(f"{name} must be in [0, 1], got {getattr(self, name)}")
+            value = getattr(self, name)
+            if not (_is_number(value) and 0.0 <= value <= 1.0):
+                raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
+
+
+def _is_int(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+
+
+def _is_number(value) -> bool:
+    return _is_int(value) or isinstance(value, (float, np.floating))
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,9 +134,7 @@ def describe(
     """The descriptors ``settings.modalities`` need of ``hypothesis`` (one of
     ``segmentation``'s hypotheses of ``frame``); ``points``: the frame's organized cloud
     (H, W, 3), computed when not given."""
-    needs_colour = [m for m in settings.modalities if m in COLOUR_MODALITIES]
-    if needs_colour and frame.color is None:
-        raise FrameError(f"the frame has no colour image, which {', '.join(needs_colour)} need")
+    check_colour(frame, settings)
     mask = hypothesis.mask
     sift = np.zeros((0, 128), np.uint8)
     hue = np.zeros((0, 37), np.float32)
@@ -167,7 +181,13 @@ def frame_examples(
     segmentation: SegmentationSettings | None = None,
 ) -> tuple[list[Example], list[str]]:
     """The examples of one annotated frame and the objects left out (``"NAME: label"``
-    with the reason). The frame needs its pose (the segmentation's floor)."""
+    with the reason). The frame needs its pose (the segmentation's floor).
+
+    Each annotated object takes the hypothesis its box overlaps most, one object per
+    hypothesis (best overlaps first), if their box IoU is positive and at least
+    ``settings.min_match_iou``: two objects merged into one segment give one example,
+    not the same descriptors under two labels."""
+    check_colour(frame, settings)
     if (annotation.image_height, annotation.image_width) != frame.depth_m.shape:
         raise FrameError(
             f"{name}: the annotation is for {annotation.image_width}x{annotation.image_height}"
@@ -176,17 +196,36 @@ def frame_examples(
     points = frame.points()
     segmentation = segment_frame(points, frame.floor_plane(), segmentation)
     boxes = [mask_box(h.mask) for h in segmentation.hypotheses]
+    overlaps = np.array([[box_iou(obj.box, box) for box in boxes] for obj in annotation.objects])
+    matched: dict[int, int] = {}  # object -> hypothesis
+    pairs = sorted(np.ndindex(overlaps.shape), key=lambda pair: -overlaps[pair])
+    for obj, hypothesis in pairs:
+        good = overlaps[obj, hypothesis] > 0 and overlaps[obj, hypothesis] >= settings.min_match_iou
+        if good and obj not in matched and hypothesis not in matched.values():
+            matched[obj] = hypothesis
     examples, left_out = [], []
-    for obj in annotation.objects:
-        overlaps = [box_iou(obj.box, box) for box in boxes]
-        best = int(np.argmax(overlaps)) if overlaps else -1
-        if best < 0 or overlaps[best] < settings.min_match_iou:
-            found = f"best IoU {overlaps[best]:.2f}" if overlaps else "no hypothesis"
+    for index, obj in enumerate(annotation.objects):
+        if index not in matched:
+            best = overlaps[index].max() if boxes else None
+            if best is None:
+                found = "no hypothesis"
+            elif best > 0 and best >= settings.min_match_iou:
+                found = f"its best segment, IoU {best:.2f}, went to another object"
+            else:
+                found = f"best IoU {best:.2f}"
             left_out.append(f"{name}: {obj.label} not segmented ({found})")
             continue
-        descriptors = describe(frame, segmentation, segmentation.hypotheses[best], settings, points)
+        hypothesis = segmentation.hypotheses[matched[index]]
+        descriptors = describe(frame, segmentation, hypothesis, settings, points)
         examples.append(Example(name, obj.label, descriptors))
     return examples, left_out
+
+
+def check_colour(frame: RGBDFrame, settings: RecognitionSettings) -> None:
+    """:class:`FrameError` when ``settings`` describe colour and ``frame`` has none."""
+    needs_colour = [m for m in settings.modalities if m in COLOUR_MODALITIES]
+    if needs_colour and frame.color is None:
+        raise FrameError(f"the frame has no colour image, which {', '.join(needs_colour)} need")
 
 
 @dataclass(eq=False)
@@ -215,6 +254,7 @@ class Recognizer:
         "probabilities"}], "floor_plane", "timings_ms"}``; ``label`` is None where the
         top probability ``score`` does not exceed the rejection threshold (``threshold``,
         default the recognizer's)."""
+        check_colour(frame, self.settings)
         start = time.perf_counter()
         points = frame.points()
         segmentation = segment_frame(points, frame.floor_plane(), self.segmentation)
@@ -272,12 +312,12 @@ class Recognizer:
         try:
             raw = dict(metadata["settings"])
             settings = RecognitionSettings(**{**raw, "modalities": tuple(raw["modalities"])})
-            segmentation = SegmentationSettings(**metadata["segmentation"])
+            segmentation = _segmentation_settings(metadata["segmentation"])
             centres = unprefixed(arrays, "vocabulary")
-            vocabularies = {name: Vocabulary(words) for name, words in centres.items()}
-            missing = set(settings.modalities) & set(COLOUR_MODALITIES) - set(vocabularies)
-            if missing:
-                raise ValueError(f"no vocabulary for {', '.join(sorted(missing))}")
+            vocabularies = {}
+            for modality in settings.modalities:
+                if modality in COLOUR_MODALITIES:
+                    vocabularies[modality] = _vocabulary(centres, modality, settings.n_words)
             classifier = RejectingMLPClassifier.from_arrays(
                 unprefixed(arrays, "mlp"),
                 rejection_threshold=settings.rejection_threshold,
@@ -289,9 +329,38 @@ class Recognizer:
                     f"the perceptron takes {classifier.n_features_in_} features, the "
                     f"descriptors give {expected}"
                 )
-        except (KeyError, TypeError, ValueError) as error:
+        except (AttributeError, KeyError, TypeError, ValueError) as error:
             raise ArtifactError(f"{path}: not a valid recognizer ({error})") from None
         return cls(settings, vocabularies, classifier, segmentation, metadata.get("training", {}))
+
+
+#: Descriptor length of each bag-of-words modality.
+DESCRIPTOR_DIMS = {"sift": 128, "hue": HUE_BINS + 1}
+
+
+def _vocabulary(centres: dict[str, np.ndarray], modality: str, n_words: int) -> Vocabulary:
+    """The stored vocabulary of ``modality``, checked: (n_words, dims) finite floats."""
+    if modality not in centres:
+        raise ValueError(f"no vocabulary for {modality}")
+    words = centres[modality]
+    shape = (n_words, DESCRIPTOR_DIMS[modality])
+    if words.dtype.kind != "f" or words.shape != shape or not np.isfinite(words).all():
+        raise ValueError(
+            f"the {modality} vocabulary must be {shape} finite floats, got {words.shape} "
+            f"{words.dtype}"
+        )
+    return Vocabulary(words)
+
+
+def _segmentation_settings(raw: dict) -> SegmentationSettings:
+    """Stored segmentation settings, each of its default's type."""
+    defaults = SegmentationSettings()
+    for name, value in raw.items():
+        default = getattr(defaults, name)  # an unknown name raises AttributeError
+        ok = _is_int(value) if isinstance(default, int) else _is_number(value)
+        if not ok:
+            raise ValueError(f"segmentation setting {name} must be a number, got {value!r}")
+    return SegmentationSettings(**raw)
 
 
 def feature_width(vocabularies: dict[str, Vocabulary], settings: RecognitionSettings) -> int:

@@ -60,6 +60,8 @@ def surflet_histogram(
         raise ValueError(
             f"points and normals must both be (n, 3), got {points.shape}, {normals.shape}"
         )
+    if not (np.isfinite(points).all() and np.isfinite(normals).all()):
+        raise ValueError("points and normals must be finite (drop points without a normal)")
     histogram = np.zeros(bins**4)
     if len(points) < 2:
         return histogram

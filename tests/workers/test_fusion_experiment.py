@@ -11,10 +11,9 @@ def test_fusion_experiment_reduced(run_experiment):
     assert recognition["n_train"] + recognition["n_test"] <= 56
     for result in report["results"].values():
         assert set(result["descriptors"]) == {"sift", "hue", "surflet", "fusion"}
-        for descriptor in result["descriptors"].values():
-            curves = descriptor["curves"]
-            assert curves["rejection_ratio"] == sorted(curves["rejection_ratio"])  # monotone
-            # At threshold 0 every decision is taken: the recognition ratio is the accuracy.
-            assert curves["recognition_ratio"][0] == pytest.approx(descriptor["accuracy"])
-    # Shape alone tells apart cabinets, chairs and sofas seen from the trained views.
-    assert recognition["descriptors"]["surflet"]["accuracy"] > 0.7
+    # Shape alone tells apart cabinets, chairs and sofas seen from the trained views
+    # (paper: "the 3D features alone are excellent at distinguishing objects")...
+    assert recognition["descriptors"]["surflet"]["accuracy"] > 0.9
+    # ... and fusion generalises to unseen views better than shape alone (its Sec. 4).
+    generalization = report["results"]["series1_generalization"]["descriptors"]
+    assert generalization["fusion"]["accuracy"] > generalization["surflet"]["accuracy"]

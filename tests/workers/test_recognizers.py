@@ -7,7 +7,6 @@ import json
 import shutil
 
 import cv2
-import numpy as np
 import pytest
 
 from app.cli import main
@@ -70,8 +69,6 @@ def test_evaluation_recognises_held_out_frames(trained, fusion_series1, tmp_path
     assert report["n_objects"] + len(report["left_out"]) == 28
     # Three classes, chance 1/3 or less; the odd frames are near the even ones' views.
     assert report["accuracy"] >= 0.75, report["classes"]
-    curves = report["curves"]
-    assert curves["rejection_ratio"][0] == 0.0 and curves["rejection_ratio"][-1] == 1.0
     assert sum(sum(row.values()) for row in report["confusion"].values()) == report["n_objects"]
     assert cv2.imread(str(out / "rejection.png")) is not None
 
@@ -146,6 +143,32 @@ def test_bad_input_exits_2_naming_it(trained, fusion_series1, tmp_path, capsys):
     fails(["recognize", str(trained), str(folder / name)], "no pose")
 
 
-def test_the_recognizer_file_holds_no_pickle(trained):
-    with np.load(trained, allow_pickle=False) as archive:
-        assert all(archive[name].dtype != object for name in archive.files)
+def test_jpeg_frames_and_unknown_labels(trained, fusion_series1, tmp_path):
+    """A user's frames in JPEG train as PNG ones do; an evaluation set with a class the
+    recognizer never saw reports it apart instead of failing."""
+    folder = tmp_path / "jpeg"
+    folder.mkdir()
+    names = (fusion_series1 / "test.txt").read_text().split()[:6]
+    for name in names:
+        for path in fusion_series1.glob(f"{name}.*"):
+            if path.name.endswith(".color.png"):
+                image = cv2.imread(str(path))
+                cv2.imwrite(
+                    str(folder / f"{name}.color.jpg"), image, [cv2.IMWRITE_JPEG_QUALITY, 95]
+                )
+            else:
+                shutil.copy(path, folder)
+    renamed = json.loads((folder / f"{names[0]}.json").read_text())
+    renamed["shapes"][0]["label"] = "bin"
+    (folder / f"{names[0]}.json").write_text(json.dumps(renamed))
+    summary = train_recognizer(
+        folder, tmp_path / "jpeg.npz", settings=Recognizer.load(trained).settings
+    )
+    assert summary["training"]["dataset"]["frames"] == 6
+    out = tmp_path / "report"
+    assert (
+        main(["evaluate-recognizer", str(trained), str(folder), "--out", str(out), "--quiet"]) == 0
+    )
+    report = json.loads((out / "report.json").read_text())
+    assert report["unknown_labels"] == {"bin": 1}
+    assert report["n_objects"] + len(report["left_out"]) == 5

@@ -29,6 +29,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+from models.atomic_write import write_bytes_atomic
 from models.detection.training import read_split
 from models.evaluation.plots import figure, save_png
 from models.rgbd.recognition import RecognitionSettings, fit_recognizer
@@ -46,6 +47,8 @@ DESCRIPTORS = {
     "surflet": ("surflet",),
     "fusion": ("sift", "hue", "surflet"),
 }
+#: Processes describing the frames.
+WORKERS = 2
 #: The paper's reading points: a middle threshold and the highest one below 1.
 READ_AT = (0.5, 0.95)
 
@@ -73,7 +76,7 @@ def run(out_dir: Path, reduced: bool) -> dict:
     splits = {name: read_split(folder, name) for pair in SETTINGS.values() for name in pair}
     needed = sorted({n for names in splits.values() for n in names})
     start = time.perf_counter()
-    examples, left_out = dataset_examples(folder, needed, settings, workers=2)
+    examples, left_out = dataset_examples(folder, needed, settings, workers=WORKERS)
     by_frame: dict[str, list] = {}
     for example in examples:
         by_frame.setdefault(example.name, []).append(example)
@@ -113,9 +116,9 @@ def run(out_dir: Path, reduced: bool) -> dict:
         "dataset": {"preset": "fusion", "seed": 0, "samples": n_samples},
         "frames_described": len(needed),
         "objects_not_segmented": len(left_out),
-        "describe_seconds_per_frame": round(describe_s * 2 / max(len(needed), 1), 3),
+        "describe_seconds_per_frame": round(describe_s * WORKERS / max(len(needed), 1), 3),
         "settings": {**settings.__dict__, "modalities": list(settings.modalities)},
         "results": results,
     }
-    (out_dir / "fusion.json").write_text(json.dumps(summary, indent=1) + "\n")
+    write_bytes_atomic(out_dir / "fusion.json", (json.dumps(summary, indent=1) + "\n").encode())
     return summary

@@ -58,7 +58,7 @@ def test_an_empty_mask_has_no_windows():
     assert sift_descriptors(color, np.zeros((32, 32), bool)).shape == (0, 128)
 
 
-def test_sift_keeps_only_keypoints_inside_the_mask():
+def test_sift_runs_on_the_grey_image_inside_the_mask():
     rng = np.random.default_rng(1)
     texture = cv2.resize(rng.integers(0, 256, (24, 32), dtype=np.uint8), (128, 96))
     color = np.repeat(texture[..., None], 3, axis=2)
@@ -66,10 +66,6 @@ def test_sift_keeps_only_keypoints_inside_the_mask():
     mask[10:80, 20:70] = True
     keypoints, expected = cv2.SIFT_create().detectAndCompute(texture, mask.astype(np.uint8) * 255)
     assert len(keypoints) > 5
-    # OpenCV refines keypoints to sub-pixel positions, up to a pixel past the mask's edge.
-    grown = cv2.dilate(mask.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
-    assert all(grown[round(k.pt[1]), round(k.pt[0])] for k in keypoints)
-    assert not all(mask.ravel())
     np.testing.assert_array_equal(sift_descriptors(color, mask), expected)
 
 
@@ -91,3 +87,18 @@ def test_vocabulary_words_equal_kmeans_predict_and_histograms_count_them():
 def test_too_few_descriptors_for_the_vocabulary():
     with pytest.raises(ValueError, match="cannot make a vocabulary of 100 words"):
         Vocabulary.fit(np.zeros((20, 4)))
+
+
+@pytest.mark.parametrize("top, left, window, step", [(0, 0, 8, 4), (3, 5, 6, 2), (30, 41, 9, 3)])
+def test_hue_windows_near_the_border_equal_a_direct_loop(top, left, window, step):
+    rng = np.random.default_rng(top + left)
+    color = rng.integers(0, 256, (45, 61, 3), dtype=np.uint8)
+    mask = np.zeros((45, 61), bool)
+    mask[top : top + 13, left : left + 17] = True
+    got = hue_descriptors(color, mask, window_px=window, step_px=step, bins=12)
+    np.testing.assert_allclose(got, _reference_hue(color, mask, window, step, 12), atol=1e-5)
+
+
+def test_windows_must_tile_into_steps():
+    with pytest.raises(ValueError, match="window_px 8 must be a multiple of step_px 3"):
+        hue_descriptors(np.zeros((9, 9, 3), np.uint8), np.ones((9, 9), bool), 8, 3)

@@ -42,11 +42,26 @@ def test_arrays_round_trip_and_rejection():
     assert loaded.decide(X, threshold=0.0)[1].all()
 
 
-def test_from_arrays_refuses_mismatched_shapes():
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda a: a.pop("output_bias"), "missing arrays output_bias"),
+        (lambda a: a.update(mean=a["mean"][:-1]), "mean is \\(5,\\), expected \\(6,\\)"),
+        (lambda a: a.update(hidden_bias=a["hidden_bias"][:3]), "hidden_bias is \\(3,\\)"),
+        (lambda a: a.update(output_weights=a["output_weights"][:, :2]), "output_weights is"),
+        (lambda a: a.update(hidden_weights=a["hidden_weights"][0]), "hidden_weights must be 2-D"),
+        (lambda a: a.update(scale=np.zeros(6)), "scale must be positive"),
+        (lambda a: a["output_weights"].__setitem__((0, 0), np.nan), "must be finite"),
+        (lambda a: a.update(hidden_bias=a["hidden_bias"].astype(str)), "must be finite floating"),
+        (lambda a: a.update(classes=np.array(["a", "a", "b"])), "classes must be distinct names"),
+        (lambda a: a.update(classes=np.array(["a"])), "at least two classes"),
+    ],
+)
+def test_from_arrays_refuses_arrays_that_do_not_fit(change, message):
     X, y = make_classification(100, 6, n_classes=3, n_informative=4, random_state=3)
     arrays = RejectingMLPClassifier().fit(X, y).to_arrays()
-    arrays["mean"] = arrays["mean"][:-1]
-    with pytest.raises(ValueError, match="scaler arrays do not fit 6 features"):
+    change(arrays)
+    with pytest.raises(ValueError, match=message):
         RejectingMLPClassifier.from_arrays(arrays)
 
 

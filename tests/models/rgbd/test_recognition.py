@@ -52,8 +52,10 @@ def test_settings_are_checked_and_ordered():
     assert RecognitionSettings(modalities=("surflet", "sift")).modalities == ("sift", "surflet")
     with pytest.raises(ValueError, match="modalities must be distinct names"):
         RecognitionSettings(modalities=("sift", "colour"))
-    with pytest.raises(ValueError, match="rejection_threshold must be in"):
+    with pytest.raises(ValueError, match="rejection_threshold must be a number in"):
         RecognitionSettings(rejection_threshold=1.5)
+    with pytest.raises(ValueError, match="surflet_bins must be a positive integer, got 5.0"):
+        RecognitionSettings(surflet_bins=5.0)
 
 
 def test_an_annotated_frame_gives_its_segmented_object(frame_stem):
@@ -88,6 +90,49 @@ def test_frames_that_cannot_be_described(frame_stem):
     no_pose = RGBDFrame(frame.depth_m, frame.intrinsics, frame.color, None)
     with pytest.raises(FrameError, match="no pose"):
         frame_examples("f", no_pose, _annotation(frame_stem), RecognitionSettings())
+
+
+def test_objects_share_no_segment_and_need_a_positive_overlap(frame_stem):
+    frame = read_frame(frame_stem.with_suffix(""))
+    document = json.loads(frame_stem.read_text())
+    chair = document["shapes"][0]
+    shifted = [[x + 2, y + 2] for x, y in chair["points"]]
+    corner = [[0, 0], [5, 5]]
+    document["shapes"] = [
+        {**chair, "label": "cabinet", "points": shifted},  # the same segment, a bit worse
+        chair,
+        {**chair, "label": "sofa", "points": corner},  # nothing there
+    ]
+    settings = RecognitionSettings(modalities=("surflet",), surflet_pairs=2000, min_match_iou=0.3)
+    examples, left_out = frame_examples("f", frame, parse_annotation(document), settings)
+    assert [e.label for e in examples] == ["chair"]
+    assert left_out[0].startswith("f: cabinet not segmented (its best segment, IoU 0.")
+    assert left_out[0].endswith("went to another object)")
+    assert left_out[1].startswith("f: sofa not segmented (best IoU")
+    # With no minimum, an overlap must still be positive.
+    document["shapes"] = [document["shapes"][2]]
+    settings = RecognitionSettings(modalities=("surflet",), surflet_pairs=2000, min_match_iou=0)
+    examples, left_out = frame_examples("f", frame, parse_annotation(document), settings)
+    assert examples == [] and left_out == ["f: sofa not segmented (best IoU 0.00)"]
+
+
+def test_a_frame_of_floor_alone_has_nothing_to_recognise(frame_stem, rng):
+    frame = read_frame(frame_stem.with_suffix(""))
+    recognizer = fit_recognizer(_examples(rng, 5), RecognitionSettings(n_words=4))
+    floor = frame.floor_plane()
+    rows, cols = np.indices(frame.depth_m.shape)
+    rays = np.stack(
+        [
+            (cols - frame.intrinsics["cx"]) / frame.intrinsics["fx"],
+            (rows - frame.intrinsics["cy"]) / frame.intrinsics["fy"],
+            np.ones(rows.shape),
+        ],
+        axis=-1,
+    )
+    along = rays @ floor[:3]
+    depth = np.where(along < -1e-3, -floor[3] / np.where(along < -1e-3, along, -1), 0.0)
+    empty = RGBDFrame(depth.astype(np.float32), frame.intrinsics, frame.color, frame.pose)
+    assert recognizer.recognize(empty)["hypotheses"] == []
 
 
 def _examples(rng, n_per_class=20):
@@ -144,6 +189,37 @@ def test_a_file_of_another_kind_is_refused(tmp_path, rng):
     recognizer.save(tmp_path / "r.npz")
     sidecar_path(tmp_path / "r.npz").unlink()  # the archive alone is enough to load
     assert Recognizer.load(tmp_path / "r.npz").classes == recognizer.classes
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            lambda a, m: a.update({"vocabulary/sift": a["vocabulary/sift"][:, :64]}),
+            "sift vocabulary must be \\(4, 128\\)",
+        ),
+        (lambda a, m: a.pop("vocabulary/hue"), "no vocabulary for hue"),
+        (lambda a, m: a["vocabulary/hue"].__setitem__((0, 0), np.nan), "hue vocabulary must be"),
+        (lambda a, m: m["segmentation"].update(min_points="abc"), "min_points must be a number"),
+        (
+            lambda a, m: m["settings"].update(surflet_bins=5.0),
+            "surflet_bins must be a positive integer",
+        ),
+        (lambda a, m: m["settings"].update(n_words=5), "sift vocabulary must be \\(5, 128\\)"),
+        (lambda a, m: a.pop("mlp/output_bias"), "missing arrays output_bias"),
+    ],
+)
+def test_a_crafted_file_is_refused_at_load(tmp_path, rng, change, message):
+    from models.detection.artifact import read_artifact, write_artifact
+    from models.rgbd.recognition import FORMAT, FORMAT_VERSION
+
+    fit_recognizer(_examples(rng, 5), RecognitionSettings(n_words=4)).save(tmp_path / "r.npz")
+    arrays, metadata = read_artifact(tmp_path / "r.npz", FORMAT, (FORMAT_VERSION,))
+    change(arrays, metadata)
+    metadata = {k: v for k, v in metadata.items() if k not in ("format", "format_version")}
+    write_artifact(tmp_path / "bad.npz", arrays, metadata, format=FORMAT, version=FORMAT_VERSION)
+    with pytest.raises(ArtifactError, match=message):
+        Recognizer.load(tmp_path / "bad.npz")
 
 
 def test_training_data_that_cannot_make_a_recognizer(rng):

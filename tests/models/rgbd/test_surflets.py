@@ -62,7 +62,18 @@ def test_rigid_motion_and_scale_leave_the_histogram_unchanged():
     assert np.abs(before - after).sum() < 1e-3
 
 
+def test_two_points_fill_one_cell_by_hand():
+    points = np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    # Normals parallel (bin 0), each at 90 deg to d (bin 2 of 5), the longest pair (ratio
+    # 1, bin 4): cell ((0 * 5 + 2) * 5 + 2) * 5 + 4 = 64, whichever point comes first.
+    histogram = surflet_histogram(points, normals, n_pairs=50, rng=0)
+    assert histogram[64] == 1.0
+
+
 def test_degenerate_and_bad_clouds():
     assert surflet_histogram(np.zeros((1, 3)), np.array([[0.0, 0, 1]])).sum() == 0
     with pytest.raises(ValueError, match="both be \\(n, 3\\)"):
         surflet_histogram(np.zeros((5, 3)), np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="must be finite"):
+        surflet_histogram(np.zeros((5, 3)), np.full((5, 3), np.nan))
