@@ -24,7 +24,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from models.dataset.labelme import Annotation
+from models.dataset.labelme import AnnotatedObject, Annotation
 from models.detection.artifact import (
     ArtifactError,
     prefixed,
@@ -180,13 +180,9 @@ def frame_examples(
     settings: RecognitionSettings,
     segmentation: SegmentationSettings | None = None,
 ) -> tuple[list[Example], list[str]]:
-    """The examples of one annotated frame and the objects left out (``"NAME: label"``
-    with the reason). The frame needs its pose (the segmentation's floor).
-
-    Each annotated object takes the hypothesis its box overlaps most, one object per
-    hypothesis (best overlaps first), if their box IoU is positive and at least
-    ``settings.min_match_iou``: two objects merged into one segment give one example,
-    not the same descriptors under two labels."""
+    """The examples of one annotated frame (segmented, then matched by
+    :func:`match_objects`) and the objects left out (``"NAME: label"`` with the reason).
+    The frame needs its pose (the segmentation's floor)."""
     check_colour(frame, settings)
     if (annotation.image_height, annotation.image_width) != frame.depth_m.shape:
         raise FrameError(
@@ -194,31 +190,46 @@ def frame_examples(
             f" images, the frame is {frame.depth_m.shape[1]}x{frame.depth_m.shape[0]}"
         )
     points = frame.points()
-    segmentation = segment_frame(points, frame.floor_plane(), segmentation)
-    boxes = [mask_box(h.mask) for h in segmentation.hypotheses]
+    segmented = segment_frame(points, frame.floor_plane(), segmentation)
+    matched, left_out = match_objects(
+        name, annotation, segmented.hypotheses, settings.min_match_iou
+    )
+    examples = [
+        Example(name, obj.label, describe(frame, segmented, hypothesis, settings, points))
+        for obj, hypothesis in matched
+    ]
+    return examples, left_out
+
+
+def match_objects(
+    name: str, annotation: Annotation, hypotheses: Sequence[Hypothesis], min_match_iou: float
+) -> tuple[list[tuple[AnnotatedObject, Hypothesis]], list[str]]:
+    """Pair each annotated object of frame ``name`` with the hypothesis its box overlaps
+    most, one object per hypothesis (best overlaps first), if their box IoU is positive
+    and at least ``min_match_iou``: two objects merged into one segment give one pair,
+    not the same segment under two labels. Returns the pairs in annotation order and the
+    objects left out, with the reason."""
+    boxes = [mask_box(h.mask) for h in hypotheses]
     overlaps = np.array([[box_iou(obj.box, box) for box in boxes] for obj in annotation.objects])
     matched: dict[int, int] = {}  # object -> hypothesis
-    pairs = sorted(np.ndindex(overlaps.shape), key=lambda pair: -overlaps[pair])
-    for obj, hypothesis in pairs:
-        good = overlaps[obj, hypothesis] > 0 and overlaps[obj, hypothesis] >= settings.min_match_iou
+    for obj, hypothesis in sorted(np.ndindex(overlaps.shape), key=lambda pair: -overlaps[pair]):
+        good = overlaps[obj, hypothesis] > 0 and overlaps[obj, hypothesis] >= min_match_iou
         if good and obj not in matched and hypothesis not in matched.values():
             matched[obj] = hypothesis
-    examples, left_out = [], []
+    pairs, left_out = [], []
     for index, obj in enumerate(annotation.objects):
-        if index not in matched:
-            best = overlaps[index].max() if boxes else None
-            if best is None:
-                found = "no hypothesis"
-            elif best > 0 and best >= settings.min_match_iou:
-                found = f"its best segment, IoU {best:.2f}, went to another object"
-            else:
-                found = f"best IoU {best:.2f}"
-            left_out.append(f"{name}: {obj.label} not segmented ({found})")
+        if index in matched:
+            pairs.append((obj, hypotheses[matched[index]]))
             continue
-        hypothesis = segmentation.hypotheses[matched[index]]
-        descriptors = describe(frame, segmentation, hypothesis, settings, points)
-        examples.append(Example(name, obj.label, descriptors))
-    return examples, left_out
+        best = overlaps[index].max() if boxes else None
+        if best is None:
+            found = "no hypothesis"
+        elif best > 0 and best >= min_match_iou:
+            found = f"its best segment, IoU {best:.2f}, went to another object"
+        else:
+            found = f"best IoU {best:.2f}"
+        left_out.append(f"{name}: {obj.label} not segmented ({found})")
+    return pairs, left_out
 
 
 def check_colour(frame: RGBDFrame, settings: RecognitionSettings) -> None:
@@ -248,16 +259,23 @@ class Recognizer:
         concatenated in :data:`MODALITIES` order."""
         return feature_matrix(descriptors, self.vocabularies, self.settings.modalities)
 
-    def recognize(self, frame: RGBDFrame, threshold: float | None = None) -> dict:
+    def recognize(
+        self,
+        frame: RGBDFrame,
+        threshold: float | None = None,
+        floor_plane: np.ndarray | None = None,
+    ) -> dict:
         """Segment ``frame`` and classify each hypothesis. A JSON-ready dict:
         ``{"hypotheses": [{"mask", "box3d", "n_points", "box", "label", "score",
         "probabilities"}], "floor_plane", "timings_ms"}``; ``label`` is None where the
         top probability ``score`` does not exceed the rejection threshold (``threshold``,
-        default the recognizer's)."""
+        default the recognizer's). ``floor_plane`` ``(a, b, c, d)`` replaces the one the
+        frame's pose implies (a supporting plane known otherwise, e.g. a table)."""
         check_colour(frame, self.settings)
         start = time.perf_counter()
         points = frame.points()
-        segmentation = segment_frame(points, frame.floor_plane(), self.segmentation)
+        plane = frame.floor_plane() if floor_plane is None else floor_plane
+        segmentation = segment_frame(points, plane, self.segmentation)
         segmented = time.perf_counter()
         descriptors = [
             describe(frame, segmentation, h, self.settings, points) for h in segmentation.hypotheses

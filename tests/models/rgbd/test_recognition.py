@@ -228,3 +228,49 @@ def test_training_data_that_cannot_make_a_recognizer(rng):
         fit_recognizer([e for e in examples if e.label == "chair"])
     with pytest.raises(ValueError, match="fewer than the 5000 words"):
         fit_recognizer(examples, replace(RecognitionSettings(), n_words=5000))
+
+
+@pytest.mark.realdata
+def test_real_kinect_frames_are_described_and_classified(real_data, rng):
+    """Real mOSD tabletop frames (Kinect, labelled objects; the table is the supporting
+    plane): every hypothesis gets finite probabilities, the result is valid JSON, and the
+    textured real objects give SIFT keypoints and colour windows."""
+    import open3d as o3d
+
+    from models.rgbd.recognition import describe
+    from models.rgbd.segmentation import fit_plane, segment_frame
+
+    recognizer = fit_recognizer(_examples(rng, 5), RecognitionSettings(n_words=4))
+    for name in ("test0", "test20"):
+        path = real_data / "pcl_data" / "mosd" / f"{name}.pcd"
+        cloud = o3d.t.io.read_point_cloud(str(path), remove_nan_points=False)
+        points = cloud.point["positions"].numpy().reshape(480, 640, 3).astype(np.float64)
+        labels = cloud.point["label"].numpy().reshape(480, 640)
+        colors = cloud.point["colors"].numpy().reshape(480, 640, 3)
+        if colors.dtype != np.uint8:
+            colors = np.clip(colors * 255, 0, 255).astype(np.uint8)
+        depth = np.nan_to_num(points[..., 2], nan=0.0).astype(np.float32)
+        intrinsics = {
+            "fx": 525.0,
+            "fy": 525.0,
+            "cx": 319.5,
+            "cy": 239.5,
+            "width": 640,
+            "height": 480,
+        }
+        frame = RGBDFrame(depth, intrinsics, colors)
+        table = (labels >= 1) & (labels <= 9)
+        plane = fit_plane(frame.points()[table], np.array([0.0, -1.0, 0.0]))
+
+        result = recognizer.recognize(frame, floor_plane=plane)
+        json.dumps(result, allow_nan=False)
+        assert result["hypotheses"], name
+        for h in result["hypotheses"]:
+            assert sum(h["probabilities"].values()) == pytest.approx(1.0)
+            assert 1 / 3 <= h["score"] <= 1.0
+        segmentation = segment_frame(frame.points(), plane)
+        descriptors = [
+            describe(frame, segmentation, h, recognizer.settings) for h in segmentation.hypotheses
+        ]
+        assert max(len(d.sift) for d in descriptors) > 20 and all(len(d.hue) for d in descriptors)
+        assert all(d.surflet.sum() == pytest.approx(1.0) for d in descriptors)
