@@ -564,9 +564,10 @@ paths:
     post:
       tags:
       - detectors
-      summary: Upload a detector as the next version of NAME
+      summary: Upload a detector or an RGB-D recognizer as the next version of NAME
       description: Loads the whole archive (format, SHA-256, every member) before
-        registering it; versions are immutable. Location names the new version.
+        registering it; versions are immutable. Location names the new version. A
+        name holds one kind of model; 'default' holds laser detectors.
       operationId: detectors-upload_detector_version
       parameters:
       - name: name
@@ -607,8 +608,15 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
+        '409':
+          description: NAME holds models of the other kind.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
         '422':
-          description: Not a loadable detector; nothing stored.
+          description: Not a loadable detector or recognizer, or a recognizer named
+            'default'; nothing stored.
           content:
             application/json:
               schema:
@@ -997,6 +1005,12 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
+        '409':
+          description: The detector name holds recognizers.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
   /v1/evaluations:
     get:
       tags:
@@ -1272,7 +1286,7 @@ paths:
                   type: string
                   format: binary
                   description: 'Depth along the optical axis: 16-bit PNG in millimetres
-                    (0 = none), or .npy float32 in metres.'
+                    (0 = none), or a 2-D .npy of floats in metres.'
                 intrinsics:
                   type: string
                   format: binary
@@ -1309,14 +1323,15 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '415':
-          description: Neither octet-stream nor multipart.
+          description: Not multipart/form-data.
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '422':
           description: A part is missing or does not decode, the parts do not fit
-            together, or the model named is not a recognizer.
+            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
+            the model named is not a recognizer.
           content:
             application/json:
               schema:
@@ -1387,14 +1402,15 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '415':
-          description: Neither octet-stream nor multipart.
+          description: Not multipart/form-data.
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '422':
           description: A part is missing or does not decode, the parts do not fit
-            together, or the model named is not a recognizer.
+            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
+            the model named is not a recognizer.
           content:
             application/json:
               schema:
@@ -1445,7 +1461,7 @@ paths:
                   type: string
                   format: binary
                   description: 'Depth along the optical axis: 16-bit PNG in millimetres
-                    (0 = none), or .npy float32 in metres.'
+                    (0 = none), or a 2-D .npy of floats in metres.'
                 intrinsics:
                   type: string
                   format: binary

@@ -61,6 +61,11 @@ class Settings(BaseSettings):
         description="Largest accepted scan, n_rot x n_beam cells (else 422). Bounds the "
         "work of one image request: hole filling is linear in the cells, ~5 s at the default.",
     )
+    max_frame_pixels: PositiveInt = Field(
+        default=1 << 22,
+        description="Largest accepted RGB-D frame, width x height pixels (else 422); "
+        "checked before any image is decoded. A Kinect frame is 640 x 480.",
+    )
     sqlite_busy_timeout_ms: NonNegativeInt = Field(
         default=5000, description="How long SQLite waits for a lock before failing, ms."
     )

@@ -20,7 +20,7 @@ from app.dispatcher import Dispatcher
 from app.errors import RejectedError
 from app.repositories import jobs as jobs_repo
 from app.services.datasets import dataset_task_input, get_dataset
-from app.services.detectors import detector_file, find_detector, registering
+from app.services.detectors import check_name_kind, detector_file, find_detector, registering
 from app.settings import Settings
 from app.tables import EvaluationRow, JobRow
 from workers.detectors import PROTOCOLS
@@ -54,6 +54,7 @@ def plan_training(
         check_training_options(options)
     except ValueError as exc:
         raise RejectedError(f"options: {exc}") from None
+    check_name_kind(session, detector_name, "detector")
     dataset = get_dataset(session, dataset_name)
     folder, items = dataset_task_input(session, blobs, settings, dataset)
     params = {

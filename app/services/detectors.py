@@ -21,7 +21,7 @@ import numpy as np
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.dispatcher import Dispatcher
-from app.errors import NotFoundError, NotReadyError, RejectedError
+from app.errors import ConflictError, NotFoundError, NotReadyError, RejectedError
 from app.repositories import detectors as detectors_repo
 from app.repositories import jobs as jobs_repo
 from app.settings import Settings
@@ -71,10 +71,32 @@ def register_detector(
     if not re.fullmatch(NAME_PATTERN, name):
         raise ValueError(f"detector name {name!r} does not match {NAME_PATTERN}")
     metadata = json.loads(sidecar_path(model).read_text())
+    kind = model_kind(metadata)
+    if name == DEFAULT_DETECTOR and kind != "detector":
+        raise RejectedError(f"the name {DEFAULT_DETECTOR} is for laser detectors, not a {kind}")
     row = DetectorRow(
         name=name, npz_sha256=metadata["npz_sha256"], metadata_json=metadata, job_id=job_id
     )
-    return detectors_repo.add_next_version(session, row)
+    # Insert first, then look at the other versions: reading before the write would
+    # start a read transaction that SQLite cannot upgrade once another upload committed.
+    # A conflict raises, and the request's rollback removes the row.
+    row = detectors_repo.add_next_version(session, row)
+    check_name_kind(session, name, kind, before=row.version)
+    return row
+
+
+def check_name_kind(session: Session, name: str, kind: str, before: int | None = None) -> None:
+    """A name holds models of one kind (and ``default`` detectors, :func:`register_detector`):
+    the versions a request naming ``NAME`` may get are all of the kind it expects. Looks
+    at the versions below ``before`` (default: all). Raises :class:`ConflictError`."""
+    if before is not None:
+        previous = detectors_repo.get(session, name, before - 1) if before > 1 else None
+    else:
+        previous = detectors_repo.latest(session, name)
+    if previous is not None and model_kind(previous.metadata_json) != kind:
+        raise ConflictError(
+            f"{name} holds {model_kind(previous.metadata_json)}s; a {kind} needs another name"
+        )
 
 
 def registering(name: str) -> Callable[[Session, JobRow, dict], dict]:
@@ -186,7 +208,7 @@ def find_detector(session: Session, reference: str, kind: str = "detector") -> D
                 f"training the default detector failed (job {job.id}): {job.error}; "
                 "restart the service to try again"
             )
-    raise NotFoundError(f"no detector {reference}")
+    raise NotFoundError(f"no {kind} {reference}")
 
 
 def set_alias(

@@ -21,11 +21,12 @@ FRAME_PARTS = ("color", "depth", "intrinsics", "pose")
 REQUIRED_PARTS = ("depth", "intrinsics", "pose")
 
 
-def decode_uploaded_frame(parts: dict[str, bytes]) -> RGBDFrame:
-    """The frame of an upload's parts, with a usable pose; :class:`RejectedError`
-    naming the part that is wrong."""
+def decode_uploaded_frame(parts: dict[str, bytes], settings: Settings) -> RGBDFrame:
+    """The frame of an upload's parts, at most ``settings.max_frame_pixels``, with a
+    usable pose; :class:`RejectedError` naming the part that is wrong."""
+    names = {name: f"part '{name}'" for name in FRAME_PARTS}
     try:
-        frame = decode_frame(parts, {name: f"part '{name}'" for name in FRAME_PARTS}, "the frame")
+        frame = decode_frame(parts, names, "the frame", settings.max_frame_pixels)
         frame.floor_plane()
     except FrameError as exc:
         raise RejectedError(str(exc)) from None
@@ -34,9 +35,12 @@ def decode_uploaded_frame(parts: dict[str, bytes]) -> RGBDFrame:
 
 def segment_uploaded_frame(dispatcher: Dispatcher, settings: Settings, frame: RGBDFrame) -> dict:
     """``scandet segment --json``'s result for ``frame``, computed in the pool."""
-    return dispatcher.run_for_request(
-        "segmenting the frame", segment_frame_task, frame, timeout_s=settings.detect_timeout_s
-    )
+    try:
+        return dispatcher.run_for_request(
+            "segmenting the frame", segment_frame_task, frame, timeout_s=settings.detect_timeout_s
+        )
+    except ValueError as exc:  # the frame's geometry, e.g. too many region-growing cells
+        raise RejectedError(f"the frame cannot be segmented: {exc}") from None
 
 
 @dataclass(frozen=True)
@@ -87,3 +91,5 @@ def recognize_uploaded_frame(
         raise StorageIntegrityError(
             f"the stored file of recognizer {plan.name} cannot be read"
         ) from exc
+    except ValueError as exc:  # the frame's geometry, e.g. too many region-growing cells
+        raise RejectedError(f"the frame cannot be recognised: {exc}") from None

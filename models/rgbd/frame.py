@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import io
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -21,6 +22,7 @@ import numpy as np
 from models.sim.rgbd import CameraPose, back_project
 
 _SUFFIXES = (".color.png", ".color.jpg", ".depth.png", ".depth.npy", ".intrinsics.json")
+NPY_MAGIC = b"\x93NUMPY"
 #: A frame's parts and the file suffixes each may come from, in order of preference.
 _PART_FILES = {
     "intrinsics": (".intrinsics.json",),
@@ -107,22 +109,47 @@ def read_frame(path) -> RGBDFrame:
     return decode_frame(parts, names, stem.name)
 
 
-def decode_frame(parts: dict[str, bytes], names: dict[str, str], frame_name: str) -> RGBDFrame:
+def _json(data: bytes):
+    """JSON without NaN / Infinity (Python's parser accepts them)."""
+
+    def refuse(constant):
+        raise ValueError(f"{constant} is not a number")
+
+    return json.loads(data, parse_constant=refuse)
+
+
+def decode_frame(
+    parts: dict[str, bytes],
+    names: dict[str, str],
+    frame_name: str,
+    max_pixels: int | None = None,
+) -> RGBDFrame:
     """A frame from the bytes of its parts: ``depth`` (16-bit PNG, millimetres, or .npy
     float metres) and ``intrinsics`` (JSON) required, ``color`` (PNG / JPEG) and ``pose``
     (JSON) optional. ``names`` says what to call each part in errors (a file, a form
-    field); ``frame_name`` the frame. Raises :class:`FrameError`."""
+    field); ``frame_name`` the frame. With ``max_pixels``, a frame larger than that is
+    refused before any image is decoded, and every image's declared size must be the
+    intrinsics' (an image that expands without bound is never decoded). Raises
+    :class:`FrameError`."""
     intrinsics_name = names.get("intrinsics", "intrinsics")
     try:
-        intrinsics = json.loads(parts["intrinsics"])
+        intrinsics = _json(parts["intrinsics"])
         fx, fy, cx, cy = (float(intrinsics[k]) for k in ("fx", "fy", "cx", "cy"))
         width, height = int(intrinsics["width"]), int(intrinsics["height"])
-    except (ValueError, KeyError, TypeError) as exc:
+    except (ValueError, KeyError, TypeError, OverflowError, RecursionError) as exc:
         raise FrameError(
             f"{intrinsics_name}: needs fx, fy, cx, cy, width, height ({exc})"
         ) from None
     if not all(np.isfinite([fx, fy, cx, cy])) or min(fx, fy) <= 0 or width < 1 or height < 1:
         raise FrameError(f"{intrinsics_name}: focal lengths and size must be positive numbers")
+    if max_pixels is not None:
+        if width * height > max_pixels:
+            raise FrameError(
+                f"{intrinsics_name}: {width}x{height} is over the limit of {max_pixels} pixels"
+            )
+        for part in ("depth", "color"):
+            if parts.get(part) is not None:
+                _check_declared_size(parts[part], names.get(part, part), width, height)
     depth = _decode_depth(parts["depth"], names.get("depth", "depth"))
     if depth.shape != (height, width):
         raise FrameError(
@@ -131,16 +158,16 @@ def decode_frame(parts: dict[str, bytes], names: dict[str, str], frame_name: str
         )
     color = None
     if parts.get("color") is not None:
-        bgr = cv2.imdecode(np.frombuffer(parts["color"], np.uint8), cv2.IMREAD_COLOR)
+        bgr = _imdecode(parts["color"], cv2.IMREAD_COLOR)
         if bgr is None or bgr.shape[:2] != depth.shape:
             raise FrameError(f"{names.get('color', 'color')}: not a {width}x{height} colour image")
         color = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
     pose = None
     if parts.get("pose") is not None:
         try:
-            pose = json.loads(parts["pose"])
+            pose = _json(parts["pose"])
             floor_plane_from_pose(pose)
-        except (ValueError, KeyError, TypeError) as exc:
+        except (ValueError, KeyError, TypeError, OverflowError, RecursionError) as exc:
             raise FrameError(
                 f"{names.get('pose', 'pose')}: needs height_m, pitch_deg, roll_deg ({exc})"
             ) from None
@@ -148,17 +175,62 @@ def decode_frame(parts: dict[str, bytes], names: dict[str, str], frame_name: str
     return RGBDFrame(depth, intrinsics, color, pose)
 
 
+def _check_declared_size(data: bytes, name: str, width: int, height: int) -> None:
+    """The size an image's header declares must be ``width`` x ``height``; read from the
+    .npy header, or by Pillow from the PNG / JPEG header, without decoding."""
+    if data.startswith(NPY_MAGIC):
+        try:
+            stream = io.BytesIO(data)
+            version = np.lib.format.read_magic(stream)
+            readers = {
+                (1, 0): np.lib.format.read_array_header_1_0,
+                (2, 0): np.lib.format.read_array_header_2_0,
+            }
+            if version not in readers:
+                raise ValueError(f"unsupported .npy version {version}")
+            shape, _, _ = readers[version](stream)
+        except (ValueError, OSError, EOFError) as exc:
+            raise FrameError(f"{name}: not a .npy array ({exc})") from None
+    else:
+        from PIL import Image, UnidentifiedImageError
+
+        try:
+            with warnings.catch_warnings():
+                # The size is checked here; Pillow's warning for large images is noise.
+                warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+                with Image.open(io.BytesIO(data), formats=("PNG", "JPEG")) as image:
+                    shape = (image.height, image.width)
+        except UnidentifiedImageError:
+            raise FrameError(f"{name}: not a PNG or JPEG image") from None
+        except Image.DecompressionBombError:
+            raise FrameError(
+                f"{name}: the header declares more pixels than is safe to decode"
+            ) from None
+        except (OSError, ValueError) as exc:
+            raise FrameError(f"{name}: not a PNG or JPEG image ({exc})") from None
+    if tuple(shape)[:2] != (height, width):
+        declared = f"{shape[1]}x{shape[0]}" if len(shape) >= 2 else f"shape {tuple(shape)}"
+        raise FrameError(f"{name}: the header says {declared}, intrinsics say {width}x{height}")
+
+
+def _imdecode(data: bytes, flags: int) -> np.ndarray | None:
+    try:
+        return cv2.imdecode(np.frombuffer(data, np.uint8), flags)
+    except cv2.error:  # e.g. a declared size over OpenCV's own limit
+        return None
+
+
 def _decode_depth(data: bytes, name: str) -> np.ndarray:
-    if data.startswith(b"\x93NUMPY"):
+    if data.startswith(NPY_MAGIC):
         try:
             depth = np.load(io.BytesIO(data), allow_pickle=False)
-        except (ValueError, OSError, EOFError) as exc:
+        except (ValueError, OSError, EOFError, MemoryError) as exc:
             raise FrameError(f"{name}: not a .npy array ({exc})") from None
         if depth.ndim != 2 or not np.issubdtype(depth.dtype, np.floating):
             raise FrameError(f"{name}: not a 2-D float array (metres)")
         depth = np.nan_to_num(depth.astype(np.float32), nan=0.0, posinf=0.0, neginf=0.0)
         return np.where(depth > 0, depth, 0.0).astype(np.float32)
-    depth = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_UNCHANGED)
+    depth = _imdecode(data, cv2.IMREAD_UNCHANGED)
     if depth is None or depth.dtype != np.uint16 or depth.ndim != 2:
         raise FrameError(f"{name}: not a 16-bit single-channel PNG (millimetres)")
     return depth.astype(np.float32) / 1000.0

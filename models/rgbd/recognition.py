@@ -52,6 +52,17 @@ FORMAT = "scandet.recognizer"
 FORMAT_VERSION = 1
 
 
+#: Ranges of the integer settings: the upper bounds keep a recognizer's work per
+#: hypothesis bounded (a stored file is untrusted input).
+_INTEGER_RANGES = {
+    "n_words": (1, 10_000),
+    "surflet_pairs": (1, 1_000_000),
+    "surflet_bins": (1, 20),
+    "hidden": (1, 10_000),
+    "seed": (0, 2**32 - 1),
+}
+
+
 @dataclass(frozen=True)
 class RecognitionSettings:
     """What a recognizer describes and how it is trained.
@@ -84,10 +95,10 @@ class RecognitionSettings:
             )
         # Always in MODALITIES order, so the feature layout does not depend on spelling.
         object.__setattr__(self, "modalities", tuple(m for m in MODALITIES if m in modalities))
-        for name in ("n_words", "surflet_pairs", "surflet_bins", "hidden", "seed"):
+        for name, (low, high) in _INTEGER_RANGES.items():
             value = getattr(self, name)
-            if not _is_int(value) or value < (0 if name == "seed" else 1):
-                raise ValueError(f"{name} must be a positive integer, got {value!r}")
+            if not _is_int(value) or not low <= value <= high:
+                raise ValueError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
         for name in ("rejection_threshold", "min_match_iou"):
             value = getattr(self, name)
             if not (_is_number(value) and 0.0 <= value <= 1.0):

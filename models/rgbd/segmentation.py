@@ -53,8 +53,14 @@ class SegmentationSettings:
             if not getattr(self, name) > 0:
                 raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
         if not self.cell_m >= MIN_CELL_M:
-            # The grid spans up to 2 max_range_m a side: finer cells would not fit memory.
             raise ValueError(f"cell_m must be at least {MIN_CELL_M} m, got {self.cell_m}")
+        # The grid spans up to 2 max_range_m a side.
+        side = 2.0 * self.max_range_m / self.cell_m + 3
+        if side * side > MAX_GRID_CELLS:
+            raise ValueError(
+                f"a {self.cell_m} m grid over {self.max_range_m} m of range has more than "
+                f"{MAX_GRID_CELLS} cells: use coarser cells or a shorter max range"
+            )
         if not 0 < self.ground_normal_deg < 90:
             raise ValueError(f"ground_normal_deg must be in (0, 90), got {self.ground_normal_deg}")
         if self.normal_window_px < 3 or self.normal_window_px % 2 == 0:
@@ -138,6 +144,10 @@ def floor_frame(plane: np.ndarray) -> np.ndarray:
     floor), z up, origin on the floor under the camera."""
     up = plane[:3]
     forward = np.array([0.0, 0.0, 1.0]) - up[2] * up
+    if np.linalg.norm(forward) < 1e-6:
+        # Looking straight down: the optical axis has no direction on the floor; the
+        # image's up (-y) does.
+        forward = np.array([0.0, -1.0, 0.0]) - up[1] * up
     forward /= np.linalg.norm(forward)
     right = np.cross(forward, up)
     rotation = np.stack([right, forward, up])

@@ -121,7 +121,7 @@ def _with_metadata(model, change) -> bytes:
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        (lambda meta: [1], "AttributeError"),
+        (lambda meta: [1], "metadata is not a JSON object"),
         (lambda meta: {**meta, "image_kind": "thermal"}, "detects on 'thermal' images"),
         (lambda meta: {**meta, "classes": "chair"}, "the upload: classes must be a list of names"),
     ],

@@ -135,7 +135,7 @@ def test_bad_frames_are_refused_naming_the_part(client, frames):
     refused(_parts(stem, drop=("pose",)), "missing or empty: pose")
     refused(
         {**_parts(stem), "depth": ("d.png", b"not a png")},
-        "part 'depth': not a 16-bit single-channel PNG",
+        "part 'depth': not a PNG or JPEG image",
     )
     refused(
         {**_parts(stem), "intrinsics": ("i.json", b"{}")}, "part 'intrinsics': needs fx, fy, cx, cy"
@@ -147,11 +147,10 @@ def test_bad_frames_are_refused_naming_the_part(client, frames):
         {"fx": 525, "fy": 525, "cx": 10, "cy": 10, "width": 20, "height": 20}
     ).encode()
     refused(
-        {**_parts(stem), "intrinsics": ("i.json", small)}, "depth is 640x480, intrinsics say 20x20"
+        {**_parts(stem), "intrinsics": ("i.json", small)},
+        "part 'depth': the header says 640x480, intrinsics say 20x20",
     )
-    refused(
-        {**_parts(stem), "color": ("c.png", b"junk")}, "part 'color': not a 640x480 colour image"
-    )
+    refused({**_parts(stem), "color": ("c.png", b"junk")}, "part 'color': not a PNG or JPEG image")
     refused(
         _parts(stem, drop=("color",)),
         "fusion:1 describes colour (sift, hue): the upload needs a 'color' part",
@@ -160,7 +159,7 @@ def test_bad_frames_are_refused_naming_the_part(client, frames):
     )
     refused(
         _parts(stem),
-        "no detector nope",
+        "no recognizer nope",
         status=404,
         path="/v1/frames/recognitions",
         recognizer="nope",
@@ -183,3 +182,84 @@ def test_float_depth_in_metres_gives_the_same_segments(client, frames):
         "/v1/frames/segmentations", files={**_parts(stem), "depth": ("d.npy", buffer.getvalue())}
     ).json()
     assert npy["hypotheses"] == png["hypotheses"]
+
+
+def _png_header(width: int, height: int, bit_depth: int = 16) -> bytes:
+    """A PNG declaring ``width`` x ``height`` with a few bytes of data: what a
+    decompression bomb shows before its (tiny, highly compressed) data expands."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, bit_depth, 0, 0, 0, 0)
+    idat = zlib.compress(b"\0" * 1000)
+    signature = b"\x89PNG\r\n\x1a\n"
+    return signature + chunk(b"IHDR", ihdr) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+
+
+def test_frames_are_bounded_before_anything_is_decoded(make_client, frames):
+    client = make_client(max_frame_pixels=640 * 480)
+    stem = frames["stems"][0]
+
+    def refused(part, data, expected):
+        response = client.post(
+            "/v1/frames/segmentations", files={**_parts(stem), part: ("x", data)}
+        )
+        assert response.status_code == 422, response.text
+        assert expected in response.json()["detail"]
+
+    big = {"fx": 525, "fy": 525, "cx": 10, "cy": 10, "width": 20000, "height": 20000}
+    refused(
+        "intrinsics", json.dumps(big).encode(), "20000x20000 is over the limit of 307200 pixels"
+    )
+    refused("depth", _png_header(15000, 10000), "part 'depth': the header says 15000x10000")
+    refused("color", _png_header(40000, 40000, 8), "part 'color': the header declares more pixels")
+    header = "{'descr': '<f4', 'fortran_order': False, 'shape': (1000000, 1000000), }"
+    npy = b"\x93NUMPY\x01\x00" + len(header).to_bytes(2, "little") + header.encode()
+    refused("depth", npy, "part 'depth': the header says 1000000x1000000")
+    import cv2
+
+    _, tiff = cv2.imencode(".tiff", np.zeros((480, 640), np.uint16))
+    refused("depth", tiff.tobytes(), "part 'depth': not a PNG or JPEG image")
+    refused(
+        "intrinsics",
+        b'{"fx": NaN, "fy": 1, "cx": 1, "cy": 1, "width": 640, "height": 480}',
+        "NaN is not a number",
+    )
+    refused("intrinsics", b"[" * 100_000, "part 'intrinsics': needs fx")
+    refused("pose", b'{"height_m": 1e999, "pitch_deg": 0}', "the pose must be finite numbers")
+
+
+def test_a_camera_looking_straight_down(client, frames):
+    stem = frames["stems"][0]
+    pose = json.dumps({"height_m": 1.5, "pitch_deg": -90.0, "roll_deg": 0.0}).encode()
+    response = client.post(
+        "/v1/frames/segmentations", files={**_parts(stem), "pose": ("p.json", pose)}
+    )
+    assert response.status_code == 200, response.text
+
+
+def test_a_name_holds_one_kind_and_default_holds_detectors(client, frames, model):
+    _upload_recognizer(client, frames["model"])
+    response = client.post(
+        "/v1/detectors/fusion/versions", content=model.read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 409
+    assert response.json()["detail"] == "fusion holds recognizers; a detector needs another name"
+    response = client.post(
+        "/v1/detectors/default/versions", content=frames["model"].read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 422
+    assert response.json()["detail"] == "the name default is for laser detectors, not a recognizer"
+    assert [d["reference"] for d in client.get("/v1/detectors").json()["data"]] == ["fusion:1"]
+
+
+def test_no_detector_is_trained_into_a_recognizer_name(client, frames):
+    _upload_recognizer(client, frames["model"])
+    assert client.put("/v1/datasets/office").status_code == 201
+    response = client.post("/v1/datasets/office/trainings", json={"detector": "fusion"})
+    assert response.status_code == 409, response.text
+    assert response.json()["detail"] == "fusion holds recognizers; a detector needs another name"

@@ -137,7 +137,11 @@ def get_dataset_item(name: DatasetName, item: ItemName, session: SessionDep) -> 
     description="Trains on the dataset's items not marked test (every item when none is), as "
     "`scandet train` does; the new version is registered when the job succeeds. Location "
     "names the job.",
-    responses={**_NO_DATASET, **_REJECTED},
+    responses={
+        **_NO_DATASET,
+        **_REJECTED,
+        409: {"model": ErrorMessage, "description": "The detector name holds recognizers."},
+    },
 )
 def train_on_dataset(
     name: DatasetName,

@@ -55,13 +55,19 @@ def get_detector(
 @router.post(
     "/{name}/versions",
     status_code=201,
-    summary="Upload a detector as the next version of NAME",
+    summary="Upload a detector or an RGB-D recognizer as the next version of NAME",
     description="Loads the whole archive (format, SHA-256, every member) before "
-    "registering it; versions are immutable. Location names the new version.",
+    "registering it; versions are immutable. Location names the new version. A name holds "
+    "one kind of model; 'default' holds laser detectors.",
     responses={
         201: {"headers": {"Location": {"schema": {"type": "string"}}}},
         **UPLOAD_ERRORS,
-        422: {"model": ErrorMessage, "description": "Not a loadable detector; nothing stored."},
+        409: {"model": ErrorMessage, "description": "NAME holds models of the other kind."},
+        422: {
+            "model": ErrorMessage,
+            "description": "Not a loadable detector or recognizer, or a recognizer named "
+            "'default'; nothing stored.",
+        },
     },
     openapi_extra={"requestBody": _DETECTOR_BODY},
 )

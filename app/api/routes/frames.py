@@ -28,8 +28,8 @@ router = APIRouter(prefix="/frames", tags=["frames"])
 _PART_DESCRIPTIONS = {
     "color": "Colour image, PNG or JPEG, the depth's size (needed by recognizers that "
     "describe colour).",
-    "depth": "Depth along the optical axis: 16-bit PNG in millimetres (0 = none), or .npy "
-    "float32 in metres.",
+    "depth": "Depth along the optical axis: 16-bit PNG in millimetres (0 = none), or a 2-D "
+    ".npy of floats in metres.",
     "intrinsics": 'JSON {"fx", "fy", "cx", "cy", "width", "height"} (pixels).',
     "pose": 'JSON {"height_m", "pitch_deg", "roll_deg"}: the camera over the floor '
     "(pitch negative looking down). The segmentation removes the floor it implies.",
@@ -53,10 +53,12 @@ FRAME_UPLOAD_BODY = {
 }
 _FRAME_ERRORS = {
     **UPLOAD_ERRORS,
+    415: {"model": ErrorMessage, "description": "Not multipart/form-data."},
     422: {
         "model": ErrorMessage,
         "description": "A part is missing or does not decode, the parts do not fit together, "
-        "or the model named is not a recognizer.",
+        "the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions) the model named is "
+        "not a recognizer.",
     },
     503: {"model": ErrorMessage, "description": "The worker running the task died."},
     504: {"model": ErrorMessage, "description": "The task outran SCANDET_DETECT_TIMEOUT_S."},
@@ -82,7 +84,7 @@ FrameParts = Annotated[dict[str, bytes], Depends(uploaded_frame)]
 def segment_frame(
     parts: FrameParts, dispatcher: DispatcherDep, settings: SettingsDep
 ) -> FrameSegmentation:
-    frame = decode_uploaded_frame(parts)
+    frame = decode_uploaded_frame(parts, settings)
     return FrameSegmentation(**segment_uploaded_frame(dispatcher, settings, frame))
 
 
@@ -118,9 +120,9 @@ def recognize_frame(
         Query(ge=0.0, le=1.0, description="Rejection threshold instead of the recognizer's."),
     ] = None,
 ) -> FrameRecognition:
-    frame = decode_uploaded_frame(parts)
     plan = plan_recognition(session, settings, recognizer)
     session.commit()  # no transaction stays open while the worker recognises
+    frame = decode_uploaded_frame(parts, settings)
     return FrameRecognition(
         **recognize_uploaded_frame(dispatcher, settings, plan, frame, threshold)
     )

@@ -54,7 +54,7 @@ def test_settings_are_checked_and_ordered():
         RecognitionSettings(modalities=("sift", "colour"))
     with pytest.raises(ValueError, match="rejection_threshold must be a number in"):
         RecognitionSettings(rejection_threshold=1.5)
-    with pytest.raises(ValueError, match="surflet_bins must be a positive integer, got 5.0"):
+    with pytest.raises(ValueError, match="surflet_bins must be an integer in \\[1, 20\\], got 5.0"):
         RecognitionSettings(surflet_bins=5.0)
 
 
@@ -203,7 +203,7 @@ def test_a_file_of_another_kind_is_refused(tmp_path, rng):
         (lambda a, m: m["segmentation"].update(min_points="abc"), "min_points must be a number"),
         (
             lambda a, m: m["settings"].update(surflet_bins=5.0),
-            "surflet_bins must be a positive integer",
+            "surflet_bins must be an integer in",
         ),
         (lambda a, m: m["settings"].update(n_words=5), "sift vocabulary must be \\(5, 128\\)"),
         (lambda a, m: a.pop("mlp/output_bias"), "missing arrays output_bias"),

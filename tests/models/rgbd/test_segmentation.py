@@ -112,6 +112,30 @@ def test_settings_are_checked():
         SegmentationSettings(cell_m=1e-7)
     with pytest.raises(ValueError, match="normal_window_px must be odd"):
         SegmentationSettings(normal_window_px=4)
+    # 1 mm cells over 100 m: a grid of 4e10 cells is refused before any frame.
+    with pytest.raises(ValueError, match="has more than 64000000 cells"):
+        SegmentationSettings(cell_m=0.001, max_range_m=100.0)
+
+
+def test_a_camera_looking_straight_down_segments_the_floor_frame():
+    """Pitch -90 deg: the optical axis is the floor's normal; the floor frame's forward
+    comes from the image's up instead (it was NaN)."""
+    from models.rgbd.segmentation import floor_frame
+
+    plane = floor_plane_from_pose({"height_m": 1.5, "pitch_deg": -90.0, "roll_deg": 0.0})
+    transform = floor_frame(plane)
+    assert np.isfinite(transform).all()
+    np.testing.assert_allclose(transform[:3, :3] @ transform[:3, :3].T, np.eye(3), atol=1e-9)
+    depth = plane_depth(plane[:3], plane[3])
+    box = np.zeros_like(depth, bool)
+    box[100:140, 140:180] = True
+    depth[box] -= 0.4  # a 40 cm block on the floor, seen from above
+    segmentation = segment_frame(back_project(depth, INTRINSICS), plane)
+    assert len(segmentation.hypotheses) == 1
+    # Only its top is seen: 0.4 m up, 40 px at 1.1 m = 8.4 cm a side.
+    box3d = segmentation.hypotheses[0].box3d
+    assert box3d.center[2] == pytest.approx(0.4, abs=0.01)
+    np.testing.assert_allclose(box3d.extent[:2], 40 * 1.1 / 525, atol=0.01)
 
 
 MOSD_SEPARATED = ("test0", "test5", "test10", "test15")
