@@ -32,6 +32,7 @@ from models.detection.artifact import (
     unprefixed,
     write_artifact,
 )
+from models.evaluation.boxes import iou_matrix
 from models.rgbd.bag_of_words import (
     DEFAULT_WORDS,
     HUE_BINS,
@@ -48,6 +49,8 @@ from models.rgbd.surflets import DEFAULT_BINS, DEFAULT_PAIRS, surflet_histogram
 MODALITIES = ("sift", "hue", "surflet")
 #: Modalities that read the colour image.
 COLOUR_MODALITIES = ("sift", "hue")
+#: Descriptor length of each bag-of-words modality.
+DESCRIPTOR_DIMS = {"sift": 128, "hue": HUE_BINS + 1}
 FORMAT = "scandet.recognizer"
 FORMAT_VERSION = 1
 
@@ -147,8 +150,8 @@ def describe(
     (H, W, 3), computed when not given."""
     check_colour(frame, settings)
     mask = hypothesis.mask
-    sift = np.zeros((0, 128), np.uint8)
-    hue = np.zeros((0, 37), np.float32)
+    sift = np.zeros((0, DESCRIPTOR_DIMS["sift"]), np.uint8)
+    hue = np.zeros((0, DESCRIPTOR_DIMS["hue"]), np.float32)
     surflet = np.zeros(0)
     if "sift" in settings.modalities:
         sift = np.clip(np.rint(sift_descriptors(frame.color, mask)), 0, 255).astype(np.uint8)
@@ -166,16 +169,6 @@ def describe(
             rng=settings.seed,
         )
     return Descriptors(sift, hue, surflet)
-
-
-def box_iou(a: Sequence[float], b: Sequence[float]) -> float:
-    """IoU of two ``[x0, y0, x1, y1]`` boxes (pixel edges)."""
-    width = min(a[2], b[2]) - max(a[0], b[0])
-    height = min(a[3], b[3]) - max(a[1], b[1])
-    if width <= 0 or height <= 0:
-        return 0.0
-    inter = width * height
-    return inter / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - inter)
 
 
 def mask_box(mask: np.ndarray) -> tuple[int, int, int, int]:
@@ -221,7 +214,10 @@ def match_objects(
     not the same segment under two labels. Returns the pairs in annotation order and the
     objects left out, with the reason."""
     boxes = [mask_box(h.mask) for h in hypotheses]
-    overlaps = np.array([[box_iou(obj.box, box) for box in boxes] for obj in annotation.objects])
+    overlaps = iou_matrix(
+        np.array([obj.box for obj in annotation.objects]).reshape(-1, 4),
+        np.array(boxes, np.float64).reshape(-1, 4),
+    )
     matched: dict[int, int] = {}  # object -> hypothesis
     for obj, hypothesis in sorted(np.ndindex(overlaps.shape), key=lambda pair: -overlaps[pair]):
         good = overlaps[obj, hypothesis] > 0 and overlaps[obj, hypothesis] >= min_match_iou
@@ -361,10 +357,6 @@ class Recognizer:
         except (AttributeError, KeyError, TypeError, ValueError) as error:
             raise ArtifactError(f"{path}: not a valid recognizer ({error})") from None
         return cls(settings, vocabularies, classifier, segmentation, metadata.get("training", {}))
-
-
-#: Descriptor length of each bag-of-words modality.
-DESCRIPTOR_DIMS = {"sift": 128, "hue": HUE_BINS + 1}
 
 
 def _vocabulary(centres: dict[str, np.ndarray], modality: str, n_words: int) -> Vocabulary:

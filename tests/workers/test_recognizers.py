@@ -80,10 +80,10 @@ def test_recognize_prints_labelled_hypotheses(trained, fusion_series1, capsys):
     assert result["recognizer"].startswith("series1:") and result["frame"].endswith(name)
     truth = json.loads((fusion_series1 / f"{name}.json").read_text())["shapes"][0]
     (x0, y0), (x1, y1) = truth["points"]
-    from models.rgbd.recognition import box_iou
+    from models.evaluation.boxes import iou
 
-    best = max(result["hypotheses"], key=lambda h: box_iou(h["box"], [x0, y0, x1, y1]))
-    assert box_iou(best["box"], [x0, y0, x1, y1]) > 0.5
+    best = max(result["hypotheses"], key=lambda h: iou(h["box"], [x0, y0, x1, y1]))
+    assert iou(best["box"], [x0, y0, x1, y1]) > 0.5
     assert best["label"] == "chair" and best["score"] == max(best["probabilities"].values())
     assert sum(best["probabilities"].values()) == pytest.approx(1.0)
     assert best["mask"]["size"] == [480, 640] and best["n_points"] > 0

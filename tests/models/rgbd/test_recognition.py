@@ -17,7 +17,6 @@ from models.rgbd.recognition import (
     Example,
     RecognitionSettings,
     Recognizer,
-    box_iou,
     fit_recognizer,
     frame_examples,
     mask_box,
@@ -40,9 +39,7 @@ def _annotation(stem):
     return parse_annotation(json.loads(stem.read_text()))
 
 
-def test_box_overlap_and_mask_box_by_hand():
-    assert box_iou([0, 0, 10, 10], [5, 0, 15, 10]) == pytest.approx(50 / 150)
-    assert box_iou([0, 0, 10, 10], [10, 0, 20, 10]) == 0.0
+def test_mask_box_by_hand():
     mask = np.zeros((6, 8), bool)
     mask[2:4, 3:7] = True
     assert mask_box(mask) == (3, 2, 7, 4)
