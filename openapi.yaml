@@ -1348,16 +1348,104 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
+  /v1/frames:
+    post:
+      tags:
+      - frames
+      summary: Upload an RGB-D frame
+      description: Decodes and checks the whole frame before storing its parts; the
+        same files give the same id. Location names the frame.
+      operationId: frames-upload_frame
+      requestBody:
+        description: The frame's files as the parts of a multipart form; the body's
+          size is limited while it streams (413).
+        content:
+          multipart/form-data:
+            schema:
+              properties:
+                color:
+                  type: string
+                  format: binary
+                  description: Colour image, PNG or JPEG, the depth's size (needed
+                    by recognizers that describe colour).
+                depth:
+                  type: string
+                  format: binary
+                  description: 'Depth along the optical axis: 16-bit PNG in millimetres
+                    (0 = none), or a 2-D .npy of floats in metres.'
+                intrinsics:
+                  type: string
+                  format: binary
+                  description: JSON {"fx", "fy", "cx", "cy", "width", "height"} (pixels).
+                pose:
+                  type: string
+                  format: binary
+                  description: 'JSON {"height_m", "pitch_deg", "roll_deg"}: the camera
+                    over the floor (pitch negative looking down). The segmentation
+                    removes the floor it implies.'
+              type: object
+              required:
+              - depth
+              - intrinsics
+              - pose
+        required: true
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FramePublic'
+        '400':
+          description: Malformed multipart body.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '413':
+          description: Body over the upload limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '415':
+          description: Not multipart/form-data.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: A part is missing or does not decode, the parts do not fit
+            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
+            the model named is not a recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The worker running the task died.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '504':
+          description: The task outran SCANDET_DETECT_TIMEOUT_S.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
   /v1/frames/recognitions:
     post:
       tags:
       - frames
-      summary: Segment an RGB-D frame and recognise each object hypothesis
-      description: Segments as /v1/frames/segmentations, then describes each hypothesis
-        (SIFT and hue bags of words, surflet histogram, as the recognizer was trained)
-        and classifies it with the recognizer's perceptron; below its rejection threshold
-        a hypothesis gets no label.
-      operationId: frames-recognize_frame
+      summary: Upload an RGB-D frame and recognise the objects in it
+      description: Stores the frame (as POST /v1/frames does), then recognises as
+        POST /v1/frames/{frame_id}/recognitions does. Segments as /v1/frames/segmentations,
+        then describes each hypothesis (SIFT and hue bags of words, surflet histogram,
+        as the recognizer was trained) and classifies it with the recognizer's perceptron;
+        below its rejection threshold a hypothesis gets no label. The result is stored
+        with the frame.
+      operationId: frames-upload_and_recognize
       parameters:
       - name: recognizer
         in: query
@@ -1383,12 +1471,12 @@ paths:
           title: Threshold
         description: Rejection threshold instead of the recognizer's.
       responses:
-        '200':
+        '201':
           description: Successful Response
           content:
             application/json:
               schema:
-                $ref: '#/components/schemas/FrameRecognition'
+                $ref: '#/components/schemas/RecognitionPublic'
         '400':
           description: Malformed multipart body.
           content:
@@ -1428,13 +1516,13 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '404':
-          description: No such recognizer.
+          description: No such frame or recognizer.
           content:
             application/json:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '500':
-          description: The stored recognizer no longer reads.
+          description: A stored frame or recognizer no longer reads.
           content:
             application/json:
               schema:
@@ -1472,6 +1560,175 @@ paths:
                   description: 'JSON {"height_m", "pitch_deg", "roll_deg"}: the camera
                     over the floor (pitch negative looking down). The segmentation
                     removes the floor it implies.'
+  /v1/frames/{frame_id}:
+    get:
+      tags:
+      - frames
+      summary: A stored frame
+      operationId: frames-get_frame
+      parameters:
+      - name: frame_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-fA-F]{64}$
+          description: 'Frame id: 64 hex characters.'
+          title: Frame Id
+        description: 'Frame id: 64 hex characters.'
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FramePublic'
+        '404':
+          description: No frame with this id.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/frames/{frame_id}/recognitions:
+    post:
+      tags:
+      - frames
+      summary: Recognise the objects in a stored frame
+      description: Segments as /v1/frames/segmentations, then describes each hypothesis
+        (SIFT and hue bags of words, surflet histogram, as the recognizer was trained)
+        and classifies it with the recognizer's perceptron; below its rejection threshold
+        a hypothesis gets no label. The result is stored with the frame.
+      operationId: frames-recognize_in_frame
+      parameters:
+      - name: frame_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-fA-F]{64}$
+          description: 'Frame id: 64 hex characters.'
+          title: Frame Id
+        description: 'Frame id: 64 hex characters.'
+      - name: recognizer
+        in: query
+        required: true
+        schema:
+          type: string
+          pattern: ^[a-z0-9][a-z0-9._-]{0,63}(:([1-9][0-9]{0,8}|[a-z][a-z0-9._-]{0,63}))?$
+          description: 'The recognizer: NAME (its highest version), NAME:VERSION or
+            NAME:ALIAS, uploaded to /v1/detectors/{name}/versions.'
+          title: Recognizer
+        description: 'The recognizer: NAME (its highest version), NAME:VERSION or
+          NAME:ALIAS, uploaded to /v1/detectors/{name}/versions.'
+      - name: threshold
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: number
+            maximum: 1.0
+            minimum: 0.0
+          - type: 'null'
+          description: Rejection threshold instead of the recognizer's.
+          title: Threshold
+        description: Rejection threshold instead of the recognizer's.
+      responses:
+        '201':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RecognitionPublic'
+        '400':
+          description: Malformed multipart body.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '413':
+          description: Body over the upload limit.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '415':
+          description: Not multipart/form-data.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: A part is missing or does not decode, the parts do not fit
+            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
+            the model named is not a recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '503':
+          description: The worker running the task died.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '504':
+          description: The task outran SCANDET_DETECT_TIMEOUT_S.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '404':
+          description: No such frame or recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '500':
+          description: A stored frame or recognizer no longer reads.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+    get:
+      tags:
+      - frames
+      summary: The recognitions stored for a frame, oldest first
+      operationId: frames-list_recognitions
+      parameters:
+      - name: frame_id
+        in: path
+        required: true
+        schema:
+          type: string
+          pattern: ^[0-9a-fA-F]{64}$
+          description: 'Frame id: 64 hex characters.'
+          title: Frame Id
+        description: 'Frame id: 64 hex characters.'
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/RecognitionsPublic'
+        '404':
+          description: No frame with this id.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
     AngleSpan:
@@ -2108,35 +2365,43 @@ components:
       title: FrameHypothesis
       description: An object hypothesis of the depth segmentation (paper 001, Sec.
         2.1).
-    FrameRecognition:
+    FramePublic:
       properties:
-        recognizer:
+        id:
           type: string
-          title: Recognizer
-          description: NAME:VERSION of the recognizer that ran.
-        hypotheses:
+          title: Id
+          description: 'SHA-256 over the parts'' names and SHA-256s: the same files,
+            the same id.'
+        width:
+          type: integer
+          title: Width
+        height:
+          type: integer
+          title: Height
+        parts:
           items:
-            $ref: '#/components/schemas/RecognizedHypothesis'
+            type: string
           type: array
-          title: Hypotheses
-        floor_plane:
-          items:
-            type: number
-          type: array
-          title: Floor Plane
-        timings_ms:
-          additionalProperties:
-            type: number
-          type: object
-          title: Timings Ms
+          title: Parts
+          description: 'The parts stored: depth, intrinsics, pose, color.'
+        size_bytes:
+          type: integer
+          title: Size Bytes
+          description: The parts' total size, bytes.
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
       type: object
       required:
-      - recognizer
-      - hypotheses
-      - floor_plane
-      - timings_ms
-      title: FrameRecognition
-      description: '``scandet recognize --json``''s result, without the file name.'
+      - id
+      - width
+      - height
+      - parts
+      - size_bytes
+      - created_at
+      title: FramePublic
+      description: A stored RGB-D frame.
     FrameSegmentation:
       properties:
         hypotheses:
@@ -2296,6 +2561,65 @@ components:
       - max
       title: RangeSpan
       description: Smallest and largest valid range, metres.
+    RecognitionPublic:
+      properties:
+        id:
+          type: integer
+          title: Id
+        frame_id:
+          type: string
+          title: Frame Id
+        recognizer:
+          type: string
+          title: Recognizer
+          description: NAME:VERSION of the recognizer that ran.
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        hypotheses:
+          items:
+            $ref: '#/components/schemas/RecognizedHypothesis'
+          type: array
+          title: Hypotheses
+        floor_plane:
+          items:
+            type: number
+          type: array
+          title: Floor Plane
+        timings_ms:
+          additionalProperties:
+            type: number
+          type: object
+          title: Timings Ms
+      type: object
+      required:
+      - id
+      - frame_id
+      - recognizer
+      - created_at
+      - hypotheses
+      - floor_plane
+      - timings_ms
+      title: RecognitionPublic
+      description: 'A stored recognition: ``scandet recognize --json``''s result on
+        a stored frame.'
+    RecognitionsPublic:
+      properties:
+        data:
+          items:
+            $ref: '#/components/schemas/RecognitionPublic'
+          type: array
+          title: Data
+        count:
+          type: integer
+          title: Count
+      type: object
+      required:
+      - data
+      - count
+      title: RecognitionsPublic
+      description: The recognitions stored for a frame, oldest first.
     RecognizedHypothesis:
       properties:
         mask:

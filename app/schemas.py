@@ -8,7 +8,15 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN, model_kind
-from app.tables import DatasetItemRow, DetectionRow, DetectorRow, EvaluationRow, ScanRow
+from app.tables import (
+    DatasetItemRow,
+    DetectionRow,
+    DetectorRow,
+    EvaluationRow,
+    FrameRow,
+    RecognitionRow,
+    ScanRow,
+)
 from models.detection.detector import DEFAULT_SOURCE_VIEWS
 
 
@@ -394,13 +402,51 @@ class RecognizedHypothesis(FrameHypothesis):
     probabilities: dict[str, float]
 
 
-class FrameRecognition(BaseModel):
-    """``scandet recognize --json``'s result, without the file name."""
+class FramePublic(BaseModel):
+    """A stored RGB-D frame."""
 
+    id: str = Field(
+        description="SHA-256 over the parts' names and SHA-256s: the same files, the same id."
+    )
+    width: int
+    height: int
+    parts: list[str] = Field(description="The parts stored: depth, intrinsics, pose, color.")
+    size_bytes: int = Field(description="The parts' total size, bytes.")
+    created_at: datetime
+
+    @classmethod
+    def from_row(cls, row: FrameRow) -> FramePublic:
+        return cls(
+            id=row.id,
+            width=row.width,
+            height=row.height,
+            parts=sorted(row.parts),
+            size_bytes=row.size_bytes,
+            created_at=row.created_at,
+        )
+
+
+class RecognitionPublic(BaseModel):
+    """A stored recognition: ``scandet recognize --json``'s result on a stored frame."""
+
+    id: int
+    frame_id: str
     recognizer: str = Field(description="NAME:VERSION of the recognizer that ran.")
+    created_at: datetime
     hypotheses: list[RecognizedHypothesis]
     floor_plane: list[float]
     timings_ms: dict[str, float]
+
+    @classmethod
+    def from_row(cls, row: RecognitionRow) -> RecognitionPublic:
+        return cls(id=row.id, frame_id=row.frame_id, created_at=row.created_at, **row.result)
+
+
+class RecognitionsPublic(BaseModel):
+    """The recognitions stored for a frame, oldest first."""
+
+    data: list[RecognitionPublic]
+    count: int
 
 
 class ErrorMessage(BaseModel):

@@ -178,3 +178,29 @@ class EvaluationRow(Base):
     plots: Mapped[dict] = mapped_column(JSON)
     job_id: Mapped[str] = mapped_column(ForeignKey("jobs.id"))
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, index=True)
+
+
+class FrameRow(Base):
+    """An uploaded RGB-D frame. Its id is the SHA-256 over its parts' names and SHA-256s
+    (:func:`app.services.frames.frame_id`); ``parts`` maps each part to its blob key."""
+
+    __tablename__ = "frames"
+
+    id: Mapped[str] = mapped_column(String(SHA256_HEX_LENGTH), primary_key=True)
+    width: Mapped[int] = mapped_column(Integer)
+    height: Mapped[int] = mapped_column(Integer)
+    parts: Mapped[dict] = mapped_column(JSON)
+    size_bytes: Mapped[int] = mapped_column(BigInteger)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, index=True)
+
+
+class RecognitionRow(Base):
+    """The stored result of one recognizer version on one frame."""
+
+    __tablename__ = "recognitions"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True, autoincrement=True)
+    frame_id: Mapped[str] = mapped_column(ForeignKey("frames.id"), index=True)
+    detector_id: Mapped[int] = mapped_column(ForeignKey("detectors.id"))
+    result: Mapped[dict] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now)

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 from sqlalchemy import func, select
-from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session
 
+from app.repositories import insert_if_absent
 from app.tables import ScanRow
 
 
@@ -14,19 +14,9 @@ def get(session: Session, scan_id: str) -> ScanRow | None:
 
 
 def add_if_absent(session: Session, row: ScanRow) -> bool:
-    """Insert ``row`` unless a scan with its id exists; True if it was inserted.
-
-    The insert runs in a savepoint, so when a concurrent request stored the same scan
-    first, only the savepoint is rolled back and the caller's transaction goes on.
-    """
-    try:
-        with session.begin_nested():
-            session.add(row)
-    except IntegrityError:
-        if get(session, row.id) is None:
-            raise
-        return False
-    return True
+    """Insert ``row`` unless a scan with its id exists; True if it was inserted
+    (:func:`~app.repositories.insert_if_absent`)."""
+    return insert_if_absent(session, row, lambda: get(session, row.id))
 
 
 def list_page(session: Session, limit: int, offset: int) -> list[ScanRow]:

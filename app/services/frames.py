@@ -1,17 +1,23 @@
-"""RGB-D frames uploaded for segmentation or recognition (paper 001): the upload is
-decoded and checked here, in the request, then segmented or recognised in the worker
-pool. Frames and their results are not stored."""
+"""RGB-D frames (paper 001): stored, segmented and recognised. An upload is decoded and
+checked in the request, stored part by part in the blob store (the frame's id is a
+SHA-256 over its parts, so the same files give the same frame), then segmented or
+recognised in the worker pool; recognitions are stored per frame, segmentations are
+not (they need no model and are recomputed in a fraction of a second)."""
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 from sqlalchemy.orm import Session
 
+from app.blobstore import BlobCorruptedError, BlobNotFoundError, BlobStore
 from app.dispatcher import Dispatcher
-from app.errors import RejectedError, StorageIntegrityError
+from app.errors import NotFoundError, RejectedError, StorageIntegrityError
+from app.repositories import frames as frames_repo
 from app.services.detectors import detector_file, find_detector
 from app.settings import Settings
+from app.tables import FrameRow, RecognitionRow
 from models.rgbd.frame import FrameError, RGBDFrame, decode_frame
 from models.rgbd.recognition import COLOUR_MODALITIES
 from workers.tasks import StoredFileError, recognize_frame_task, segment_frame_task
@@ -19,6 +25,60 @@ from workers.tasks import StoredFileError, recognize_frame_task, segment_frame_t
 #: The multipart parts of a frame upload, and those it needs.
 FRAME_PARTS = ("color", "depth", "intrinsics", "pose")
 REQUIRED_PARTS = ("depth", "intrinsics", "pose")
+
+
+def frame_id(parts: dict[str, bytes]) -> str:
+    """The SHA-256 over the parts' names and SHA-256s, in name order."""
+    digest = hashlib.sha256()
+    for name in sorted(parts):
+        digest.update(name.encode() + b"\0" + hashlib.sha256(parts[name]).digest())
+    return digest.hexdigest()
+
+
+def store_frame(
+    session: Session, blobs: BlobStore, parts: dict[str, bytes], settings: Settings
+) -> tuple[FrameRow, RGBDFrame]:
+    """Decode and check an uploaded frame (:func:`decode_uploaded_frame`), then store its
+    parts and its row (once: the same parts give the same row)."""
+    frame = decode_uploaded_frame(parts, settings)
+    # The blobs go first: a row is never visible without its bytes.
+    keys = {name: blobs.put(data) for name, data in sorted(parts.items())}
+    row = FrameRow(
+        id=frame_id(parts),
+        width=frame.intrinsics["width"],
+        height=frame.intrinsics["height"],
+        parts=keys,
+        size_bytes=sum(map(len, parts.values())),
+    )
+    if not frames_repo.add_if_absent(session, row):
+        row = frames_repo.get(session, row.id)
+    return row, frame
+
+
+def get_frame_row(session: Session, frame_id: str) -> FrameRow:
+    """The row of frame ``frame_id``; :class:`NotFoundError` if there is none."""
+    row = frames_repo.get(session, frame_id)
+    if row is None:
+        raise NotFoundError(f"no frame with id {frame_id}")
+    return row
+
+
+def load_frame(blobs: BlobStore, row: FrameRow, settings: Settings) -> RGBDFrame:
+    """The stored frame of ``row``, read back from its verified blobs;
+    :class:`StorageIntegrityError` when they are missing, damaged or no longer decode."""
+    try:
+        parts = {name: blobs.get(key) for name, key in row.parts.items()}
+        return decode_uploaded_frame(parts, settings)
+    except (BlobNotFoundError, BlobCorruptedError, RejectedError) as exc:
+        raise StorageIntegrityError(f"the stored data of frame {row.id} cannot be read") from exc
+
+
+def store_recognition(
+    session: Session, frame: FrameRow, plan: PlannedRecognizer, result: dict
+) -> RecognitionRow:
+    """Store ``result`` as the recognition of ``plan``'s recognizer on ``frame``."""
+    row = RecognitionRow(frame_id=frame.id, detector_id=plan.id, result=result)
+    return frames_repo.add_recognition(session, row)
 
 
 def decode_uploaded_frame(parts: dict[str, bytes], settings: Settings) -> RGBDFrame:
@@ -47,6 +107,7 @@ def segment_uploaded_frame(dispatcher: Dispatcher, settings: Settings, frame: RG
 class PlannedRecognizer:
     """What a recognition task needs: plain values, no rows."""
 
+    id: int
     name: str
     path: str
     colour_modalities: tuple[str, ...]
@@ -57,6 +118,7 @@ def plan_recognition(session: Session, settings: Settings, reference: str) -> Pl
     row = find_detector(session, reference, kind="recognizer")
     modalities = row.metadata_json.get("settings", {}).get("modalities", [])
     return PlannedRecognizer(
+        row.id,
         f"{row.name}:{row.version}",
         str(detector_file(settings, row)),
         tuple(m for m in modalities if m in COLOUR_MODALITIES),

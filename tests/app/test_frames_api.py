@@ -83,7 +83,7 @@ def test_recognition_equals_the_command_line(client, frames, capsys):
         response = client.post(
             "/v1/frames/recognitions", params={"recognizer": "fusion"}, files=_parts(stem)
         )
-        assert response.status_code == 200, response.text
+        assert response.status_code == 201, response.text
         assert main(["recognize", str(frames["model"]), str(stem), "--json"]) == 0
         expected = json.loads(capsys.readouterr().out)
         result = response.json()
@@ -99,6 +99,58 @@ def test_recognition_equals_the_command_line(client, frames, capsys):
         files=_parts(stem),
     )
     assert all(h["label"] is None for h in rejected.json()["hypotheses"])
+
+
+def test_frames_and_their_recognitions_are_stored(client, frames, capsys):
+    _upload_recognizer(client, frames["model"])
+    stem = frames["stems"][1]
+    first = client.post("/v1/frames", files=_parts(stem))
+    again = client.post("/v1/frames", files=_parts(stem))
+    assert first.status_code == again.status_code == 201, first.text
+    frame = first.json()
+    assert again.json() == frame and first.headers["Location"].endswith(f"/v1/frames/{frame['id']}")
+    assert (frame["width"], frame["height"]) == (640, 480)
+    assert frame["parts"] == ["color", "depth", "intrinsics", "pose"]
+    assert client.get(f"/v1/frames/{frame['id']}").json() == frame
+    # Without the colour it is another frame.
+    other = client.post("/v1/frames", files=_parts(stem, drop=("color",))).json()
+    assert other["id"] != frame["id"] and other["parts"] == ["depth", "intrinsics", "pose"]
+
+    stored = client.post(f"/v1/frames/{frame['id']}/recognitions", params={"recognizer": "fusion"})
+    assert stored.status_code == 201, stored.text
+    assert main(["recognize", str(frames["model"]), str(stem), "--json"]) == 0
+    assert stored.json()["hypotheses"] == json.loads(capsys.readouterr().out)["hypotheses"]
+    uploaded = client.post(
+        "/v1/frames/recognitions", params={"recognizer": "fusion"}, files=_parts(stem)
+    )
+    assert uploaded.json()["frame_id"] == frame["id"]
+    listed = client.get(stored.headers["Location"]).json()
+    assert listed["count"] == 2 and listed["data"] == [stored.json(), uploaded.json()]
+
+    missing = "0" * 64
+    assert client.get(f"/v1/frames/{missing}").status_code == 404
+    response = client.post(f"/v1/frames/{missing}/recognitions", params={"recognizer": "fusion"})
+    assert (
+        response.status_code == 404 and response.json()["detail"] == f"no frame with id {missing}"
+    )
+    assert client.get(f"/v1/frames/{missing}/recognitions").status_code == 404
+
+
+def test_a_damaged_stored_frame_is_never_used(client, frames, settings):
+    _upload_recognizer(client, frames["model"])
+    frame = client.post("/v1/frames", files=_parts(frames["stems"][0])).json()
+    import hashlib
+
+    from app.blobstore import BlobStore
+
+    depth = _parts(frames["stems"][0])["depth"][1]
+    damaged = BlobStore(settings.blob_dir).path(hashlib.sha256(depth).hexdigest())
+    damaged.write_bytes(b"x" + damaged.read_bytes()[1:])
+    response = client.post(
+        f"/v1/frames/{frame['id']}/recognitions", params={"recognizer": "fusion"}
+    )
+    assert response.status_code == 500
+    assert response.json()["detail"] == f"the stored data of frame {frame['id']} cannot be read"
 
 
 def test_each_kind_is_refused_where_the_other_belongs(client, frames, model, dataset):

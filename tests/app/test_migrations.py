@@ -37,7 +37,7 @@ def test_the_comparison_does_see_a_difference(engine):
 def test_database_is_at_head_and_upgrading_again_is_a_no_op(settings, engine):
     upgrade_database(settings.database_url)
     with engine.connect() as connection:
-        assert current_revisions(connection) == head_revisions() == {"0002"}
+        assert current_revisions(connection) == head_revisions() == {"0003"}
 
 
 def test_downgrade_to_base_and_back(settings, engine):

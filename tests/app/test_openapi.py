@@ -49,5 +49,9 @@ def test_operation_ids_are_tag_and_function_name():
         "jobs-get_job",
         "jobs-cancel_job",
         "frames-segment_frame",
-        "frames-recognize_frame",
+        "frames-upload_frame",
+        "frames-upload_and_recognize",
+        "frames-get_frame",
+        "frames-recognize_in_frame",
+        "frames-list_recognitions",
     }

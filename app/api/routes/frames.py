@@ -1,29 +1,50 @@
-"""``/v1/frames``: segment an uploaded RGB-D frame into object hypotheses, or segment it
-and recognise each hypothesis with a stored recognizer (paper 001). The frame's files
-are the parts of one multipart body; it runs in the worker pool while the request
-waits. Frames and results are not stored."""
+"""``/v1/frames``: store RGB-D frames, segment them into object hypotheses, and recognise
+each hypothesis with a stored recognizer (paper 001). A frame's files are the parts of
+one multipart body; the work runs in the worker pool while the request waits.
+Recognitions are stored with their frame (like detections with their scan);
+segmentations are answered, not stored. The recognition endpoints commit before they
+wait, as the detection endpoints do (:mod:`app.api.routes.detections`)."""
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Query, Request
+from fastapi import APIRouter, Depends, Path, Query, Request, Response
+from pydantic import AfterValidator
+from sqlalchemy.orm import Session
 
-from app.api.deps import DispatcherDep, SessionDep, SettingsDep
+from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
 from app.api.params import BINARY_SCHEMA, UPLOAD_ERRORS
-from app.schemas import ErrorMessage, FrameRecognition, FrameSegmentation
+from app.dispatcher import Dispatcher
+from app.repositories import frames as frames_repo
+from app.schemas import (
+    ErrorMessage,
+    FramePublic,
+    FrameSegmentation,
+    RecognitionPublic,
+    RecognitionsPublic,
+)
 from app.services.detectors import REFERENCE_PATTERN
 from app.services.frames import (
     FRAME_PARTS,
     REQUIRED_PARTS,
     decode_uploaded_frame,
+    get_frame_row,
+    load_frame,
     plan_recognition,
     recognize_uploaded_frame,
     segment_uploaded_frame,
+    store_frame,
+    store_recognition,
 )
+from app.settings import Settings
+from app.tables import FrameRow
 from app.upload import MULTIPART_FORM, read_upload_parts
+from models.rgbd.frame import RGBDFrame
 
 router = APIRouter(prefix="/frames", tags=["frames"])
+
+_NOT_FOUND = {404: {"model": ErrorMessage, "description": "No frame with this id."}}
 
 _PART_DESCRIPTIONS = {
     "color": "Colour image, PNG or JPEG, the depth's size (needed by recognizers that "
@@ -88,41 +109,138 @@ def segment_frame(
     return FrameSegmentation(**segment_uploaded_frame(dispatcher, settings, frame))
 
 
-@router.post(
-    "/recognitions",
-    summary="Segment an RGB-D frame and recognise each object hypothesis",
-    description="Segments as /v1/frames/segmentations, then describes each hypothesis "
-    "(SIFT and hue bags of words, surflet histogram, as the recognizer was trained) and "
-    "classifies it with the recognizer's perceptron; below its rejection threshold a "
-    "hypothesis gets no label.",
-    responses={
-        **_FRAME_ERRORS,
-        404: {"model": ErrorMessage, "description": "No such recognizer."},
-        500: {"model": ErrorMessage, "description": "The stored recognizer no longer reads."},
-    },
-    openapi_extra={"requestBody": FRAME_UPLOAD_BODY},
+RecognizerReference = Annotated[
+    str,
+    Query(
+        pattern=REFERENCE_PATTERN,
+        description="The recognizer: NAME (its highest version), NAME:VERSION or "
+        "NAME:ALIAS, uploaded to /v1/detectors/{name}/versions.",
+    ),
+]
+Threshold = Annotated[
+    float | None,
+    Query(ge=0.0, le=1.0, description="Rejection threshold instead of the recognizer's."),
+]
+FrameId = Annotated[
+    str,
+    Path(pattern="^[0-9a-fA-F]{64}$", description="Frame id: 64 hex characters."),
+    AfterValidator(str.lower),
+]
+_RECOGNITION_ERRORS = {
+    **_FRAME_ERRORS,
+    404: {"model": ErrorMessage, "description": "No such frame or recognizer."},
+    500: {"model": ErrorMessage, "description": "A stored frame or recognizer no longer reads."},
+}
+_RECOGNITION_DESCRIPTION = (
+    "Segments as /v1/frames/segmentations, then describes each hypothesis (SIFT and hue "
+    "bags of words, surflet histogram, as the recognizer was trained) and classifies it "
+    "with the recognizer's perceptron; below its rejection threshold a hypothesis gets no "
+    "label. The result is stored with the frame."
 )
-def recognize_frame(
-    parts: FrameParts,
-    session: SessionDep,
-    dispatcher: DispatcherDep,
-    settings: SettingsDep,
-    recognizer: Annotated[
-        str,
-        Query(
-            pattern=REFERENCE_PATTERN,
-            description="The recognizer: NAME (its highest version), NAME:VERSION or "
-            "NAME:ALIAS, uploaded to /v1/detectors/{name}/versions.",
-        ),
-    ],
-    threshold: Annotated[
-        float | None,
-        Query(ge=0.0, le=1.0, description="Rejection threshold instead of the recognizer's."),
-    ] = None,
-) -> FrameRecognition:
+
+
+def _recognize(
+    request: Request,
+    response: Response,
+    session: Session,
+    dispatcher: Dispatcher,
+    settings: Settings,
+    frame_row: FrameRow,
+    frame: RGBDFrame,
+    recognizer: str,
+    threshold: float | None,
+) -> RecognitionPublic:
     plan = plan_recognition(session, settings, recognizer)
     session.commit()  # no transaction stays open while the worker recognises
-    frame = decode_uploaded_frame(parts, settings)
-    return FrameRecognition(
-        **recognize_uploaded_frame(dispatcher, settings, plan, frame, threshold)
-    )
+    result = recognize_uploaded_frame(dispatcher, settings, plan, frame, threshold)
+    row = store_recognition(session, frame_row, plan, result)
+    response.headers["Location"] = str(request.url_for("list_recognitions", frame_id=row.frame_id))
+    return RecognitionPublic.from_row(row)
+
+
+@router.post(
+    "",
+    status_code=201,
+    summary="Upload an RGB-D frame",
+    description="Decodes and checks the whole frame before storing its parts; the same "
+    "files give the same id. Location names the frame.",
+    responses=_FRAME_ERRORS,
+    openapi_extra={"requestBody": FRAME_UPLOAD_BODY},
+)
+def upload_frame(
+    parts: FrameParts,
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    blobs: BlobStoreDep,
+    settings: SettingsDep,
+) -> FramePublic:
+    row, _ = store_frame(session, blobs, parts, settings)
+    response.headers["Location"] = str(request.url_for("get_frame", frame_id=row.id))
+    return FramePublic.from_row(row)
+
+
+@router.post(
+    "/recognitions",
+    status_code=201,
+    summary="Upload an RGB-D frame and recognise the objects in it",
+    description="Stores the frame (as POST /v1/frames does), then recognises as POST "
+    "/v1/frames/{frame_id}/recognitions does. " + _RECOGNITION_DESCRIPTION,
+    responses=_RECOGNITION_ERRORS,
+    openapi_extra={"requestBody": FRAME_UPLOAD_BODY},
+)
+def upload_and_recognize(
+    parts: FrameParts,
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    blobs: BlobStoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    recognizer: RecognizerReference,
+    threshold: Threshold = None,
+) -> RecognitionPublic:
+    row, frame = store_frame(session, blobs, parts, settings)
+    session.commit()  # the frame is kept whatever happens to its recognition
+    args = (session, dispatcher, settings, row, frame, recognizer, threshold)
+    return _recognize(request, response, *args)
+
+
+@router.get("/{frame_id}", summary="A stored frame", responses=_NOT_FOUND)
+def get_frame(frame_id: FrameId, session: SessionDep) -> FramePublic:
+    return FramePublic.from_row(get_frame_row(session, frame_id))
+
+
+@router.post(
+    "/{frame_id}/recognitions",
+    status_code=201,
+    summary="Recognise the objects in a stored frame",
+    description=_RECOGNITION_DESCRIPTION,
+    responses=_RECOGNITION_ERRORS,
+)
+def recognize_in_frame(
+    frame_id: FrameId,
+    request: Request,
+    response: Response,
+    session: SessionDep,
+    blobs: BlobStoreDep,
+    dispatcher: DispatcherDep,
+    settings: SettingsDep,
+    recognizer: RecognizerReference,
+    threshold: Threshold = None,
+) -> RecognitionPublic:
+    row = get_frame_row(session, frame_id)
+    frame = load_frame(blobs, row, settings)
+    args = (session, dispatcher, settings, row, frame, recognizer, threshold)
+    return _recognize(request, response, *args)
+
+
+@router.get(
+    "/{frame_id}/recognitions",
+    summary="The recognitions stored for a frame, oldest first",
+    responses=_NOT_FOUND,
+)
+def list_recognitions(frame_id: FrameId, session: SessionDep) -> RecognitionsPublic:
+    get_frame_row(session, frame_id)
+    rows = frames_repo.recognitions_of(session, frame_id)
+    return RecognitionsPublic(data=[RecognitionPublic.from_row(r) for r in rows], count=len(rows))
