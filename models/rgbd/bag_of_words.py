@@ -3,8 +3,7 @@ and 2.2.2): local descriptors (SIFT for texture, local hue histograms for colour
 quantised against a vocabulary of k-means centres learnt on the training images, and
 the object is described by the histogram of its words.
 
-- :func:`sift_descriptors`: OpenCV's SIFT keypoints and 128-d descriptors inside the
-  mask.
+- :func:`sift_features`: OpenCV's SIFT keypoints and 128-d descriptors inside a mask.
 - :func:`hue_descriptors`: hue histograms of square windows on a regular grid inside
   the mask. The paper follows its reference [15] without details; ours is the robust
   hue of van de Weijer and Schmid: each pixel votes for its hue bin with weight equal to
@@ -37,12 +36,18 @@ def _mask_u8(mask: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(mask, dtype=np.uint8) * 255
 
 
-def sift_descriptors(color: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """SIFT descriptors (n, 128) float32 of the keypoints OpenCV finds inside ``mask``
-    (H, W) bool, on the grey image of ``color`` (H, W, 3) uint8 RGB."""
+def sift_features(color: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The keypoints OpenCV's SIFT finds inside ``mask`` (H, W) bool, on the grey image
+    of ``color`` (H, W, 3) uint8 RGB: their pixels ``(row, col)`` (n, 2) int64 (the
+    refined position, rounded and clipped to the image) and descriptors (n, 128)
+    float32."""
     gray = cv2.cvtColor(np.ascontiguousarray(color), cv2.COLOR_RGB2GRAY)
-    _, descriptors = cv2.SIFT_create().detectAndCompute(gray, _mask_u8(mask))
-    return np.zeros((0, 128), np.float32) if descriptors is None else descriptors
+    keypoints, descriptors = cv2.SIFT_create().detectAndCompute(gray, _mask_u8(mask))
+    if descriptors is None or not keypoints:
+        return np.zeros((0, 2), np.int64), np.zeros((0, 128), np.float32)
+    positions = np.rint([[k.pt[1], k.pt[0]] for k in keypoints]).astype(np.int64)
+    positions = np.clip(positions, 0, np.array(gray.shape) - 1)
+    return positions, descriptors
 
 
 def hue_descriptors(

@@ -38,7 +38,7 @@ from models.rgbd.bag_of_words import (
     HUE_BINS,
     Vocabulary,
     hue_descriptors,
-    sift_descriptors,
+    sift_features,
 )
 from models.rgbd.frame import FrameError, RGBDFrame
 from models.rgbd.fusion import RejectingMLPClassifier
@@ -141,34 +141,46 @@ class Example:
 def describe(
     frame: RGBDFrame,
     segmentation: Segmentation,
-    hypothesis: Hypothesis,
+    hypotheses: Sequence[Hypothesis],
     settings: RecognitionSettings,
     points: np.ndarray | None = None,
-) -> Descriptors:
-    """The descriptors ``settings.modalities`` need of ``hypothesis`` (one of
-    ``segmentation``'s hypotheses of ``frame``); ``points``: the frame's organized cloud
-    (H, W, 3), computed when not given."""
+) -> list[Descriptors]:
+    """The descriptors ``settings.modalities`` need of each of ``hypotheses`` (of
+    ``segmentation`` of ``frame``); ``points``: the frame's organized cloud (H, W, 3),
+    computed when not given. SIFT runs once on the frame, inside all the hypotheses'
+    masks: a hypothesis gets the keypoints whose (refined, rounded) pixel is in its
+    mask."""
     check_colour(frame, settings)
-    mask = hypothesis.mask
-    sift = np.zeros((0, DESCRIPTOR_DIMS["sift"]), np.uint8)
-    hue = np.zeros((0, DESCRIPTOR_DIMS["hue"]), np.float32)
-    surflet = np.zeros(0)
-    if "sift" in settings.modalities:
-        sift = np.clip(np.rint(sift_descriptors(frame.color, mask)), 0, 255).astype(np.uint8)
+    n = len(hypotheses)
+    sift = [np.zeros((0, DESCRIPTOR_DIMS["sift"]), np.uint8)] * n
+    hue = [np.zeros((0, DESCRIPTOR_DIMS["hue"]), np.float32)] * n
+    surflet = [np.zeros(0)] * n
+    if "sift" in settings.modalities and n:
+        owner = np.full(frame.depth_m.shape, -1, np.int64)
+        for index, hypothesis in enumerate(hypotheses):
+            owner[hypothesis.mask] = index
+        positions, descriptors = sift_features(frame.color, owner >= 0)
+        whose = owner[positions[:, 0], positions[:, 1]]
+        # OpenCV's values are whole numbers 0-255: uint8 keeps them exactly.
+        descriptors = np.clip(np.rint(descriptors), 0, 255).astype(np.uint8)
+        sift = [descriptors[whose == index] for index in range(n)]
     if "hue" in settings.modalities:
-        hue = hue_descriptors(frame.color, mask)
+        hue = [hue_descriptors(frame.color, h.mask) for h in hypotheses]
     if "surflet" in settings.modalities:
         points = frame.points() if points is None else points
-        normals = segmentation.normals[mask]
-        defined = np.isfinite(normals).all(axis=1)
-        surflet = surflet_histogram(
-            points[mask][defined],
-            normals[defined],
-            n_pairs=settings.surflet_pairs,
-            bins=settings.surflet_bins,
-            rng=settings.seed,
-        )
-    return Descriptors(sift, hue, surflet)
+        surflet = []
+        for hypothesis in hypotheses:
+            normals = segmentation.normals[hypothesis.mask]
+            defined = np.isfinite(normals).all(axis=1)
+            histogram = surflet_histogram(
+                points[hypothesis.mask][defined],
+                normals[defined],
+                n_pairs=settings.surflet_pairs,
+                bins=settings.surflet_bins,
+                rng=settings.seed,
+            )
+            surflet.append(histogram)
+    return [Descriptors(*parts) for parts in zip(sift, hue, surflet, strict=True)]
 
 
 def mask_box(mask: np.ndarray) -> tuple[int, int, int, int]:
@@ -198,10 +210,8 @@ def frame_examples(
     matched, left_out = match_objects(
         name, annotation, segmented.hypotheses, settings.min_match_iou
     )
-    examples = [
-        Example(name, obj.label, describe(frame, segmented, hypothesis, settings, points))
-        for obj, hypothesis in matched
-    ]
+    described = describe(frame, segmented, [h for _, h in matched], settings, points)
+    examples = [Example(name, obj.label, d) for (obj, _), d in zip(matched, described, strict=True)]
     return examples, left_out
 
 
@@ -284,9 +294,8 @@ class Recognizer:
         plane = frame.floor_plane() if floor_plane is None else floor_plane
         segmentation = segment_frame(points, plane, self.segmentation)
         segmented = time.perf_counter()
-        descriptors = [
-            describe(frame, segmentation, h, self.settings, points) for h in segmentation.hypotheses
-        ]
+        hypotheses = segmentation.hypotheses
+        descriptors = describe(frame, segmentation, hypotheses, self.settings, points)
         described = time.perf_counter()
         results = []
         if descriptors:

@@ -10,7 +10,7 @@ from models.rgbd.bag_of_words import (
     HUE_BINS,
     Vocabulary,
     hue_descriptors,
-    sift_descriptors,
+    sift_features,
 )
 
 
@@ -55,7 +55,7 @@ def test_pure_colours_fill_one_bin():
 def test_an_empty_mask_has_no_windows():
     color = np.zeros((32, 32, 3), np.uint8)
     assert hue_descriptors(color, np.zeros((32, 32), bool)).shape == (0, HUE_BINS + 1)
-    assert sift_descriptors(color, np.zeros((32, 32), bool)).shape == (0, 128)
+    assert [a.shape for a in sift_features(color, np.zeros((32, 32), bool))] == [(0, 2), (0, 128)]
 
 
 def test_sift_runs_on_the_grey_image_inside_the_mask():
@@ -66,7 +66,9 @@ def test_sift_runs_on_the_grey_image_inside_the_mask():
     mask[10:80, 20:70] = True
     keypoints, expected = cv2.SIFT_create().detectAndCompute(texture, mask.astype(np.uint8) * 255)
     assert len(keypoints) > 5
-    np.testing.assert_array_equal(sift_descriptors(color, mask), expected)
+    positions, descriptors = sift_features(color, mask)
+    np.testing.assert_array_equal(descriptors, expected)
+    np.testing.assert_array_equal(positions, [[round(k.pt[1]), round(k.pt[0])] for k in keypoints])
 
 
 def test_vocabulary_words_equal_kmeans_predict_and_histograms_count_them():

@@ -266,8 +266,26 @@ def test_real_kinect_frames_are_described_and_classified(real_data, rng):
             assert sum(h["probabilities"].values()) == pytest.approx(1.0)
             assert 1 / 3 <= h["score"] <= 1.0
         segmentation = segment_frame(frame.points(), plane)
-        descriptors = [
-            describe(frame, segmentation, h, recognizer.settings) for h in segmentation.hypotheses
-        ]
+        descriptors = describe(frame, segmentation, segmentation.hypotheses, recognizer.settings)
         assert max(len(d.sift) for d in descriptors) > 20 and all(len(d.hue) for d in descriptors)
         assert all(d.surflet.sum() == pytest.approx(1.0) for d in descriptors)
+
+
+def test_sift_once_per_frame_gives_each_segment_its_own_keypoints(frame_stem):
+    """SIFT runs once on the frame; each hypothesis gets the keypoints in its mask, as
+    (up to keypoints refined across a mask's edge) running it on each mask alone."""
+    from models.rgbd.bag_of_words import sift_features
+    from models.rgbd.recognition import describe
+    from models.rgbd.segmentation import segment_frame
+
+    frame = read_frame(frame_stem.with_suffix(""))
+    segmentation = segment_frame(frame.points(), frame.floor_plane())
+    settings = RecognitionSettings(modalities=("sift",))
+    together = describe(frame, segmentation, segmentation.hypotheses, settings)
+    assert len(together) == len(segmentation.hypotheses) >= 2
+    for hypothesis, described in zip(segmentation.hypotheses, together, strict=True):
+        positions, alone = sift_features(frame.color, hypothesis.mask)
+        inside = hypothesis.mask[positions[:, 0], positions[:, 1]]
+        alone = {d.tobytes() for d in np.rint(alone[inside]).astype(np.uint8)}
+        got = {d.tobytes() for d in described.sift}
+        assert len(got & alone) >= 0.9 * max(len(alone), 1), (len(got), len(alone))
