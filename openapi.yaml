@@ -1268,7 +1268,7 @@ paths:
       summary: Segment an RGB-D frame into object hypotheses
       description: 'Paper 001''s depth segmentation: the floor the pose implies is
         refitted and removed, the rest grouped by region growing on the floor plane;
-        walls apart.'
+        walls apart. Answered, not stored.'
       operationId: frames-segment_frame
       requestBody:
         description: The frame's files as the parts of a multipart form; the body's
@@ -1330,8 +1330,7 @@ paths:
                 $ref: '#/components/schemas/ErrorMessage'
         '422':
           description: A part is missing or does not decode, the parts do not fit
-            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
-            the model named is not a recognizer.
+            together, or the frame is over SCANDET_MAX_FRAME_PIXELS; nothing stored.
           content:
             application/json:
               schema:
@@ -1354,7 +1353,8 @@ paths:
       - frames
       summary: Upload an RGB-D frame
       description: Decodes and checks the whole frame before storing its parts; the
-        same files give the same id. Location names the frame.
+        same files give the same id (201 new, 200 stored before). Location names the
+        frame.
       operationId: frames-upload_frame
       requestBody:
         description: The frame's files as the parts of a multipart form; the body's
@@ -1392,6 +1392,16 @@ paths:
       responses:
         '201':
           description: Successful Response
+          headers:
+            Location:
+              schema:
+                type: string
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/FramePublic'
+        '200':
+          description: The frame was stored before.
           content:
             application/json:
               schema:
@@ -1416,20 +1426,7 @@ paths:
                 $ref: '#/components/schemas/ErrorMessage'
         '422':
           description: A part is missing or does not decode, the parts do not fit
-            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
-            the model named is not a recognizer.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorMessage'
-        '503':
-          description: The worker running the task died.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorMessage'
-        '504':
-          description: The task outran SCANDET_DETECT_TIMEOUT_S.
+            together, or the frame is over SCANDET_MAX_FRAME_PIXELS; nothing stored.
           content:
             application/json:
               schema:
@@ -1496,9 +1493,8 @@ paths:
               schema:
                 $ref: '#/components/schemas/ErrorMessage'
         '422':
-          description: A part is missing or does not decode, the parts do not fit
-            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
-            the model named is not a recognizer.
+          description: The frame does not decode or fit (nothing stored), or the model
+            named is not a recognizer, or it describes colour and the frame has none.
           content:
             application/json:
               schema:
@@ -1645,32 +1641,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/RecognitionPublic'
-        '400':
-          description: Malformed multipart body.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorMessage'
-        '413':
-          description: Body over the upload limit.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorMessage'
-        '415':
-          description: Not multipart/form-data.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorMessage'
-        '422':
-          description: A part is missing or does not decode, the parts do not fit
-            together, the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions)
-            the model named is not a recognizer.
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/ErrorMessage'
         '503':
           description: The worker running the task died.
           content:
@@ -1685,6 +1655,13 @@ paths:
                 $ref: '#/components/schemas/ErrorMessage'
         '404':
           description: No such frame or recognizer.
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/ErrorMessage'
+        '422':
+          description: The model named is not a recognizer, or it describes colour
+            and the frame has none.
           content:
             application/json:
               schema:
@@ -2370,8 +2347,9 @@ components:
         id:
           type: string
           title: Id
-          description: 'SHA-256 over the parts'' names and SHA-256s: the same files,
-            the same id.'
+          description: 'SHA-256 over, for each part in name order, its name, a NUL
+            byte and the 32-byte SHA-256 of its bytes: the same files give the same
+            id.'
         width:
           type: integer
           title: Width
@@ -2577,6 +2555,10 @@ components:
           type: string
           format: date-time
           title: Created At
+        rejection_threshold:
+          type: number
+          title: Rejection Threshold
+          description: 'The threshold used: the request''s, else the recognizer''s.'
         hypotheses:
           items:
             $ref: '#/components/schemas/RecognizedHypothesis'
@@ -2598,6 +2580,7 @@ components:
       - frame_id
       - recognizer
       - created_at
+      - rejection_threshold
       - hypotheses
       - floor_plane
       - timings_ms

@@ -406,7 +406,8 @@ class FramePublic(BaseModel):
     """A stored RGB-D frame."""
 
     id: str = Field(
-        description="SHA-256 over the parts' names and SHA-256s: the same files, the same id."
+        description="SHA-256 over, for each part in name order, its name, a NUL byte and "
+        "the 32-byte SHA-256 of its bytes: the same files give the same id."
     )
     width: int
     height: int
@@ -433,6 +434,9 @@ class RecognitionPublic(BaseModel):
     frame_id: str
     recognizer: str = Field(description="NAME:VERSION of the recognizer that ran.")
     created_at: datetime
+    rejection_threshold: float = Field(
+        description="The threshold used: the request's, else the recognizer's."
+    )
     hypotheses: list[RecognizedHypothesis]
     floor_plane: list[float]
     timings_ms: dict[str, float]

@@ -35,12 +35,22 @@ def frame_id(parts: dict[str, bytes]) -> str:
     return digest.hexdigest()
 
 
+@dataclass(frozen=True)
+class StoredFrame:
+    """The frame's row, the decoded frame, and whether this upload created the row."""
+
+    row: FrameRow
+    frame: RGBDFrame
+    created: bool
+
+
 def store_frame(
     session: Session, blobs: BlobStore, parts: dict[str, bytes], settings: Settings
-) -> tuple[FrameRow, RGBDFrame]:
-    """Decode and check an uploaded frame (:func:`decode_uploaded_frame`), then store its
-    parts and its row (once: the same parts give the same row)."""
-    frame = decode_uploaded_frame(parts, settings)
+) -> StoredFrame:
+    """Decode and check an uploaded frame (:func:`decode_uploaded_frame`, at most
+    ``settings.max_frame_pixels``), then store its parts and its row (once: the same
+    parts give the same row)."""
+    frame = decode_uploaded_frame(parts, settings.max_frame_pixels)
     # The blobs go first: a row is never visible without its bytes.
     keys = {name: blobs.put(data) for name, data in sorted(parts.items())}
     row = FrameRow(
@@ -50,9 +60,9 @@ def store_frame(
         parts=keys,
         size_bytes=sum(map(len, parts.values())),
     )
-    if not frames_repo.add_if_absent(session, row):
-        row = frames_repo.get(session, row.id)
-    return row, frame
+    if frames_repo.add_if_absent(session, row):
+        return StoredFrame(row, frame, created=True)
+    return StoredFrame(frames_repo.get(session, row.id), frame, created=False)
 
 
 def get_frame_row(session: Session, frame_id: str) -> FrameRow:
@@ -63,12 +73,13 @@ def get_frame_row(session: Session, frame_id: str) -> FrameRow:
     return row
 
 
-def load_frame(blobs: BlobStore, row: FrameRow, settings: Settings) -> RGBDFrame:
-    """The stored frame of ``row``, read back from its verified blobs;
-    :class:`StorageIntegrityError` when they are missing, damaged or no longer decode."""
+def load_frame(blobs: BlobStore, row: FrameRow) -> RGBDFrame:
+    """The stored frame of ``row``, read back from its verified blobs (checked at upload,
+    so today's size limit does not apply); :class:`StorageIntegrityError` when they are
+    missing, damaged or no longer decode."""
     try:
         parts = {name: blobs.get(key) for name, key in row.parts.items()}
-        return decode_uploaded_frame(parts, settings)
+        return decode_uploaded_frame(parts, None)
     except (BlobNotFoundError, BlobCorruptedError, RejectedError) as exc:
         raise StorageIntegrityError(f"the stored data of frame {row.id} cannot be read") from exc
 
@@ -81,12 +92,12 @@ def store_recognition(
     return frames_repo.add_recognition(session, row)
 
 
-def decode_uploaded_frame(parts: dict[str, bytes], settings: Settings) -> RGBDFrame:
-    """The frame of an upload's parts, at most ``settings.max_frame_pixels``, with a
+def decode_uploaded_frame(parts: dict[str, bytes], max_pixels: int | None) -> RGBDFrame:
+    """The frame of an upload's parts, at most ``max_pixels`` (None: any size), with a
     usable pose; :class:`RejectedError` naming the part that is wrong."""
     names = {name: f"part '{name}'" for name in FRAME_PARTS}
     try:
-        frame = decode_frame(parts, names, "the frame", settings.max_frame_pixels)
+        frame = decode_frame(parts, names, "the frame", max_pixels)
         frame.floor_plane()
     except FrameError as exc:
         raise RejectedError(str(exc)) from None
@@ -136,7 +147,7 @@ def recognize_uploaded_frame(
     pool."""
     if frame.color is None and plan.colour_modalities:
         raise RejectedError(
-            f"{plan.name} describes colour ({', '.join(plan.colour_modalities)}): the upload "
+            f"{plan.name} describes colour ({', '.join(plan.colour_modalities)}): the frame "
             "needs a 'color' part"
         )
     try:

@@ -284,10 +284,11 @@ class Recognizer:
     ) -> dict:
         """Segment ``frame`` and classify each hypothesis. A JSON-ready dict:
         ``{"hypotheses": [{"mask", "box3d", "n_points", "box", "label", "score",
-        "probabilities"}], "floor_plane", "timings_ms"}``; ``label`` is None where the
-        top probability ``score`` does not exceed the rejection threshold (``threshold``,
-        default the recognizer's). ``floor_plane`` ``(a, b, c, d)`` replaces the one the
-        frame's pose implies (a supporting plane known otherwise, e.g. a table)."""
+        "probabilities"}], "rejection_threshold", "floor_plane", "timings_ms"}``;
+        ``label`` is None where the top probability ``score`` does not exceed the
+        rejection threshold (``threshold``, default the recognizer's). ``floor_plane``
+        ``(a, b, c, d)`` replaces the one the frame's pose implies (a supporting plane
+        known otherwise, e.g. a table)."""
         check_colour(frame, self.settings)
         start = time.perf_counter()
         points = frame.points()
@@ -298,10 +299,10 @@ class Recognizer:
         descriptors = describe(frame, segmentation, hypotheses, self.settings, points)
         described = time.perf_counter()
         results = []
+        if threshold is None:
+            threshold = self.settings.rejection_threshold
         if descriptors:
             probabilities = self.classifier.predict_proba(self.features(descriptors))
-            if threshold is None:
-                threshold = self.settings.rejection_threshold
             for h, p in zip(segmentation.hypotheses, probabilities, strict=True):
                 results.append(
                     {
@@ -315,6 +316,7 @@ class Recognizer:
         end = time.perf_counter()
         return {
             "hypotheses": results,
+            "rejection_threshold": float(threshold),
             "floor_plane": [float(v) for v in segmentation.floor_plane],
             "timings_ms": {
                 "segmentation": round(1e3 * (segmented - start), 2),

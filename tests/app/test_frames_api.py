@@ -99,6 +99,7 @@ def test_recognition_equals_the_command_line(client, frames, capsys):
         files=_parts(stem),
     )
     assert all(h["label"] is None for h in rejected.json()["hypotheses"])
+    assert rejected.json()["rejection_threshold"] == 1.0 and result["rejection_threshold"] == 0.5
 
 
 def test_frames_and_their_recognitions_are_stored(client, frames, capsys):
@@ -106,7 +107,7 @@ def test_frames_and_their_recognitions_are_stored(client, frames, capsys):
     stem = frames["stems"][1]
     first = client.post("/v1/frames", files=_parts(stem))
     again = client.post("/v1/frames", files=_parts(stem))
-    assert first.status_code == again.status_code == 201, first.text
+    assert (first.status_code, again.status_code) == (201, 200), first.text
     frame = first.json()
     assert again.json() == frame and first.headers["Location"].endswith(f"/v1/frames/{frame['id']}")
     assert (frame["width"], frame["height"]) == (640, 480)
@@ -205,7 +206,7 @@ def test_bad_frames_are_refused_naming_the_part(client, frames):
     refused({**_parts(stem), "color": ("c.png", b"junk")}, "part 'color': not a PNG or JPEG image")
     refused(
         _parts(stem, drop=("color",)),
-        "fusion:1 describes colour (sift, hue): the upload needs a 'color' part",
+        "fusion:1 describes colour (sift, hue): the frame needs a 'color' part",
         path="/v1/frames/recognitions",
         recognizer="fusion",
     )
@@ -315,3 +316,15 @@ def test_no_detector_is_trained_into_a_recognizer_name(client, frames):
     response = client.post("/v1/datasets/office/trainings", json={"detector": "fusion"})
     assert response.status_code == 409, response.text
     assert response.json()["detail"] == "fusion holds recognizers; a detector needs another name"
+
+
+def test_a_stored_frame_outlives_a_lower_size_limit(make_client, frames):
+    """Stored frames were checked at upload: lowering SCANDET_MAX_FRAME_PIXELS later does
+    not turn them into storage errors."""
+    first = make_client()
+    _upload_recognizer(first, frames["model"])
+    frame = first.post("/v1/frames", files=_parts(frames["stems"][0])).json()
+    later = make_client(max_frame_pixels=100)
+    response = later.post(f"/v1/frames/{frame['id']}/recognitions", params={"recognizer": "fusion"})
+    assert response.status_code == 201, response.text
+    assert later.post("/v1/frames", files=_parts(frames["stems"][0])).status_code == 422

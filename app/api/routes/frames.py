@@ -72,15 +72,16 @@ FRAME_UPLOAD_BODY = {
         }
     },
 }
-_FRAME_ERRORS = {
+_UPLOAD_ERRORS = {
     **UPLOAD_ERRORS,
     415: {"model": ErrorMessage, "description": "Not multipart/form-data."},
     422: {
         "model": ErrorMessage,
         "description": "A part is missing or does not decode, the parts do not fit together, "
-        "the frame is over SCANDET_MAX_FRAME_PIXELS, or (recognitions) the model named is "
-        "not a recognizer.",
+        "or the frame is over SCANDET_MAX_FRAME_PIXELS; nothing stored.",
     },
+}
+_POOL_ERRORS = {
     503: {"model": ErrorMessage, "description": "The worker running the task died."},
     504: {"model": ErrorMessage, "description": "The task outran SCANDET_DETECT_TIMEOUT_S."},
 }
@@ -98,14 +99,15 @@ FrameParts = Annotated[dict[str, bytes], Depends(uploaded_frame)]
     "/segmentations",
     summary="Segment an RGB-D frame into object hypotheses",
     description="Paper 001's depth segmentation: the floor the pose implies is refitted "
-    "and removed, the rest grouped by region growing on the floor plane; walls apart.",
-    responses=_FRAME_ERRORS,
+    "and removed, the rest grouped by region growing on the floor plane; walls apart. "
+    "Answered, not stored.",
+    responses={**_UPLOAD_ERRORS, **_POOL_ERRORS},
     openapi_extra={"requestBody": FRAME_UPLOAD_BODY},
 )
 def segment_frame(
     parts: FrameParts, dispatcher: DispatcherDep, settings: SettingsDep
 ) -> FrameSegmentation:
-    frame = decode_uploaded_frame(parts, settings)
+    frame = decode_uploaded_frame(parts, settings.max_frame_pixels)
     return FrameSegmentation(**segment_uploaded_frame(dispatcher, settings, frame))
 
 
@@ -126,9 +128,14 @@ FrameId = Annotated[
     Path(pattern="^[0-9a-fA-F]{64}$", description="Frame id: 64 hex characters."),
     AfterValidator(str.lower),
 ]
-_RECOGNITION_ERRORS = {
-    **_FRAME_ERRORS,
+_RECOGNIZER_ERRORS = {
+    **_POOL_ERRORS,
     404: {"model": ErrorMessage, "description": "No such frame or recognizer."},
+    422: {
+        "model": ErrorMessage,
+        "description": "The model named is not a recognizer, or it describes colour and the "
+        "frame has none.",
+    },
     500: {"model": ErrorMessage, "description": "A stored frame or recognizer no longer reads."},
 }
 _RECOGNITION_DESCRIPTION = (
@@ -163,8 +170,12 @@ def _recognize(
     status_code=201,
     summary="Upload an RGB-D frame",
     description="Decodes and checks the whole frame before storing its parts; the same "
-    "files give the same id. Location names the frame.",
-    responses=_FRAME_ERRORS,
+    "files give the same id (201 new, 200 stored before). Location names the frame.",
+    responses={
+        200: {"description": "The frame was stored before.", "model": FramePublic},
+        201: {"headers": {"Location": {"schema": {"type": "string"}}}},
+        **_UPLOAD_ERRORS,
+    },
     openapi_extra={"requestBody": FRAME_UPLOAD_BODY},
 )
 def upload_frame(
@@ -175,9 +186,10 @@ def upload_frame(
     blobs: BlobStoreDep,
     settings: SettingsDep,
 ) -> FramePublic:
-    row, _ = store_frame(session, blobs, parts, settings)
-    response.headers["Location"] = str(request.url_for("get_frame", frame_id=row.id))
-    return FramePublic.from_row(row)
+    stored = store_frame(session, blobs, parts, settings)
+    response.status_code = 201 if stored.created else 200
+    response.headers["Location"] = str(request.url_for("get_frame", frame_id=stored.row.id))
+    return FramePublic.from_row(stored.row)
 
 
 @router.post(
@@ -186,7 +198,15 @@ def upload_frame(
     summary="Upload an RGB-D frame and recognise the objects in it",
     description="Stores the frame (as POST /v1/frames does), then recognises as POST "
     "/v1/frames/{frame_id}/recognitions does. " + _RECOGNITION_DESCRIPTION,
-    responses=_RECOGNITION_ERRORS,
+    responses={
+        **_UPLOAD_ERRORS,
+        **_RECOGNIZER_ERRORS,
+        422: {
+            "model": ErrorMessage,
+            "description": "The frame does not decode or fit (nothing stored), or the model "
+            "named is not a recognizer, or it describes colour and the frame has none.",
+        },
+    },
     openapi_extra={"requestBody": FRAME_UPLOAD_BODY},
 )
 def upload_and_recognize(
@@ -200,9 +220,9 @@ def upload_and_recognize(
     recognizer: RecognizerReference,
     threshold: Threshold = None,
 ) -> RecognitionPublic:
-    row, frame = store_frame(session, blobs, parts, settings)
+    stored = store_frame(session, blobs, parts, settings)
     session.commit()  # the frame is kept whatever happens to its recognition
-    args = (session, dispatcher, settings, row, frame, recognizer, threshold)
+    args = (session, dispatcher, settings, stored.row, stored.frame, recognizer, threshold)
     return _recognize(request, response, *args)
 
 
@@ -216,7 +236,7 @@ def get_frame(frame_id: FrameId, session: SessionDep) -> FramePublic:
     status_code=201,
     summary="Recognise the objects in a stored frame",
     description=_RECOGNITION_DESCRIPTION,
-    responses=_RECOGNITION_ERRORS,
+    responses=_RECOGNIZER_ERRORS,
 )
 def recognize_in_frame(
     frame_id: FrameId,
@@ -230,7 +250,7 @@ def recognize_in_frame(
     threshold: Threshold = None,
 ) -> RecognitionPublic:
     row = get_frame_row(session, frame_id)
-    frame = load_frame(blobs, row, settings)
+    frame = load_frame(blobs, row)
     args = (session, dispatcher, settings, row, frame, recognizer, threshold)
     return _recognize(request, response, *args)
 
