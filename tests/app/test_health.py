@@ -4,7 +4,7 @@ from alembic import command
 from fastapi.testclient import TestClient
 
 from app.main import create_app
-from app.migrate import alembic_config
+from app.migrate import alembic_config, head_revisions
 from workers.pool import pool_workers
 
 
@@ -24,7 +24,8 @@ def test_not_ready_when_the_database_is_behind(client, settings):
     command.downgrade(alembic_config(settings.database_url), "base")
     response = client.get("/v1/health/ready")
     assert response.status_code == 503
-    assert "database schema is at revision none, expected ['0002']" in response.json()["detail"]
+    expected = sorted(head_revisions())  # the newest migration, whichever it is
+    assert f"database schema is at revision none, expected {expected}" in response.json()["detail"]
 
 
 def test_not_ready_when_blobs_cannot_be_written(client, settings):
