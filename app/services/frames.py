@@ -106,12 +106,9 @@ def decode_uploaded_frame(parts: dict[str, bytes], max_pixels: int | None) -> RG
 
 def segment_uploaded_frame(dispatcher: Dispatcher, settings: Settings, frame: RGBDFrame) -> dict:
     """``scandet segment --json``'s result for ``frame``, computed in the pool."""
-    try:
-        return dispatcher.run_for_request(
-            "segmenting the frame", segment_frame_task, frame, timeout_s=settings.detect_timeout_s
-        )
-    except ValueError as exc:  # the frame's geometry, e.g. too many region-growing cells
-        raise RejectedError(f"the frame cannot be segmented: {exc}") from None
+    return dispatcher.run_for_request(
+        "segmenting the frame", segment_frame_task, frame, timeout_s=settings.detect_timeout_s
+    )
 
 
 @dataclass(frozen=True)
@@ -164,5 +161,3 @@ def recognize_uploaded_frame(
         raise StorageIntegrityError(
             f"the stored file of recognizer {plan.name} cannot be read"
         ) from exc
-    except ValueError as exc:  # the frame's geometry, e.g. too many region-growing cells
-        raise RejectedError(f"the frame cannot be recognised: {exc}") from None
