@@ -199,31 +199,21 @@ def _band(text: str) -> tuple[float, float]:
     return (low, high)
 
 
-def _fraction(closed: bool):
-    """A number in (0, 1), or (0, 1] when ``closed``."""
-    interval = "(0, 1]" if closed else "(0, 1)"
+def _fraction(closed: bool, with_zero: bool = False):
+    """A number in (0, 1), or (0, 1] when ``closed``; 0 is allowed too ``with_zero``."""
+    interval = ("[0" if with_zero else "(0") + (", 1]" if closed else ", 1)")
 
     def parse(text: str) -> float:
         try:
             value = float(text)
         except ValueError:
             value = float("nan")
-        if not (0.0 < value < 1.0 or (closed and value == 1.0)):
+        low_ok = value >= 0.0 if with_zero else value > 0.0
+        if not (low_ok and (value < 1.0 or (closed and value == 1.0))):
             raise argparse.ArgumentTypeError(f"expected a number in {interval}, got {text!r}")
         return value
 
     return parse
-
-
-def _probability(text: str) -> float:
-    """A number in [0, 1]."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = float("nan")
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"expected a number in [0, 1], got {text!r}")
-    return value
 
 
 def _train(args: argparse.Namespace) -> int:
@@ -770,6 +760,9 @@ def build_parser() -> argparse.ArgumentParser:
     segment.add_argument("--json", action="store_true", help="print DESIGN.md's JSON")
     segment.set_defaults(handler=_segment)
 
+    from models.rgbd.recognition import RecognitionSettings
+
+    recognition = RecognitionSettings()  # the defaults the options show
     recognizer_options = argparse.ArgumentParser(add_help=False)
     recognizer_options.add_argument(
         "--split", default=None, help="SPLIT.txt of the dataset, or 'all' (default as listed)"
@@ -788,22 +781,32 @@ def build_parser() -> argparse.ArgumentParser:
     train_recognizer.add_argument("dataset", help="folder of frames + LabelMe NAME.json")
     train_recognizer.add_argument("--out", required=True, help="MODEL.npz to write (+ MODEL.json)")
     train_recognizer.add_argument(
-        "--modalities", default="sift,hue,surflet", help="comma-separated: sift, hue, surflet"
+        "--modalities",
+        default=",".join(recognition.modalities),
+        help="comma-separated: sift, hue, surflet",
     )
     train_recognizer.add_argument(
-        "--words", type=_positive(int), default=100, help="words per vocabulary"
+        "--words", type=_positive(int), default=recognition.n_words, help="words per vocabulary"
     )
     train_recognizer.add_argument(
-        "--pairs", type=_positive(int), default=20_000, help="surflet pairs per object"
+        "--pairs",
+        type=_positive(int),
+        default=recognition.surflet_pairs,
+        help="surflet pairs per object",
     )
-    train_recognizer.add_argument("--hidden", type=_positive(int), default=50, help="hidden units")
     train_recognizer.add_argument(
-        "--rejection", type=_probability, default=0.5, help="rejection threshold"
+        "--hidden", type=_positive(int), default=recognition.hidden, help="hidden units"
+    )
+    train_recognizer.add_argument(
+        "--rejection",
+        type=_fraction(closed=True, with_zero=True),
+        default=recognition.rejection_threshold,
+        help="rejection threshold",
     )
     train_recognizer.add_argument(
         "--min-match-iou",
-        type=_probability,
-        default=0.5,
+        type=_fraction(closed=True, with_zero=True),
+        default=recognition.min_match_iou,
         help="box IoU an annotated object needs with its segment to be a training example",
     )
     train_recognizer.add_argument("--seed", type=int, default=0)
@@ -814,7 +817,10 @@ def build_parser() -> argparse.ArgumentParser:
     recognize.add_argument("model", help="recognizer .npz")
     recognize.add_argument("frames", nargs="+", help="frames: NAME or any of its files")
     recognize.add_argument(
-        "--threshold", type=_probability, default=None, help="override the rejection threshold"
+        "--threshold",
+        type=_fraction(closed=True, with_zero=True),
+        default=None,
+        help="override the rejection threshold",
     )
     recognize.add_argument("--json", action="store_true", help="one JSON result per frame per line")
     recognize.set_defaults(handler=_recognize)

@@ -178,7 +178,7 @@ class DetectorPublic(BaseModel):
             job_id=row.job_id,
             classes=meta["classes"],
             n_views=meta.get("n_views"),
-            image_kind=meta.get("image_kind", "rgbd"),
+            image_kind=meta["image_kind"],
             two_stage=meta.get("reclassification") is not None,
             calibrated=meta.get("calibration") is not None,
             metadata=meta,

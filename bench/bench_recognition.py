@@ -74,9 +74,9 @@ def _describe_3d(args) -> list[tuple[str, np.ndarray, np.ndarray, float, float]]
     frame = read_frame(folder / name)
     points = frame.points()
     segmentation = segment_frame(points, frame.floor_plane())
-    pairs, _ = match_objects(
-        name, read_annotation(folder / f"{name}.json"), segmentation.hypotheses, 0.5
-    )
+    annotation = read_annotation(folder / f"{name}.json")
+    min_iou = RecognitionSettings().min_match_iou
+    pairs, _ = match_objects(name, annotation, segmentation.hypotheses, min_iou)
     rows = []
     for obj, hypothesis in pairs:
         normals = segmentation.normals[hypothesis.mask]

@@ -123,12 +123,12 @@ def train_detector(
     return {"model": str(out), "npz_sha256": digest, "seconds": seconds, **detector.metadata()}
 
 
-def load_named(model: Path) -> tuple[Detector, str]:
-    """The detector saved at ``model`` and its ``"STEM:SHA12"`` name (the ``detector``
-    field of detection results and reports)."""
+def load_named(model: Path, load=Detector.load):
+    """The model saved at ``model`` (``load``: :meth:`Detector.load`, or a recognizer's)
+    and its ``"STEM:SHA12"`` name (the ``detector`` / ``recognizer`` field of results and
+    reports)."""
     model = Path(model)
-    detector = Detector.load(model)
-    return detector, f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
+    return load(model), f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
 
 
 def detect_files(

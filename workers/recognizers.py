@@ -21,10 +21,10 @@ import numpy as np
 from models.atomic_write import write_bytes_atomic
 from models.dataset.contact_sheet import dataset_items
 from models.dataset.labelme import read_annotation
-from models.detection.artifact import dataset_digest, sha256_bytes
+from models.detection.artifact import dataset_digest
 from models.evaluation.plots import figure, save_png
 from models.evaluation.rejection import rejection_curves
-from models.rgbd.frame import FrameError, RGBDFrame, read_frame
+from models.rgbd.frame import FRAME_SUFFIXES, FrameError, RGBDFrame, read_frame
 from models.rgbd.recognition import (
     Example,
     RecognitionSettings,
@@ -33,18 +33,10 @@ from models.rgbd.recognition import (
     frame_examples,
 )
 from models.rgbd.segmentation import SegmentationSettings, segment_frame
-from workers.detectors import split_names
+from workers.detectors import load_named, split_names
 
-#: The files of a frame that the dataset digest covers (those that exist).
-FRAME_FILES = (
-    ".color.png",
-    ".color.jpg",
-    ".depth.png",
-    ".depth.npy",
-    ".intrinsics.json",
-    ".pose.json",
-    ".json",
-)
+#: The files of an annotated frame that the dataset digest covers (those that exist).
+FRAME_FILES = (*FRAME_SUFFIXES, ".json")
 
 
 def frame_names(folder: Path, split: str | None, default: str) -> tuple[str, list[str]]:
@@ -166,16 +158,10 @@ def segmentation_result(
     }
 
 
-def load_named(model: Path) -> tuple[Recognizer, str]:
-    """The recognizer at ``model`` and its ``"STEM:SHA12"`` name."""
-    model = Path(model)
-    return Recognizer.load(model), f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
-
-
 def recognize_files(model: Path, frames: Sequence[Path], threshold: float | None = None):
     """Yield one result per frame (:meth:`Recognizer.recognize` + ``frame`` and
     ``recognizer``)."""
-    recognizer, name = load_named(model)
+    recognizer, name = load_named(model, Recognizer.load)
     for path in frames:
         try:
             result = recognizer.recognize(read_frame(path), threshold)
@@ -197,7 +183,7 @@ def evaluate_recognizer(
     are listed apart (``left_out``), as are, counted by label, objects of classes the
     recognizer does not know (``unknown_labels``); the others are classified as training
     saw them."""
-    recognizer, name = load_named(model)
+    recognizer, name = load_named(model, Recognizer.load)
     chosen, names = frame_names(Path(dataset), split, "test")
     examples, left_out = dataset_examples(
         Path(dataset), names, recognizer.settings, recognizer.segmentation, workers, progress
@@ -227,18 +213,18 @@ def recognition_report(recognizer: Recognizer, examples: Sequence[Example]) -> d
     """Accuracy (no rejection), accuracy and acceptance at the recognizer's threshold,
     per-class recall, the confusion counts and the rejection curves of ``examples``."""
     if not len(examples):
-        raise ValueError("no object of the split was segmented: nothing to evaluate")
+        raise ValueError(
+            "nothing to evaluate: no object of the split was segmented, or none is of a "
+            "class the recognizer knows"
+        )
     truth = np.array([e.label for e in examples])
     unknown = sorted(set(truth) - set(recognizer.classes))
     if unknown:
         raise ValueError(f"classes the recognizer was not trained on: {', '.join(unknown)}")
-    probabilities = recognizer.classifier.predict_proba(
-        recognizer.features([e.descriptors for e in examples])
-    )
-    predicted = np.array(recognizer.classes)[probabilities.argmax(axis=1)]
-    confidence = probabilities.max(axis=1)
+    X = recognizer.features([e.descriptors for e in examples])
+    confidence = recognizer.classifier.predict_proba(X).max(axis=1)
+    predicted, accepted = recognizer.classifier.decide(X)
     correct = predicted == truth
-    accepted = confidence > recognizer.settings.rejection_threshold
     present = [c for c in recognizer.classes if (truth == c).any()]
     confusion = {c: dict(Counter(predicted[truth == c].tolist())) for c in present}
     return {
@@ -256,11 +242,11 @@ def recognition_report(recognizer: Recognizer, examples: Sequence[Example]) -> d
     }
 
 
-def plot_rejection(reports: dict[str, dict], path: Path, title: str | None = None) -> Path:
+def plot_rejection(reports: dict[str, dict], path: Path) -> Path:
     """Fig. 4's two panels: rejection ratio and recognition ratio over the threshold, one
     line per report (``{name: report}``)."""
     fig, axes = figure(2, (10.0, 4.0))
-    draw_rejection(axes, reports, title)
+    draw_rejection(axes, reports)
     return save_png(fig, path)
 
 

@@ -4,7 +4,8 @@ on the top class probability:
 - rejection ratio = rejected good classifications / good classifications: of the
   samples whose top class is right, the share with probability <= t (1 at t = 1);
 - recognition ratio = accepted good classifications / accepted classifications: the
-  precision of the decisions taken (undefined, NaN, when nothing is accepted).
+  precision of the decisions taken (undefined, None, when nothing is accepted; the
+  rejection ratio is None when no classification is good).
 """
 
 from __future__ import annotations

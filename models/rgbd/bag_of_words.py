@@ -21,6 +21,8 @@ import cv2
 import numpy as np
 from sklearn.cluster import KMeans
 
+#: Length of a SIFT descriptor.
+SIFT_DIMS = 128
 #: The paper's dictionary size for both bags of words.
 DEFAULT_WORDS = 100
 #: Hue histogram: chromatic bins over 360 degrees, plus the achromatic bin.
@@ -44,7 +46,7 @@ def sift_features(color: np.ndarray, mask: np.ndarray) -> tuple[np.ndarray, np.n
     gray = cv2.cvtColor(np.ascontiguousarray(color), cv2.COLOR_RGB2GRAY)
     keypoints, descriptors = cv2.SIFT_create().detectAndCompute(gray, _mask_u8(mask))
     if descriptors is None or not keypoints:
-        return np.zeros((0, 2), np.int64), np.zeros((0, 128), np.float32)
+        return np.zeros((0, 2), np.int64), np.zeros((0, SIFT_DIMS), np.float32)
     positions = np.rint([[k.pt[1], k.pt[0]] for k in keypoints]).astype(np.int64)
     positions = np.clip(positions, 0, np.array(gray.shape) - 1)
     return positions, descriptors

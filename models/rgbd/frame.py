@@ -1,8 +1,9 @@
 """An RGB-D frame (DESIGN.md): colour, depth, intrinsics and the camera's pose over the
-floor, read from files and back-projected to an organized point cloud.
+floor, read from files or decoded from uploaded bytes, and back-projected to an
+organized point cloud.
 
 Files of a frame ``NAME``: ``NAME.color.png`` (or .jpg), ``NAME.depth.png`` (16-bit
-millimetres, 0 = invalid) or ``NAME.depth.npy`` (float32 metres), ``NAME.intrinsics.json``
+millimetres, 0 = invalid) or ``NAME.depth.npy`` (float metres), ``NAME.intrinsics.json``
 ``{fx, fy, cx, cy, width, height}`` and, optionally, ``NAME.pose.json`` ``{height_m,
 pitch_deg, roll_deg}``. Camera frame: x right, y down, z forward (metres); the pose
 angles follow :class:`models.sim.rgbd.CameraPose` (the simulator writes the same files).
@@ -19,10 +20,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from models.scan.formats.npz import read_npy_header
 from models.sim.rgbd import CameraPose, back_project
 
-_SUFFIXES = (".color.png", ".color.jpg", ".depth.png", ".depth.npy", ".intrinsics.json")
-NPY_MAGIC = b"\x93NUMPY"
+NPY_MAGIC = np.lib.format.MAGIC_PREFIX
 #: A frame's parts and the file suffixes each may come from, in order of preference.
 _PART_FILES = {
     "intrinsics": (".intrinsics.json",),
@@ -30,6 +31,8 @@ _PART_FILES = {
     "color": (".color.png", ".color.jpg"),
     "pose": (".pose.json",),
 }
+#: Every file a frame may have.
+FRAME_SUFFIXES = tuple(suffix for suffixes in _PART_FILES.values() for suffix in suffixes)
 
 
 class FrameError(ValueError):
@@ -78,7 +81,7 @@ def floor_plane_from_pose(pose: dict) -> np.ndarray:
 
 def _stem(path: Path) -> Path:
     name = path.name
-    for suffix in _SUFFIXES + (".pose.json",):
+    for suffix in FRAME_SUFFIXES:
         if name.endswith(suffix):
             return path.with_name(name[: -len(suffix)])
     return path
@@ -180,15 +183,7 @@ def _check_declared_size(data: bytes, name: str, width: int, height: int) -> Non
     .npy header, or by Pillow from the PNG / JPEG header, without decoding."""
     if data.startswith(NPY_MAGIC):
         try:
-            stream = io.BytesIO(data)
-            version = np.lib.format.read_magic(stream)
-            readers = {
-                (1, 0): np.lib.format.read_array_header_1_0,
-                (2, 0): np.lib.format.read_array_header_2_0,
-            }
-            if version not in readers:
-                raise ValueError(f"unsupported .npy version {version}")
-            shape, _, _ = readers[version](stream)
+            shape, _ = read_npy_header(io.BytesIO(data))
         except (ValueError, OSError, EOFError) as exc:
             raise FrameError(f"{name}: not a .npy array ({exc})") from None
     else:

@@ -36,6 +36,7 @@ from models.evaluation.boxes import iou_matrix
 from models.rgbd.bag_of_words import (
     DEFAULT_WORDS,
     HUE_BINS,
+    SIFT_DIMS,
     Vocabulary,
     hue_descriptors,
     sift_features,
@@ -50,7 +51,7 @@ MODALITIES = ("sift", "hue", "surflet")
 #: Modalities that read the colour image.
 COLOUR_MODALITIES = ("sift", "hue")
 #: Descriptor length of each bag-of-words modality.
-DESCRIPTOR_DIMS = {"sift": 128, "hue": HUE_BINS + 1}
+DESCRIPTOR_DIMS = {"sift": SIFT_DIMS, "hue": HUE_BINS + 1}
 FORMAT = "scandet.recognizer"
 FORMAT_VERSION = 1
 
@@ -106,6 +107,10 @@ class RecognitionSettings:
             value = getattr(self, name)
             if not (_is_number(value) and 0.0 <= value <= 1.0):
                 raise ValueError(f"{name} must be a number in [0, 1], got {value!r}")
+
+    def to_json(self) -> dict:
+        """The settings as a JSON object (``modalities`` a list)."""
+        return {**asdict(self), "modalities": list(self.modalities)}
 
 
 def _is_int(value) -> bool:
@@ -302,13 +307,16 @@ class Recognizer:
         if threshold is None:
             threshold = self.settings.rejection_threshold
         if descriptors:
-            probabilities = self.classifier.predict_proba(self.features(descriptors))
-            for h, p in zip(segmentation.hypotheses, probabilities, strict=True):
+            X = self.features(descriptors)
+            probabilities = self.classifier.predict_proba(X)
+            labels, accepted = self.classifier.decide(X, threshold)
+            decided = zip(hypotheses, probabilities, labels, accepted, strict=True)
+            for h, p, label, ok in decided:
                 results.append(
                     {
                         **h.to_json(),
                         "box": list(mask_box(h.mask)),
-                        "label": self.classes[p.argmax()] if p.max() > threshold else None,
+                        "label": str(label) if ok else None,
                         "score": float(p.max()),
                         "probabilities": dict(zip(self.classes, map(float, p), strict=True)),
                     }
@@ -332,9 +340,9 @@ class Recognizer:
         for name, vocabulary in self.vocabularies.items():
             arrays[f"vocabulary/{name}"] = vocabulary.centres
         metadata = {
-            "kind": "recognizer",
+            "image_kind": "rgbd",
             "classes": self.classes,
-            "settings": {**asdict(self.settings), "modalities": list(self.settings.modalities)},
+            "settings": self.settings.to_json(),
             "segmentation": asdict(self.segmentation),
             "training": self.training,
         }

@@ -117,7 +117,7 @@ def run(out_dir: Path, reduced: bool) -> dict:
         "frames_described": len(needed),
         "objects_not_segmented": len(left_out),
         "describe_seconds_per_frame": round(describe_s * WORKERS / max(len(needed), 1), 3),
-        "settings": {**settings.__dict__, "modalities": list(settings.modalities)},
+        "settings": settings.to_json(),
         "results": results,
     }
     write_bytes_atomic(out_dir / "fusion.json", (json.dumps(summary, indent=1) + "\n").encode())

@@ -32,17 +32,27 @@ def _member_name(names: list[str], key: str) -> str | None:
     return None
 
 
+def read_npy_header(handle) -> tuple[tuple[int, ...], np.dtype]:
+    """The shape and dtype a .npy stream's header declares, read without its data.
+    Raises ``ValueError`` for a format version other than 1.0 or 2.0 (or a bad header)."""
+    version = npy_format.read_magic(handle)
+    if version == (1, 0):
+        shape, _, dtype = npy_format.read_array_header_1_0(handle)
+    elif version == (2, 0):
+        shape, _, dtype = npy_format.read_array_header_2_0(handle)
+    else:
+        raise ValueError(f"uses .npy format version {version}, not 1.0 or 2.0")
+    return shape, dtype
+
+
 def _read_member(archive: zipfile.ZipFile, name: str, key: str) -> np.ndarray:
     """One array of the archive, checked against its own header before it is read."""
     info = archive.getinfo(name)
     with archive.open(info) as handle:
-        version = npy_format.read_magic(handle)
-        if version == (1, 0):
-            shape, _, dtype = npy_format.read_array_header_1_0(handle)
-        elif version == (2, 0):
-            shape, _, dtype = npy_format.read_array_header_2_0(handle)
-        else:
-            raise ScanValidationError(key, f"uses .npy format version {version}, not 1.0 or 2.0")
+        try:
+            shape, dtype = read_npy_header(handle)
+        except ValueError as exc:
+            raise ScanValidationError(key, str(exc)) from None
         if dtype.hasobject:
             raise ScanValidationError(key, "holds a pickled object array, which is never loaded")
         # A header can claim any shape; the member must actually hold that many bytes.
