@@ -1569,9 +1569,9 @@ paths:
         schema:
           type: string
           pattern: ^[0-9a-fA-F]{64}$
-          description: 'Frame id: 64 hex characters.'
+          description: 'Frame id: the SHA-256 over its parts, 64 hex characters.'
           title: Frame Id
-        description: 'Frame id: 64 hex characters.'
+        description: 'Frame id: the SHA-256 over its parts, 64 hex characters.'
       responses:
         '200':
           description: Successful Response
@@ -1608,9 +1608,9 @@ paths:
         schema:
           type: string
           pattern: ^[0-9a-fA-F]{64}$
-          description: 'Frame id: 64 hex characters.'
+          description: 'Frame id: the SHA-256 over its parts, 64 hex characters.'
           title: Frame Id
-        description: 'Frame id: 64 hex characters.'
+        description: 'Frame id: the SHA-256 over its parts, 64 hex characters.'
       - name: recognizer
         in: query
         required: true
@@ -1684,9 +1684,9 @@ paths:
         schema:
           type: string
           pattern: ^[0-9a-fA-F]{64}$
-          description: 'Frame id: 64 hex characters.'
+          description: 'Frame id: the SHA-256 over its parts, 64 hex characters.'
           title: Frame Id
-        description: 'Frame id: 64 hex characters.'
+        description: 'Frame id: the SHA-256 over its parts, 64 hex characters.'
       responses:
         '200':
           description: Successful Response

@@ -30,19 +30,12 @@ async def read_upload(request: Request, max_upload_bytes: int) -> bytes:
     ``max_upload_bytes`` (bytes), 400 for a malformed body or Content-Length; and
     :class:`ScanValidationError` on the field ``file`` when the file is missing or empty.
     """
-    media_type, options = parse_options_header(request.headers.get("content-type"))
-    if media_type not in (OCTET_STREAM.encode(), MULTIPART_FORM.encode()):
-        raise HTTPException(
-            status_code=415,
-            detail=(
-                f"unsupported Content-Type {request.headers.get('content-type')!r}: send the "
-                f"scan as {OCTET_STREAM}, or as the '{FILE_FIELD}' part of {MULTIPART_FORM}"
-            ),
-        )
-    declared = _declared_length(request)
-    if declared is not None and declared > max_upload_bytes:
-        raise _too_large(max_upload_bytes)
-
+    media_type, options = _check_request(
+        request,
+        max_upload_bytes,
+        (OCTET_STREAM, MULTIPART_FORM),
+        f"the scan as {OCTET_STREAM}, or as the '{FILE_FIELD}' part of {MULTIPART_FORM}",
+    )
     chunks = _limited_stream(request, max_upload_bytes)
     if media_type == OCTET_STREAM.encode():
         data = bytearray()
@@ -53,6 +46,25 @@ async def read_upload(request: Request, max_upload_bytes: int) -> bytes:
     if not data:
         raise ScanValidationError(FILE_FIELD, "the uploaded file is empty")
     return bytes(data)
+
+
+def _check_request(
+    request: Request, max_upload_bytes: int, media_types: tuple[str, ...], expected: str
+) -> tuple[bytes, dict]:
+    """The request's media type and its options, once its Content-Type is one of
+    ``media_types`` (else 415, telling the client to send ``expected``) and its declared
+    length, if any, is within ``max_upload_bytes`` (else 413)."""
+    media_type, options = parse_options_header(request.headers.get("content-type"))
+    if media_type not in {m.encode() for m in media_types}:
+        raise HTTPException(
+            status_code=415,
+            detail=f"unsupported Content-Type {request.headers.get('content-type')!r}: send "
+            f"{expected}",
+        )
+    declared = _declared_length(request)
+    if declared is not None and declared > max_upload_bytes:
+        raise _too_large(max_upload_bytes)
+    return media_type, options
 
 
 def _too_large(max_upload_bytes: int) -> HTTPException:
@@ -90,16 +102,12 @@ async def read_upload_parts(
     ``names`` are skipped unread. Raises ``HTTPException`` 415 / 413 / 400 as
     :func:`read_upload` does, and 422 when a part of ``required`` is missing or empty or
     a part comes twice."""
-    media_type, options = parse_options_header(request.headers.get("content-type"))
-    if media_type != MULTIPART_FORM.encode():
-        raise HTTPException(
-            status_code=415,
-            detail=f"unsupported Content-Type {request.headers.get('content-type')!r}: send "
-            f"the parts {', '.join(names)} as {MULTIPART_FORM}",
-        )
-    declared = _declared_length(request)
-    if declared is not None and declared > max_upload_bytes:
-        raise _too_large(max_upload_bytes)
+    _, options = _check_request(
+        request,
+        max_upload_bytes,
+        (MULTIPART_FORM,),
+        f"the parts {', '.join(names)} as {MULTIPART_FORM}",
+    )
     try:
         parts = await _read_parts(
             _limited_stream(request, max_upload_bytes), options.get(b"boundary"), names

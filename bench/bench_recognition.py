@@ -47,6 +47,7 @@ from models.rgbd.fusion import RejectingMLPClassifier  # noqa: E402
 from models.rgbd.recognition import (  # noqa: E402
     RecognitionSettings,
     fit_recognizer,
+    hypothesis_surface,
     match_objects,
 )
 from models.rgbd.segmentation import segment_frame  # noqa: E402
@@ -79,9 +80,7 @@ def _describe_3d(args) -> list[tuple[str, np.ndarray, np.ndarray, float, float]]
     pairs, _ = match_objects(name, annotation, segmentation.hypotheses, min_iou)
     rows = []
     for obj, hypothesis in pairs:
-        normals = segmentation.normals[hypothesis.mask]
-        defined = np.isfinite(normals).all(axis=1)
-        cloud, normals = points[hypothesis.mask][defined], normals[defined]
+        cloud, normals = hypothesis_surface(points, segmentation, hypothesis)
         start = time.perf_counter()
         surflet = surflet_histogram(cloud, normals)
         middle = time.perf_counter()

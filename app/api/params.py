@@ -11,14 +11,16 @@ from app.api.deps import SettingsDep
 from app.schemas import ErrorMessage, ScanRejected
 from app.upload import FILE_FIELD, MULTIPART_FORM, OCTET_STREAM, read_upload
 
-ScanId = Annotated[
-    str,
-    Path(
-        pattern="^[0-9a-fA-F]{64}$",
-        description="Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.",
-    ),
-    AfterValidator(str.lower),
-]
+
+def _sha256_id(description: str):
+    """A path parameter holding a SHA-256 id: 64 hex characters, read in lowercase."""
+    return Annotated[
+        str, Path(pattern="^[0-9a-fA-F]{64}$", description=description), AfterValidator(str.lower)
+    ]
+
+
+ScanId = _sha256_id("Scan id: the SHA-256 of the uploaded bytes, 64 hex characters.")
+FrameId = _sha256_id("Frame id: the SHA-256 over its parts, 64 hex characters.")
 
 BINARY_SCHEMA = {"type": "string", "format": "binary"}
 

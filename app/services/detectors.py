@@ -17,7 +17,6 @@ import zipfile
 from collections.abc import Callable
 from pathlib import Path
 
-import numpy as np
 from sqlalchemy.orm import Session, sessionmaker
 
 from app.dispatcher import Dispatcher
@@ -27,7 +26,14 @@ from app.repositories import jobs as jobs_repo
 from app.settings import Settings
 from app.tables import DetectorAliasRow, DetectorRow, JobRow
 from models.atomic_write import write_bytes_atomic
-from models.detection.artifact import ArtifactError, read_artifact, sha256_bytes, sidecar_path
+from models.detection.artifact import FORMAT as DETECTOR_FORMAT
+from models.detection.artifact import (
+    READABLE_VERSIONS,
+    ArtifactError,
+    read_artifact,
+    sha256_bytes,
+    sidecar_path,
+)
 from models.detection.detector import Detector
 from models.detection.training import IMAGE_KINDS
 from models.rgbd.recognition import FORMAT as RECOGNIZER_FORMAT
@@ -52,6 +58,9 @@ ALIAS_PATTERN = r"[a-z][a-z0-9._-]{0,63}"
 REFERENCE_PATTERN = rf"^{NAME_PATTERN}(:([1-9][0-9]{{0,8}}|{ALIAS_PATTERN}))?$"
 #: What a client is told to wait while the default detector trains, s.
 BOOTSTRAP_RETRY_AFTER_S = 60
+#: The model files an upload may be: detectors first (errors before the format is known
+#: speak of a detector), then RGB-D recognizers.
+UPLOADABLE_FORMATS = {DETECTOR_FORMAT: READABLE_VERSIONS, RECOGNIZER_FORMAT: (RECOGNIZER_VERSION,)}
 
 
 def model_kind(metadata: dict) -> str:
@@ -122,11 +131,8 @@ def upload_detector(session: Session, settings: Settings, name: str, data: bytes
         path = Path(scratch) / "upload.npz"
         write_bytes_atomic(path, data)
         try:
-            recognizer = _declared_format(data) == RECOGNIZER_FORMAT
-            if recognizer:
-                _, metadata = read_artifact(path, RECOGNIZER_FORMAT, (RECOGNIZER_VERSION,))
-            else:
-                _, metadata = read_artifact(path)
+            _, metadata = read_artifact(path, UPLOADABLE_FORMATS)
+            recognizer = metadata["format"] == RECOGNIZER_FORMAT
             sidecar = {**metadata, "npz_sha256": sha256_bytes(data)}
             write_bytes_atomic(sidecar_path(path), (json.dumps(sidecar, indent=1) + "\n").encode())
             # Every member present and well-formed:
@@ -141,16 +147,6 @@ def upload_detector(session: Session, settings: Settings, name: str, data: bytes
             )
         stored = store_detector_files(path, settings.detector_dir)
     return register_detector(session, name, stored)
-
-
-def _declared_format(data: bytes) -> str | None:
-    """The ``format`` of an archive's embedded metadata (only that member is read), or
-    None when there is none to read; :func:`read_artifact` then says what is wrong."""
-    try:
-        with np.load(io.BytesIO(data), allow_pickle=False) as archive:
-            return json.loads(str(archive["metadata"])).get("format")
-    except Exception:  # noqa: BLE001 - untrusted bytes: the full read reports the problem
-        return None
 
 
 def _check_expanded_size(data: bytes, max_uncompressed_bytes: int) -> None:

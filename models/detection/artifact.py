@@ -100,16 +100,18 @@ def write_artifact(
 
 
 def read_artifact(
-    path, format: str = FORMAT, versions: tuple[int, ...] = READABLE_VERSIONS
+    path, formats: dict[str, tuple[int, ...]] | None = None
 ) -> tuple[dict[str, np.ndarray], dict]:
-    """The arrays and metadata of an archive of ``format`` (one of ``versions``) written
-    by :func:`write_artifact`.
+    """The arrays and metadata of an archive written by :func:`write_artifact` whose
+    format is one of ``formats`` (format -> readable versions; default: detectors), in
+    one read. Errors before the format is known name the first format's kind.
 
     When the sidecar JSON exists its ``npz_sha256`` must match the archive's bytes (a
     model file replaced or damaged after training is refused). Raises
     :class:`ArtifactError` naming the file and the problem.
     """
-    path, noun = Path(path), _noun(format)
+    formats = {FORMAT: READABLE_VERSIONS} if formats is None else formats
+    path, noun = Path(path), _noun(next(iter(formats)))
     try:
         data = path.read_bytes()
     except OSError as error:
@@ -141,12 +143,14 @@ def read_artifact(
         raise ArtifactError(f"{path}: metadata is not JSON ({error})") from None
     if not isinstance(metadata, dict):
         raise ArtifactError(f"{path}: metadata is not a JSON object")
-    if metadata.get("format") != format:
-        raise ArtifactError(f"{path}: format {metadata.get('format')!r}, expected {format!r}")
-    if metadata.get("format_version") not in versions:
+    found = metadata.get("format")
+    if found not in formats:
+        expected = " or ".join(map(repr, formats))
+        raise ArtifactError(f"{path}: format {found!r}, expected {expected}")
+    if metadata.get("format_version") not in formats[found]:
         raise ArtifactError(
-            f"{path}: {noun} format version {metadata.get('format_version')!r}; this "
-            f"scandet reads versions {', '.join(map(str, versions))}"
+            f"{path}: {_noun(found)} format version {metadata.get('format_version')!r}; "
+            f"this scandet reads versions {', '.join(map(str, formats[found]))}"
         )
     return arrays, metadata
 

@@ -175,17 +175,24 @@ def describe(
         points = frame.points() if points is None else points
         surflet = []
         for hypothesis in hypotheses:
-            normals = segmentation.normals[hypothesis.mask]
-            defined = np.isfinite(normals).all(axis=1)
             histogram = surflet_histogram(
-                points[hypothesis.mask][defined],
-                normals[defined],
+                *hypothesis_surface(points, segmentation, hypothesis),
                 n_pairs=settings.surflet_pairs,
                 bins=settings.surflet_bins,
                 rng=settings.seed,
             )
             surflet.append(histogram)
     return [Descriptors(*parts) for parts in zip(sift, hue, surflet, strict=True)]
+
+
+def hypothesis_surface(
+    points: np.ndarray, segmentation: Segmentation, hypothesis: Hypothesis
+) -> tuple[np.ndarray, np.ndarray]:
+    """The hypothesis' points (n, 3), metres, and their unit normals (n, 3), camera
+    frame: the mask's pixels that have a normal (``points``: the organized cloud)."""
+    normals = segmentation.normals[hypothesis.mask]
+    defined = np.isfinite(normals).all(axis=1)
+    return points[hypothesis.mask][defined], normals[defined]
 
 
 def mask_box(mask: np.ndarray) -> tuple[int, int, int, int]:
@@ -352,7 +359,7 @@ class Recognizer:
     def load(cls, path) -> Recognizer:
         """Read a recognizer written by :meth:`save`; :class:`ArtifactError` names what
         is wrong with the file."""
-        arrays, metadata = read_artifact(path, format=FORMAT, versions=(FORMAT_VERSION,))
+        arrays, metadata = read_artifact(path, {FORMAT: (FORMAT_VERSION,)})
         try:
             raw = dict(metadata["settings"])
             settings = RecognitionSettings(**{**raw, "modalities": tuple(raw["modalities"])})

@@ -9,12 +9,11 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, Path, Query, Request, Response
-from pydantic import AfterValidator
+from fastapi import APIRouter, Depends, Query, Request, Response
 from sqlalchemy.orm import Session
 
 from app.api.deps import BlobStoreDep, DispatcherDep, SessionDep, SettingsDep
-from app.api.params import BINARY_SCHEMA, UPLOAD_ERRORS
+from app.api.params import BINARY_SCHEMA, UPLOAD_ERRORS, FrameId
 from app.dispatcher import Dispatcher
 from app.repositories import frames as frames_repo
 from app.schemas import (
@@ -122,11 +121,6 @@ RecognizerReference = Annotated[
 Threshold = Annotated[
     float | None,
     Query(ge=0.0, le=1.0, description="Rejection threshold instead of the recognizer's."),
-]
-FrameId = Annotated[
-    str,
-    Path(pattern="^[0-9a-fA-F]{64}$", description="Frame id: 64 hex characters."),
-    AfterValidator(str.lower),
 ]
 _RECOGNIZER_ERRORS = {
     **_POOL_ERRORS,

@@ -211,7 +211,7 @@ def test_a_crafted_file_is_refused_at_load(tmp_path, rng, change, message):
     from models.rgbd.recognition import FORMAT, FORMAT_VERSION
 
     fit_recognizer(_examples(rng, 5), RecognitionSettings(n_words=4)).save(tmp_path / "r.npz")
-    arrays, metadata = read_artifact(tmp_path / "r.npz", FORMAT, (FORMAT_VERSION,))
+    arrays, metadata = read_artifact(tmp_path / "r.npz", {FORMAT: (FORMAT_VERSION,)})
     change(arrays, metadata)
     metadata = {k: v for k, v in metadata.items() if k not in ("format", "format_version")}
     write_artifact(tmp_path / "bad.npz", arrays, metadata, format=FORMAT, version=FORMAT_VERSION)
