@@ -231,6 +231,7 @@ def _train(args: argparse.Namespace) -> int:
             "bootstrap_rounds",
             "mask_radius",
             "use_range",
+            "use_height",
         )
         if getattr(args, key) is not None
     }
@@ -567,8 +568,9 @@ def build_parser() -> argparse.ArgumentParser:
         "train",
         help="train a detector on a dataset folder; writes MODEL.npz + MODEL.json",
         description="Fragments + JointBoost (paper 000) on the BA images of a dataset "
-        "folder (NAME.npz + LabelMe NAME.json). Defaults are the paper's: 2400 "
-        "fragments, 150 rounds, 400 thresholds, exhaustive subset search.",
+        "folder (NAME.npz + LabelMe NAME.json). Defaults are the paper's (2400 "
+        "fragments, 150 rounds, 400 thresholds, exhaustive subset search) plus the "
+        "additions of docs/DETECTION.md (range and height gates, ...).",
     )
     train.add_argument("dataset", help="dataset folder")
     train.add_argument("--out", required=True, help="MODEL.npz to write (+ MODEL.json)")
@@ -619,6 +621,13 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         default=None,
         help="no scale-from-range gate (docs/DETECTION.md)",
+    )
+    train.add_argument(
+        "--no-height-gate",
+        dest="use_height",
+        action="store_false",
+        default=None,
+        help="no height-above-floor gate (default on; docs/DETECTION.md)",
     )
     train.add_argument("--threshold", type=float, default=0.0, help="detection score threshold")
     train.add_argument(

@@ -6,7 +6,7 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
 ``--quick``) on the preset's train split, then times ``Detector.detect`` on test scans:
 
 * the trained detector as ``scandet detect`` runs it (its own pyramid, active levels per
-  label, range gate);
+  label, range and height gates), and the floor fit the height gate needs;
 * the issue's reference case: the same model on 3 pyramid levels (1.0, 0.8, 0.64);
 * the fragment maps alone, ours (shared window norms, direct sums for small fragments)
   next to the obvious peer: one ``cv2.matchTemplate(TM_CCOEFF_NORMED)`` per fragment,
@@ -36,12 +36,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from report import machine, update_section  # noqa: E402
 
 from models.detection.fragments import apply_filter, feature_maps  # noqa: E402
+from models.detection.height_gate import scan_floor  # noqa: E402
 from models.detection.training import (  # noqa: E402
     TRAINING_DEFAULTS,  # noqa: E402
     fit_detector,
     load_dataset,
     read_split,
 )
+from models.scan.formats.npz import read_npz  # noqa: E402
 from workers.experiments.datasets import ensure_preset  # noqa: E402
 
 TARGET_MS = 300.0
@@ -109,10 +111,13 @@ def main() -> int:
     test = load_dataset(folder, read_split(folder, "test")[: 4 if args.quick else args.scans])
     shape = test[0].image.shape
 
-    full_ms = _median_ms(lambda item: detector.detect(item.image, item.depth), test)
+    full_ms = _median_ms(lambda item: detector.detect(item.image, item.depth, item.floor), test)
     reference_ms = _median_ms(
-        lambda item: detector.detect(item.image, item.depth, scales=REFERENCE_SCALES), test
+        lambda item: detector.detect(item.image, item.depth, item.floor, scales=REFERENCE_SCALES),
+        test,
     )
+    scans = [read_npz(folder / f"{item.name}.npz") for item in test]
+    floor_ms = _median_ms(scan_floor, scans)
     ours_maps_ms = _median_ms(lambda item: feature_maps(item.image, detector.dictionary), test)
     peer_maps_ms = _median_ms(
         lambda item: matchtemplate_maps(item.image, detector.dictionary), test
@@ -137,9 +142,10 @@ def main() -> int:
             "| what | ms per scan |",
             "|---|---|",
             f"| `Detector.detect`, trained pyramid ({len(detector.scales)} levels: {levels}), "
-            f"active levels per label, range gate | {full_ms:.0f} |",
+            f"active levels per label, range and height gates | {full_ms:.0f} |",
             f"| `Detector.detect`, 3 levels ({', '.join(map(str, REFERENCE_SCALES))}), every "
-            f"label | {reference_ms:.0f} |",
+            f"label, both gates | {reference_ms:.0f} |",
+            f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",
             f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
             f"fragments, full resolution) | {ours_maps_ms:.0f} |",
             f"| fragment maps only, one `cv2.matchTemplate(TM_CCOEFF_NORMED)` per fragment "

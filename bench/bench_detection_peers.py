@@ -14,7 +14,8 @@ simulated dut3d dataset (issue 4, "peer comparison in one run").
     per class, fit time, and the distinct fragments each needs at detection time (each
     used fragment is one NCC map per pyramid level).
 (b) Detector: ours (``fit_detector`` with ``TRAINING_DEFAULTS``, the settings of
-    ``scandet train``; ``Detector.detect(image, depth)`` at threshold 0, so with the
+    ``scandet train`` without the height gate; ``Detector.detect(image, depth)`` at
+    threshold 0, so with the
     range gate, which uses the scan's range image) and a HOG + linear SVM sliding-window
     detector (``bench/peers/hog_svm.py``, BA image only) trained on the same training
     images and evaluated on the same test images with ``evaluate_detections`` (IoU > 0.5,
@@ -59,9 +60,10 @@ from workers.experiments.datasets import ensure_preset  # noqa: E402
 #: Our detector's training options (``fit_detector`` keywords; ``n_fragments``,
 #: ``n_rounds``, ``n_thresholds``, ``search`` and ``n_negatives`` also set up part (a))
 #: and the number of test scans. Full: ``scandet train``'s defaults. Quick: the same
-#: options with a smaller dictionary and fewer rounds and thresholds.
-FULL = {**TRAINING_DEFAULTS, "n_test": 60}
-QUICK = {**TRAINING_DEFAULTS, "n_fragments": 300, "n_rounds": 30, "n_thresholds": 100, "n_test": 12}
+#: options with a smaller dictionary and fewer rounds and thresholds. Without the height
+#: gate: the HOG + SVM peer sees no floor either, and the documented run came before it.
+FULL = {**TRAINING_DEFAULTS, "use_height": False, "n_test": 60}
+QUICK = {**FULL, "n_fragments": 300, "n_rounds": 30, "n_thresholds": 100, "n_test": 12}
 
 
 def hgb_fragments(models: list[HistGradientBoostingClassifier]) -> int:
@@ -259,7 +261,8 @@ def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
         "",
         "### (b) Detectors on the same scans",
         "",
-        f"Ours: `fit_detector` with `TRAINING_DEFAULTS` ({ours_settings(settings)}; its own "
+        f"Ours: `fit_detector` with `TRAINING_DEFAULTS` without the height gate "
+        f"({ours_settings(settings)}; its own "
         f"fragment sample), {len(ours.scales)} pyramid scales "
         f"{', '.join(f'{s:g}' for s in ours.scales)}; `Detector.detect(image, depth)` at "
         "threshold 0. With the depth the range gate applies: a peak is kept only when its "

@@ -18,6 +18,7 @@ from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector
+from models.detection.height_gate import scan_floor
 from models.detection.training import (
     DEFAULT_CLASSES,
     TRAINING_DEFAULTS,
@@ -159,8 +160,9 @@ def detect_scan(
     ``centroid`` and ``box3d`` in the sensor frame (metres)."""
     start = time.perf_counter()
     image, depth = detection_images(scan, detector.image_kind)
+    floor = scan_floor(scan) if detector.height_gates is not None else None
     loaded = time.perf_counter()
-    detections = detector.detect(image, depth, **overrides)
+    detections = detector.detect(image, depth, floor, **overrides)
     done = time.perf_counter()
     items = detector.detections_json(detections)
     timings = {

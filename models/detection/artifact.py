@@ -30,10 +30,12 @@ from models.atomic_write import write_bytes_atomic
 #: ignored it would compute other features); version 1 files read as radius 0. Version 3
 #: added the optional ``calibration/*`` members (they change what ``score`` means and
 #: how detections rank, so an older reader must refuse them, not ignore them); a
-#: detector without them is still written as version 2.
+#: detector without them is still written as version 2. Version 4 added the optional
+#: ``height_gates`` (they remove detections; an older reader would keep them), and a
+#: detector without them is written as version 2 or 3.
 FORMAT = "scandet.detector"
-FORMAT_VERSION = 3
-READABLE_VERSIONS = (1, 2, 3)
+FORMAT_VERSION = 4
+READABLE_VERSIONS = (1, 2, 3, 4)
 
 #: Zip timestamps are fixed so that equal detectors give equal bytes.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)

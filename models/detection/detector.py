@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.detection import artifact, hough, range_gate
+from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
 from models.detection.fragments import FragmentDictionary
 from models.detection.jointboost import JointBoostClassifier
@@ -42,6 +42,21 @@ def view_group(views, source_views: int, n_views: int) -> np.ndarray:
     if np.any((views < -1) | (views >= source_views)):
         raise ValueError(f"views must be -1 or in 0..{source_views - 1}, got {views.tolist()}")
     return np.where(views < 0, -1, views * n_views // source_views)
+
+
+def _height_bounds(gates, n_labels: int) -> np.ndarray:
+    """``gates`` as float64 ``(n_labels, 4)`` low <= high pairs (infinite = open), or a
+    ValueError naming what is wrong (a crafted file must not load as a gate that drops
+    every detection)."""
+    gates = np.asarray(gates)
+    if not (np.issubdtype(gates.dtype, np.integer) or np.issubdtype(gates.dtype, np.floating)):
+        raise ValueError(f"height_gates must be real numbers, got dtype {gates.dtype}")
+    gates = gates.astype(np.float64)
+    if gates.shape != (n_labels, 4):
+        raise ValueError(f"height_gates must have shape ({n_labels}, 4), got {gates.shape}")
+    if np.isnan(gates).any() or np.any(gates[:, [0, 2]] > gates[:, [1, 3]]):
+        raise ValueError("height_gates must be (low, high, low, high) bounds, low <= high")
+    return gates
 
 
 @dataclass
@@ -74,6 +89,9 @@ class Detector:
         its training objects' sizes reach); None = every label at every level
     range_gates : float64 ``(L, 2)`` low/high of scale factor over range (1/m) per
         label (:mod:`models.detection.range_gate`); None = no range gate
+    height_gates : float64 ``(L, 4)`` low/high bottom-edge and top-edge heights above
+        the floor (m) per label (:mod:`models.detection.height_gate`); None = no height
+        gate
     image_kind : the image it detects on, ``"bearing_angle"`` or ``"depth"``
         (:func:`models.detection.training.detection_images`)
     settings : detection defaults
@@ -93,6 +111,7 @@ class Detector:
     scales: tuple[float, ...]
     label_levels: np.ndarray | None = None
     range_gates: np.ndarray | None = None
+    height_gates: np.ndarray | None = None
     n_views: int | None = None
     source_views: int = DEFAULT_SOURCE_VIEWS
     image_kind: str = "bearing_angle"
@@ -119,6 +138,8 @@ class Detector:
             raise ValueError("label_classes, label_views and box_sizes differ in length")
         if self.range_gates is not None:
             self.range_gates = np.asarray(self.range_gates, dtype=np.float64).reshape(n_labels, 2)
+        if self.height_gates is not None:
+            self.height_gates = _height_bounds(self.height_gates, n_labels)
         levels = (n_labels, len(self.scales))
         if self.calibration is not None and self.calibration.intercept.shape != levels:
             raise ValueError(f"calibration must be for {levels[0]} labels x {levels[1]} levels")
@@ -127,16 +148,32 @@ class Detector:
         ):
             raise ValueError(f"label_classes must lie in 1..{len(self.classes)}")
 
-    def range_keep(self, depth: np.ndarray | None):
-        """The range gate's ``keep`` for a scan's depth (metres), None without one."""
-        if depth is None or self.range_gates is None:
+    def keep(self, depth: np.ndarray | None, floor: height_gate.Floor | None = None):
+        """The ``keep`` of :func:`models.detection.hough.detect` for a scan with this
+        depth (metres) and floor: the range gate (with a depth) and the height gate (with
+        a depth and a floor) that the detector has; None when neither applies."""
+        gates = []
+        if depth is not None and self.range_gates is not None:
+            margin = range_gate.pyramid_margin(self.scales)
+            gates.append(range_gate.gate(self.range_gates, depth, margin))
+        if depth is not None and floor is not None and self.height_gates is not None:
+            gates.append(height_gate.gate(self.height_gates, depth, floor))
+        if not gates:
             return None
-        return range_gate.gate(self.range_gates, depth, range_gate.pyramid_margin(self.scales))
+
+        def keep(candidates) -> np.ndarray:
+            kept = np.ones(len(candidates.scores), dtype=bool)
+            for one in gates:
+                kept &= one(candidates)
+            return kept
+
+        return keep
 
     def detect(
         self,
         image: np.ndarray,
         depth: np.ndarray | None = None,
+        floor: height_gate.Floor | None = None,
         reclassify: bool = True,
         calibrated: bool = True,
         **overrides,
@@ -144,18 +181,25 @@ class Detector:
         """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
         with :attr:`settings`, any of which ``overrides`` replaces; NMS merges the labels
         (views) of one class. With the scan's ``depth`` (metres, same layout) the range
-        gate applies. Then, with a :attr:`cascade` and ``reclassify``, the boxes below
-        their class's precise score are re-judged (:meth:`Cascade.apply`; its per-class
-        band replaces ``settings.low_confidence`` for the classes it covers). Last, with
-        a :attr:`calibration` and ``calibrated`` (and the trained ``scales``), every
-        score becomes its calibrated log-odds (the voting score moves to
-        ``vote_score``) and the detections are re-ranked by it.
+        gate applies, with its depth and ``floor`` the height gate. Then, with a
+        :attr:`cascade` and ``reclassify``, the boxes below their class's precise score
+        are re-judged (:meth:`Cascade.apply`; its per-class band replaces
+        ``settings.low_confidence`` for the classes it covers). Last, with a
+        :attr:`calibration` and ``calibrated`` (and the trained ``scales``), every score
+        becomes its calibrated log-odds (the voting score moves to ``vote_score``) and
+        the detections are re-ranked by it.
         ``Detection.label`` is the model label: see :meth:`detections_json` for class
         and view."""
         if depth is not None and np.shape(depth) != np.shape(image):
             raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
+        if floor is not None and (
+            floor.per_metre.shape != np.shape(image) or floor.at_zero.shape != np.shape(image)[1:]
+        ):
+            raise ValueError(
+                f"floor {floor.per_metre.shape} and image {np.shape(image)} differ in shape"
+            )
         options = {"scales": self.scales, "groups": self.label_classes}
-        options["keep"] = self.range_keep(depth)
+        options["keep"] = self.keep(depth, floor)
         # Other scales than the trained ones: every label at every level.
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
@@ -173,10 +217,10 @@ class Detector:
 
     def voting_detections(self, images) -> list[list[hough.Detection]]:
         """The voting stage alone (no reclassifier, no calibration) on each of ``images``
-        (``LabelledImage``, with depth): what the second stage and the calibration are
-        fitted on."""
+        (``LabelledImage``, with depth and floor): what the second stage and the
+        calibration are fitted on."""
         return [
-            self.detect(item.image, item.depth, reclassify=False, calibrated=False)
+            self.detect(item.image, item.depth, item.floor, reclassify=False, calibrated=False)
             for item in images
         ]
 
@@ -292,12 +336,16 @@ class Detector:
             "label_levels": self.label_levels,
             "range_gates": np.zeros((0, 2)) if self.range_gates is None else self.range_gates,
         }
+        if self.height_gates is not None:
+            arrays["height_gates"] = self.height_gates
         if self.cascade is not None:
             arrays.update(artifact.prefixed(self.cascade.to_arrays(), "reclassify"))
         version = 2  # what a reader without calibration understands
         if self.calibration is not None:
             arrays.update(artifact.prefixed(self.calibration.to_arrays(), "calibration"))
             version = 3
+        if self.height_gates is not None:
+            version = 4
         return artifact.write_artifact(path, arrays, self.metadata(), version)
 
     @classmethod
@@ -334,6 +382,7 @@ class Detector:
                 scales=tuple(arrays["scales"].tolist()),
                 label_levels=arrays["label_levels"],
                 range_gates=arrays["range_gates"] if len(arrays["range_gates"]) else None,
+                height_gates=arrays.get("height_gates"),
                 n_views=meta["n_views"],
                 source_views=int(meta["source_views"]),
                 image_kind=str(meta["image_kind"]),

@@ -36,6 +36,7 @@ from models.detection.fragments import (
     sample_fragments,
     training_examples,
 )
+from models.detection.height_gate import Floor, box_edge_heights, fit_height_gates, scan_floor
 from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
@@ -61,6 +62,7 @@ TRAINING_DEFAULTS = {
     "scale_step": 1.19,
     "scale_quantiles": (0.05, 0.95),
     "use_range": True,
+    "use_height": True,
     "bootstrap_rounds": 0,
 }
 
@@ -85,6 +87,8 @@ class LabelledImage:
     skipped : label -> count of the shapes of this image whose label is not a class
     depth : float32 ``(n_beam, n_rot)`` hole-filled range in metres (NaN: no return), for
         the range gate (:mod:`models.detection.range_gate`)
+    floor : the scan's floor (:func:`models.detection.height_gate.scan_floor`, None when
+        not found), for the height gate
     """
 
     name: str
@@ -94,6 +98,7 @@ class LabelledImage:
     views: np.ndarray
     skipped: dict[str, int] = field(default_factory=dict)
     depth: np.ndarray | None = field(default=None, repr=False)
+    floor: Floor | None = field(default=None, repr=False)
 
 
 class LabelledDataset(list):
@@ -134,7 +139,8 @@ def load_image(
     classes = tuple(classes)
     json_path = folder / f"{name}.json"
     annotation = read_annotation(json_path)
-    image, depth = detection_images(read_npz(folder / f"{name}.npz"), image_kind)
+    scan = read_npz(folder / f"{name}.npz")
+    image, depth = detection_images(scan, image_kind)
     n_rows, n_cols = image.shape
     if (annotation.image_height, annotation.image_width) != (n_rows, n_cols):
         raise ValueError(
@@ -164,6 +170,7 @@ def load_image(
         views=np.asarray(views, dtype=np.int64),
         skipped=dict(skipped),
         depth=depth,
+        floor=scan_floor(scan),
     )
 
 
@@ -336,7 +343,7 @@ def hard_negatives(
         # Only the best few per level can be among the image's top false peaks: gating
         # and testing those is enough (a level has tens of thousands of peaks).
         levels = [found.subset(np.argsort(-found.scores)[: 4 * per_image]) for found in levels]
-        keep = detector.range_keep(item.depth)
+        keep = detector.keep(item.depth, item.floor)
         if keep is not None:
             levels = [found.subset(keep(found)) for found in levels]
         scores, level_of, index = [], [], []
@@ -369,16 +376,16 @@ def evaluate_on(
     progress=None,
     **overrides,
 ) -> dict:
-    """Detect on each image (with its depth: the range gate; ``overrides`` replace the
-    detection settings) and compare with its annotations by the paper's rule
-    (``evaluate_detections``; truth views grouped like the detector's); ``progress(1)``
-    after each image. Returns the report, with ``protocol`` (name "full", the peak
+    """Detect on each image (with its depth and floor: the range and height gates;
+    ``overrides`` replace the detection settings) and compare with its annotations by
+    the paper's rule (``evaluate_detections``; truth views grouped like the detector's);
+    ``progress(1)`` after each image. Returns the report, with ``protocol`` (name "full", the peak
     threshold in voting units, whether the scores were ``calibrated``),
     ``detections_per_image`` and ``detect_ms_median`` added."""
     evaluated, seconds = [], []
     for item in images:
         start = time.perf_counter()
-        detections = detector.detect(item.image, item.depth, **overrides)
+        detections = detector.detect(item.image, item.depth, item.floor, **overrides)
         seconds.append(time.perf_counter() - start)
         if progress is not None:
             progress(1)
@@ -444,6 +451,7 @@ def fit_detector(
     mask_radius: int = 0,
     scale_step: float | None = None,
     use_range: bool = True,
+    use_height: bool = True,
     n_views: int | None = None,
     source_views: int = DEFAULT_SOURCE_VIEWS,
     settings: DetectionSettings | None = None,
@@ -471,7 +479,10 @@ def fit_detector(
        peaks per training image) are added to the background examples and JointBoost is
        refitted from scratch on the grown set.
     6. ``use_range``: the range gate (:mod:`models.detection.range_gate`) is fitted on
-       the training boxes and applied when the detector is given the scan's depth.
+       the training boxes and applied when the detector is given the scan's depth;
+       ``use_height``: the height gate (:mod:`models.detection.height_gate`), on the
+       :func:`ideal_boxes` of the objects of the scans whose floor was found, applied
+       when the detector is given the scan's depth and floor.
 
     ``image_kind`` names the images given (:func:`detection_images`), recorded so the
     detector is run on the same kind. The returned detector is
@@ -497,6 +508,7 @@ def fit_detector(
         "mask_radius": mask_radius,
         "scale_step": scale_step,
         "use_range": use_range,
+        "use_height": use_height,
         "n_views": n_views,
         "source_views": source_views,
         "images": len(images),
@@ -543,16 +555,21 @@ def fit_detector(
     all_boxes = np.concatenate([item.boxes for item in images])
     all_labels = np.concatenate([item.labels for item in images])
     scales = pyramid_scales(all_boxes, scale_quantiles, step=scale_step)
+    box_sizes = box_sizes_for(images, n_labels)
+    height_gates = None
+    if use_height:
+        height_gates = _height_gates(images, label_classes, box_sizes, scales)
     detector = Detector(
         dictionary=dictionary,
         model=boost(X, y),
         classes=classes,
         label_classes=label_classes,
         label_views=label_views,
-        box_sizes=box_sizes_for(images, n_labels),
+        box_sizes=box_sizes,
         scales=scales,
         label_levels=active_levels(all_boxes, all_labels, n_labels, scales),
         range_gates=_range_gates(images, n_labels) if use_range else None,
+        height_gates=height_gates,
         n_views=n_views,
         source_views=source_views,
         image_kind=image_kind,
@@ -577,6 +594,40 @@ def _range_gates(images: Sequence[LabelledImage], n_labels: int) -> np.ndarray |
     ranges = np.concatenate([box_ranges(item.boxes, item.depth) for item in images])
     labels = np.concatenate([item.labels for item in images])
     return fit_gates(factors, ranges, labels, n_labels)
+
+
+def _height_gates(
+    images: Sequence[LabelledImage], label_classes, box_sizes: np.ndarray, scales
+) -> np.ndarray | None:
+    """:func:`fit_height_gates` on the boxes the detector would draw around the objects
+    of the images with a depth and a floor (:func:`ideal_boxes`: the gate judges those,
+    not the annotations); None (no gate) when there are none."""
+    measured = [item for item in images if item.depth is not None and item.floor is not None]
+    if not any(len(item.boxes) for item in measured):
+        return None
+    heights = []
+    for item in measured:
+        boxes = ideal_boxes(item.boxes, item.labels, box_sizes, scales)
+        heights.append(box_edge_heights(boxes, item.depth, item.floor))
+    labels = np.concatenate([item.labels for item in measured])
+    return fit_height_gates(np.concatenate(heights), labels, label_classes)
+
+
+def ideal_boxes(boxes, labels, box_sizes: np.ndarray, scales) -> np.ndarray:
+    """The box a perfect detection of each object would get: its label's
+    ``box_sizes`` row at the pyramid level nearest its :func:`fit_factors` factor,
+    mapped back to image pixels, on the centre of the pixel holding its centre (as
+    :func:`~models.detection.hough.boxes_at` draws it). float64 ``(n, 4)``."""
+    boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
+    levels = np.asarray(scales, dtype=np.float64)
+    nearest = np.argmin(np.abs(np.log(levels[None, :] / fit_factors(boxes)[:, None])), axis=1)
+    size = box_sizes[np.asarray(labels, dtype=np.int64) - 1] / levels[nearest][:, None]
+    centre_y = np.floor((boxes[:, 1] + boxes[:, 3]) / 2.0) + 0.5
+    centre_x = np.floor((boxes[:, 0] + boxes[:, 2]) / 2.0) + 0.5
+    half_h, half_w = size[:, 0] / 2.0, size[:, 1] / 2.0
+    return np.stack(
+        [centre_x - half_w, centre_y - half_h, centre_x + half_w, centre_y + half_h], axis=1
+    )
 
 
 def _label_name(label: int, classes, label_classes, label_views) -> str:

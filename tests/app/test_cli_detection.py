@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import shutil
 
+import numpy as np
 import pytest
 
 from app.cli import main
@@ -157,10 +158,22 @@ def test_train_multiview_without_range_gate(small_args, dataset, tmp_path, capsy
     assert summary["n_views"] == 2 and summary["source_views"] == 12
     assert summary["labels"] == [{"class": "chair", "view": 0}, {"class": "chair", "view": 1}]
     assert summary["training"]["use_range"] is False
+    assert summary["training"]["use_height"] is True
+    assert json.loads(path.with_suffix(".json").read_text())["format_version"] == 4
     assert list(summary["reclassification"]["classes"]) == ["chair"]
     assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert all(d["view"] in (0, 1) and d["label"] == "chair" for d in result["detections"])
+
+
+def test_train_without_height_gate(small_args, dataset, tmp_path, capsys):
+    path = tmp_path / "ungated.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json"]
+    assert main([*argv, "--no-height-gate", *small_args]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["training"]["use_height"] is False
+    assert json.loads(path.with_suffix(".json").read_text())["format_version"] == 2
+    assert "height_gates" not in np.load(path).files
 
 
 def test_train_voting_stage_only(small_args, dataset, tmp_path, capsys):
@@ -238,9 +251,11 @@ def test_detect_summary_lists_the_best(dataset, model, capsys):
 @pytest.mark.realdata
 def test_two_stage_detect_copes_with_a_real_3dtk_scan(model, real_data, capsys):
     """A model trained on simulated scans, run on the real pitching-SICK capture: every
-    box is judged by both stages and segmented, with masks and points that fit the scan."""
+    box is judged by both stages and segmented, with masks and points that fit the scan.
+    The hall holds no furniture, so the threshold is lowered until boxes come: at the
+    default 0 the height gate leaves none."""
     scan = real_data / "3dtk" / "scan000.3d"
-    assert main(["detect", str(model), str(scan), "--json"]) == 0
+    assert main(["detect", str(model), str(scan), "--json", "--threshold", "-5"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["image_size"] == [226, 360]  # (n_rot, n_beam): columns, rows
     assert result["detections"]

@@ -3,7 +3,8 @@ no sharing), ``fig10`` (multiview chairs with 12, 6, 4 and 2 views) and ``fig13`
 versus depth images for chair and monitor).
 
 Each trains detectors with :data:`~models.detection.training.TRAINING_DEFAULTS` (the
-paper's 2400 fragments, 150 rounds, 400 thresholds) on a train split and evaluates them
+paper's 2400 fragments, 150 rounds, 400 thresholds) without the height gate (their
+documented runs came before it) on a train split and evaluates them
 with the paper's rule (IoU > 0.5, each truth once, boxes under 10 x 10 px ignored) on a
 test split by two protocols - whole scans at the model's threshold, and our reading of
 the paper's cropped-and-scaled test images (:mod:`models.detection.cropped`, every
@@ -42,7 +43,9 @@ REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_ro
 
 
 def _config(reduced: bool, **changes) -> dict:
-    return {**(REDUCED if reduced else TRAINING_DEFAULTS), **changes}
+    # The experiments' documented runs (docs/EXPERIMENTS.md) came before the height gate;
+    # docs/DETECTION.md measures what it adds.
+    return {**(REDUCED if reduced else TRAINING_DEFAULTS), "use_height": False, **changes}
 
 
 def _dut3d(reduced: bool, classes, image_kind="bearing_angle"):

@@ -300,7 +300,8 @@ def run_fig16(out_dir: Path, reduced: bool) -> dict:
     regression), PR for chair and monitor on the same test scans."""
     classes = DEFAULT_CLASSES
     train, test = _dut3d(reduced, classes)
-    options = REDUCED_DETECTOR if reduced else TRAINING_DEFAULTS
+    # Without the height gate, as its documented run (docs/EXPERIMENTS.md) was.
+    options = {**(REDUCED_DETECTOR if reduced else TRAINING_DEFAULTS), "use_height": False}
     start = time.perf_counter()
     detector = fit_detector(train, classes, rng=SEED, **options)
     seconds = {"detector": round(time.perf_counter() - start, 1)}

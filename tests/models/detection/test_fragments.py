@@ -109,6 +109,18 @@ def test_fragment_response_matches_independent_computation(rng, dictionary):
         np.testing.assert_allclose(ours, reference_response(image, dictionary, int(j)), atol=2e-5)
 
 
+@pytest.mark.parametrize("extra_rows", [0, 3])
+def test_images_the_size_of_a_fragment(rng, dictionary, extra_rows):
+    """One valid window (1 x 1, or 4 x 1 with 3 more rows): OpenCV's binding reads such
+    small arrays as scalars, which must not leak into the window norms."""
+    for j in rng.choice(len(dictionary), 6, replace=False):
+        size = int(dictionary.sizes[int(j)])
+        image = textured(rng, size + extra_rows, size)
+        ours = fragment_response(image, dictionary, int(j))
+        assert ours.shape == image.shape and ours.dtype == np.float32
+        np.testing.assert_allclose(ours, reference_response(image, dictionary, int(j)), atol=2e-5)
+
+
 def test_ncc_is_the_textbook_formula(rng, dictionary):
     image = textured(rng, 50, 60)
     for j in rng.choice(len(dictionary), 10, replace=False):

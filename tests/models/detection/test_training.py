@@ -194,8 +194,12 @@ def test_artifact_round_trips_bit_for_bit(trained, tmp_path):
     sidecar = json.loads(sidecar_path(tmp_path / "model.npz").read_text())
     assert sidecar["npz_sha256"] == digest
     assert sidecar["classes"] == list(CLASSES) and sidecar["n_views"] is None
-    # Without calibration the archive stays readable by format-2 readers.
-    assert sidecar["format_version"] == 2 and sidecar["calibration"] is None
+    # Height gates need format 4 (an older reader would ignore them) ...
+    assert detector.height_gates is not None and sidecar["format_version"] == 4
+    assert sidecar["calibration"] is None
+    # ... and without them or a calibration the archive stays readable by format 2.
+    replace(detector, height_gates=None).save(tmp_path / "plain.npz")
+    assert json.loads(sidecar_path(tmp_path / "plain.npz").read_text())["format_version"] == 2
     loaded = Detector.load(tmp_path / "model.npz")
     # Saving the loaded detector reproduces the archive byte for byte.
     assert loaded.save(tmp_path / "again.npz") == digest
@@ -254,7 +258,9 @@ def test_calibrated_detector_ranks_by_log_odds_and_round_trips(trained, tmp_path
 
     digest = calibrated.save(tmp_path / "calibrated.npz")
     sidecar = json.loads(sidecar_path(tmp_path / "calibrated.npz").read_text())
-    assert sidecar["format_version"] == 3
+    assert sidecar["format_version"] == 4  # it has height gates too
+    replace(calibrated, height_gates=None).save(tmp_path / "ungated.npz")
+    assert json.loads(sidecar_path(tmp_path / "ungated.npz").read_text())["format_version"] == 3
     counts = sidecar["calibration"]["training_detections"]
     assert [[c["true"], c["false"]] for c in counts] == calibrated.calibration.examples.tolist()
     loaded = Detector.load(tmp_path / "calibrated.npz")
