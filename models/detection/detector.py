@@ -162,9 +162,13 @@ class Detector:
             return None
 
         def keep(candidates) -> np.ndarray:
+            # Both gates judge a box at its range: take it once, and ask the second gate
+            # only about the boxes the first kept.
+            ranges = range_gate.box_ranges(candidates.boxes, depth)
             kept = np.ones(len(candidates.scores), dtype=bool)
             for one in gates:
-                kept &= one(candidates)
+                alive = kept.copy()
+                kept[alive] = one(candidates.subset(alive), ranges[alive])
             return kept
 
         return keep

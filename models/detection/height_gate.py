@@ -130,16 +130,17 @@ def scan_floor(scan: PolarScan) -> Floor | None:
     return Floor(per_metre, at_zero, normal, float(offset))
 
 
-def box_edge_heights(boxes, depth: np.ndarray, floor: Floor) -> np.ndarray:
+def box_edge_heights(boxes, depth: np.ndarray, floor: Floor, ranges=None) -> np.ndarray:
     """float64 ``(n, 2)``: the heights above the floor (m) of each box's bottom and top
     pixel rows, at the box's range (:func:`~models.detection.range_gate.box_ranges`),
     in its centre column; NaN for a box without a range.
 
-    boxes : ``(n, 4)`` ``[x0, y0, x1, y1]`` pixel edges; depth : ``(H, W)`` metres
+    boxes : ``(n, 4)`` ``[x0, y0, x1, y1]`` pixel edges; depth : ``(H, W)`` metres;
+    ranges : the boxes' ``box_ranges`` when already known
     """
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     n_rows, n_cols = depth.shape
-    ranges = box_ranges(boxes, depth)
+    ranges = box_ranges(boxes, depth) if ranges is None else ranges
     bottom = np.clip(np.ceil(boxes[:, 3]) - 1, 0, n_rows - 1).astype(np.int64)
     top = np.clip(np.floor(boxes[:, 1]), 0, n_rows - 1).astype(np.int64)
     centre = np.clip(np.floor((boxes[:, 0] + boxes[:, 2]) / 2), 0, n_cols - 1).astype(np.int64)
@@ -174,12 +175,13 @@ def fit_height_gates(heights, labels, label_classes) -> np.ndarray:
 def gate(gates: np.ndarray, depth: np.ndarray, floor: Floor, margin: float = HEIGHT_MARGIN_M):
     """The ``keep`` callable of :func:`models.detection.hough.detect`: a candidate of
     label ``k`` is kept when its box's bottom and top edges lie in ``gates[k - 1]``
-    widened by ``margin`` (m); boxes without a range are kept."""
+    widened by ``margin`` (m); boxes without a range are kept. The callable takes the
+    boxes' ranges as ``ranges`` when they are known."""
 
-    def keep(candidates) -> np.ndarray:
+    def keep(candidates, ranges=None) -> np.ndarray:
         if len(candidates.scores) == 0:
             return np.zeros(0, dtype=bool)
-        heights = box_edge_heights(candidates.boxes, depth, floor)
+        heights = box_edge_heights(candidates.boxes, depth, floor, ranges)
         bounds = gates[candidates.labels - 1]
         inside = (heights >= bounds[:, [0, 2]] - margin) & (heights <= bounds[:, [1, 3]] + margin)
         return ~np.isfinite(heights).all(axis=1) | inside.all(axis=1)

@@ -104,12 +104,13 @@ def pyramid_margin(scales) -> float:
 def gate(gates: np.ndarray, depth: np.ndarray, margin: float):
     """The ``keep`` callable of :func:`models.detection.hough.detect`: a candidate of
     label ``k`` at level ``s`` whose box has range ``d`` is kept when ``s / d`` lies in
-    ``gates[k - 1]`` widened by ``margin``; boxes without any range are kept."""
+    ``gates[k - 1]`` widened by ``margin``; boxes without any range are kept. The
+    callable takes the boxes' :func:`box_ranges` as ``ranges`` when they are known."""
 
-    def keep(candidates) -> np.ndarray:
+    def keep(candidates, ranges=None) -> np.ndarray:
         if len(candidates.scores) == 0:
             return np.zeros(0, dtype=bool)
-        d = box_ranges(candidates.boxes, depth)
+        d = box_ranges(candidates.boxes, depth) if ranges is None else ranges
         ratio = candidates.scale / d
         lo = gates[candidates.labels - 1, 0] / margin
         hi = gates[candidates.labels - 1, 1] * margin
