@@ -161,13 +161,14 @@ def local_maxima(score_map: np.ndarray, min_distance: int, threshold: float) -> 
     return np.argwhere(peaks)
 
 
-def boxes_at(peaks: np.ndarray, height: float, width: float) -> np.ndarray:
-    """Boxes ``(n, 4)`` of ``height`` x ``width`` centred on the centres of the pixels
-    ``peaks`` ((row, col)); :func:`~models.detection.fragments.centre_pixel` of each box
-    is its peak."""
+def boxes_at(peaks: np.ndarray, height, width) -> np.ndarray:
+    """Boxes ``(n, 4)`` of ``height`` x ``width`` (scalars, or one per peak) centred on
+    the centres of the pixels ``peaks`` ((row, col));
+    :func:`~models.detection.fragments.centre_pixel` of each box is its peak."""
     peaks = np.asarray(peaks, dtype=np.float64).reshape(-1, 2)
     cy, cx = peaks[:, 0] + 0.5, peaks[:, 1] + 0.5
-    h, w = float(height) / 2.0, float(width) / 2.0
+    h = np.asarray(height, dtype=np.float64) / 2.0
+    w = np.asarray(width, dtype=np.float64) / 2.0
     return np.stack([cx - w, cy - h, cx + w, cy + h], axis=1)
 
 

@@ -31,6 +31,7 @@ from models.detection.detector import (
 )
 from models.detection.fragments import (
     OBJECT_WINDOW,
+    centre_pixel,
     features_at,
     object_window,
     sample_fragments,
@@ -616,18 +617,14 @@ def _height_gates(
 def ideal_boxes(boxes, labels, box_sizes: np.ndarray, scales) -> np.ndarray:
     """The box a perfect detection of each object would get: its label's
     ``box_sizes`` row at the pyramid level nearest its :func:`fit_factors` factor,
-    mapped back to image pixels, on the centre of the pixel holding its centre (as
-    :func:`~models.detection.hough.boxes_at` draws it). float64 ``(n, 4)``."""
+    mapped back to image pixels, drawn by :func:`~models.detection.hough.boxes_at` on
+    the pixel holding the object's centre. float64 ``(n, 4)``."""
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     levels = np.asarray(scales, dtype=np.float64)
     nearest = np.argmin(np.abs(np.log(levels[None, :] / fit_factors(boxes)[:, None])), axis=1)
     size = box_sizes[np.asarray(labels, dtype=np.int64) - 1] / levels[nearest][:, None]
-    centre_y = np.floor((boxes[:, 1] + boxes[:, 3]) / 2.0) + 0.5
-    centre_x = np.floor((boxes[:, 0] + boxes[:, 2]) / 2.0) + 0.5
-    half_h, half_w = size[:, 0] / 2.0, size[:, 1] / 2.0
-    return np.stack(
-        [centre_x - half_w, centre_y - half_h, centre_x + half_w, centre_y + half_h], axis=1
-    )
+    peaks = np.array([centre_pixel(box) for box in boxes], dtype=np.int64).reshape(-1, 2)
+    return hough.boxes_at(peaks, size[:, 0], size[:, 1])
 
 
 def _label_name(label: int, classes, label_classes, label_views) -> str:
