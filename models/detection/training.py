@@ -15,8 +15,9 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property, partial
 from pathlib import Path
 
 import numpy as np
@@ -88,8 +89,7 @@ class LabelledImage:
     skipped : label -> count of the shapes of this image whose label is not a class
     depth : float32 ``(n_beam, n_rot)`` hole-filled range in metres (NaN: no return), for
         the range gate (:mod:`models.detection.range_gate`)
-    floor : the scan's floor (:func:`models.detection.height_gate.scan_floor`, None when
-        not found), for the height gate
+    floor_of : returns the scan's floor; :attr:`floor` calls it once, on first use
     """
 
     name: str
@@ -99,7 +99,14 @@ class LabelledImage:
     views: np.ndarray
     skipped: dict[str, int] = field(default_factory=dict)
     depth: np.ndarray | None = field(default=None, repr=False)
-    floor: Floor | None = field(default=None, repr=False)
+    floor_of: Callable[[], Floor | None] | None = field(default=None, repr=False)
+
+    @cached_property
+    def floor(self) -> Floor | None:
+        """The scan's floor (:func:`models.detection.height_gate.scan_floor`, None when
+        not found or without ``floor_of``), for the height gate. Fitted on first use: it
+        costs ~50 ms per scan, and only the height gate needs it."""
+        return None if self.floor_of is None else self.floor_of()
 
 
 class LabelledDataset(list):
@@ -171,8 +178,12 @@ def load_image(
         views=np.asarray(views, dtype=np.int64),
         skipped=dict(skipped),
         depth=depth,
-        floor=scan_floor(scan),
+        floor_of=partial(_floor_of_file, folder / f"{name}.npz"),
     )
+
+
+def _floor_of_file(path: Path) -> Floor | None:
+    return scan_floor(read_npz(path))
 
 
 def load_dataset(
