@@ -277,6 +277,20 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_skip_gates(parser: argparse.ArgumentParser) -> None:
+    """``--skip-gate range|height`` (repeatable): run a trained detector without it."""
+    from models.detection.detector import GATES
+
+    parser.add_argument(
+        "--skip-gate",
+        dest="skip_gates",
+        action="append",
+        choices=GATES,
+        default=[],
+        help="do not apply this gate of the model (repeatable; docs/DETECTION.md)",
+    )
+
+
 def _detect(args: argparse.Namespace) -> int:
     from workers.detectors import detect_files
 
@@ -284,7 +298,10 @@ def _detect(args: argparse.Namespace) -> int:
     overrides["reclassify"] = args.reclassify
     overrides["calibrated"] = args.calibrated
     scans = [Path(s) for s in args.scans]
-    for result in detect_files(Path(args.model), scans, segment=args.segment, **overrides):
+    results = detect_files(
+        Path(args.model), scans, segment=args.segment, skip_gates=args.skip_gates, **overrides
+    )
+    for result in results:
         if args.json:
             print(json.dumps(result))
             continue
@@ -430,6 +447,7 @@ def _evaluate(args: argparse.Namespace) -> int:
             args.split,
             bar.update,
             protocol=args.protocol,
+            skip_gates=args.skip_gates,
             **overrides,
         )
     if not args.quiet:
@@ -711,6 +729,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument(
         "--top", type=_positive(int), default=20, help="detections listed per scan (not --json)"
     )
+    _add_skip_gates(detect)
     detect.set_defaults(handler=_detect)
 
     evaluate = verbs.add_parser(
@@ -738,6 +757,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_false",
         help="rank by the voting score even if the model is calibrated (train --calibrate)",
     )
+    _add_skip_gates(evaluate)
     evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")
     evaluate.set_defaults(handler=_evaluate)
 

@@ -133,11 +133,17 @@ def load_named(model: Path, load=Detector.load):
 
 
 def detect_files(
-    model: Path, scans: Sequence[Path], segment: bool = True, **overrides
+    model: Path,
+    scans: Sequence[Path],
+    segment: bool = True,
+    skip_gates: Sequence[str] = (),
+    **overrides,
 ) -> list[dict]:
     """Run the detector saved at ``model`` on each scan file (any format ``read_scan``
-    takes); one detection result (:func:`detect_scan`) per scan, with its ``scan`` path."""
+    takes), without its gates ``skip_gates`` (:meth:`Detector.without_gates`); one
+    detection result (:func:`detect_scan`) per scan, with its ``scan`` path."""
     detector, name = load_named(model)
+    detector = detector.without_gates(skip_gates)
     results = []
     for path in scans:
         start = time.perf_counter()
@@ -195,6 +201,7 @@ def evaluate_detector(
     split: str | None = None,
     progress: Callable[[int], None] | None = None,
     protocol: str = "full",
+    skip_gates: Sequence[str] = (),
     **overrides,
 ) -> dict:
     """Detect on every scan of the ``dataset`` split (default ``test``), compare with its
@@ -202,11 +209,14 @@ def evaluate_detector(
     ``out_dir/report.json`` and ``out_dir/pr.png`` (per class; ``pr_views.png`` as well
     for a multiview detector). ``protocol``: ``"full"`` detects on whole scans
     (:func:`evaluate_on`), ``"cropped"`` on the paper's per-object crops
-    (:func:`~models.detection.cropped.evaluate_cropped`). Returns the report."""
+    (:func:`~models.detection.cropped.evaluate_cropped`). ``skip_gates``: gates not to
+    apply (:meth:`Detector.without_gates`); the report's ``gates`` lists those applied.
+    Returns the report."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
     model, dataset, out_dir = Path(model), Path(dataset), Path(out_dir)
     detector, name = load_named(model)
+    detector = detector.without_gates(skip_gates)
     split, names = split_names(dataset, split, "test")
     images = load_dataset(dataset, names, detector.classes, detector.image_kind)
     if not images:
@@ -220,6 +230,7 @@ def evaluate_detector(
     report.update(
         {
             "detector": name,
+            "gates": list(detector.gates) if protocol == "full" else [],
             "dataset": {"path": str(dataset.resolve()), "split": split, "images": len(images)},
             "skipped_labels": images.skipped,
         }

@@ -31,6 +31,9 @@ from models.reclassify.cascade import Cascade
 #: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
 DEFAULT_SOURCE_VIEWS = 12
 
+#: The gates a detector may carry (:meth:`Detector.without_gates`), by name.
+GATES = ("range", "height")
+
 
 def view_group(views, source_views: int, n_views: int) -> np.ndarray:
     """The group ``0..n_views-1`` of each source view ``0..source_views-1``:
@@ -270,6 +273,25 @@ class Detector:
                 }
             )
         return out
+
+    @property
+    def gates(self) -> tuple[str, ...]:
+        """The names (:data:`GATES`) of the gates this detector has."""
+        have = {"range": self.range_gates, "height": self.height_gates}
+        return tuple(name for name in GATES if have[name] is not None)
+
+    def without_gates(self, names: Sequence[str]) -> Detector:
+        """The same detector without the gates ``names`` (of :data:`GATES`): to see what
+        a gate keeps out, or to run a detector on scans its gates do not suit (a sensor
+        mounted upside down, a floor that is not the one the objects stand on)."""
+        unknown = sorted(set(names) - set(GATES))
+        if unknown:
+            raise ValueError(f"unknown gates {unknown}; choose from {', '.join(GATES)}")
+        return replace(
+            self,
+            range_gates=None if "range" in names else self.range_gates,
+            height_gates=None if "height" in names else self.height_gates,
+        )
 
     def compacted(self) -> Detector:
         """The same detector keeping only the fragments the model uses (the model's

@@ -10,6 +10,8 @@ import pytest
 
 from app.cli import main
 from models.detection.artifact import dataset_digest, sha256_bytes
+from models.detection.detector import Detector
+from models.detection.training import load_image
 
 
 def test_train_writes_archive_and_sidecar(dataset, model):
@@ -95,6 +97,35 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
         assert entry["ap"] is None or 0.0 <= entry["ap"] <= 1.0
     assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert report["protocol"] == {"name": "full", "threshold": 0.0, "calibrated": False}
+
+
+def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path, capsys):
+    """``--skip-gate`` runs the detector as the library does without that gate's input:
+    no floor (height), no depth at all (range and height)."""
+    detector = Detector.load(model)
+    assert detector.gates == ("range", "height")
+    item = load_image(dataset, "scan0010")
+    argv = ["detect", str(model), str(dataset / "scan0010.npz"), "--json", "--no-segment"]
+    argv += ["--no-reclassify", "--threshold", "-1"]
+    expected = {
+        (): detector.detect(item.image, item.depth, item.floor, reclassify=False, threshold=-1),
+        ("height",): detector.detect(item.image, item.depth, None, reclassify=False, threshold=-1),
+        ("height", "range"): detector.detect(item.image, reclassify=False, threshold=-1),
+    }
+    for skipped, detections in expected.items():
+        assert main([*argv, *[a for name in skipped for a in ("--skip-gate", name)]]) == 0
+        found = json.loads(capsys.readouterr().out)["detections"]
+        assert [(d["label"], d["score"]) for d in found] == [
+            (d["label"], d["score"]) for d in detector.detections_json(detections)
+        ]
+    assert len(expected[()]) < len(expected[("height",)]) < len(expected[("height", "range")])
+    for skipped, applied in (([], ["range", "height"]), (["height"], ["range"])):
+        out = tmp_path / f"report-{len(skipped)}"
+        argv = ["evaluate", str(model), str(dataset), "--out", str(out), "--quiet"]
+        assert main([*argv, *[a for name in skipped for a in ("--skip-gate", name)]]) == 0
+        assert json.loads((out / "report.json").read_text())["gates"] == applied
+    with pytest.raises(ValueError, match="unknown gates"):
+        detector.without_gates(["floor"])
 
 
 def test_evaluate_cropped_protocol_counts_one_crop_per_object(dataset, model, tmp_path, capsys):
