@@ -91,7 +91,9 @@ def write_artifact(
         raise ValueError(f"a {_noun(format)} file must end in .npz, got {path.name!r}")
     if format == FORMAT and version not in READABLE_VERSIONS:
         raise ValueError(f"unknown detector format version {version}")
-    metadata = {"format": format, "format_version": version, **metadata}
+    # The arguments name the format, whatever a re-written file's metadata said.
+    header = {"format": format, "format_version": version}
+    metadata = {**header, **{k: v for k, v in metadata.items() if k not in header}}
     document = json.dumps(metadata, sort_keys=True)
     data = npz_bytes({**arrays, "metadata": np.array(document)})
     digest = sha256_bytes(data)

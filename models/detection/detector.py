@@ -62,6 +62,16 @@ def _height_bounds(gates, n_labels: int) -> np.ndarray:
     return gates
 
 
+def _version_of(arrays) -> int:
+    """The detector format version (:mod:`models.detection.artifact`) that an archive
+    with these members carries: the version :meth:`Detector.save` writes for them."""
+    if "height_gates" in arrays:
+        return 4
+    if any(name.startswith("calibration/") for name in arrays):
+        return 3
+    return 2 if "fragments/mask_radius" in arrays else 1
+
+
 @dataclass
 class DetectionSettings:
     """Defaults of :meth:`Detector.detect`: peak ``threshold``, per-class ``nms_iou``,
@@ -366,18 +376,21 @@ class Detector:
             arrays["height_gates"] = self.height_gates
         if self.cascade is not None:
             arrays.update(artifact.prefixed(self.cascade.to_arrays(), "reclassify"))
-        version = 2  # what a reader without calibration understands
         if self.calibration is not None:
             arrays.update(artifact.prefixed(self.calibration.to_arrays(), "calibration"))
-            version = 3
-        if self.height_gates is not None:
-            version = 4
-        return artifact.write_artifact(path, arrays, self.metadata(), version)
+        # The oldest version whose readers understand every member (an older reader
+        # would ignore a member it does not know, and detect differently).
+        return artifact.write_artifact(path, arrays, self.metadata(), _version_of(arrays))
 
     @classmethod
     def load(cls, path) -> Detector:
         """The detector saved at ``path`` (SHA-256 checked against ``MODEL.json``)."""
         arrays, meta = artifact.read_artifact(path)
+        if meta["format_version"] != _version_of(arrays):
+            raise artifact.ArtifactError(
+                f"{Path(path)}: format version {meta['format_version']} but members of "
+                f"version {_version_of(arrays)} (a crafted or damaged file)"
+            )
         classes = meta.get("classes")
         if not (isinstance(classes, list) and classes and all(isinstance(c, str) for c in classes)):
             raise artifact.ArtifactError(f"{Path(path)}: classes must be a list of names")

@@ -278,6 +278,22 @@ def test_crafted_height_gates_do_not_load(gated, tmp_path, bad):
         Detector.load(tmp_path / "bad.npz")
 
 
+@pytest.mark.parametrize("version", [2, 3])
+def test_gates_in_an_older_version_do_not_load(gated, tmp_path, version):
+    """A reader of versions 2-3 would ignore the gates, so a file carrying them as such
+    is refused; and a version-4 file without them as well."""
+    _, detector, _ = gated
+    detector.save(tmp_path / "m.npz")
+    arrays, metadata = read_artifact(tmp_path / "m.npz")
+    write_artifact(tmp_path / "old.npz", arrays, metadata, version=version)
+    with pytest.raises(ArtifactError, match="format version .* but members of version 4"):
+        Detector.load(tmp_path / "old.npz")
+    del arrays["height_gates"]
+    write_artifact(tmp_path / "bare.npz", arrays, metadata, version=4)
+    with pytest.raises(ArtifactError, match="format version 4 but members of version 2"):
+        Detector.load(tmp_path / "bare.npz")
+
+
 def test_floor_must_match_the_image(gated):
     _, detector, test = gated
     item = test[0]
