@@ -42,6 +42,11 @@ def list_all(session: Session) -> list[DetectorRow]:
     return list(session.scalars(query))
 
 
+def stored_digests(session: Session) -> set[str]:
+    """The SHA-256 of every version's stored file (versions may share one)."""
+    return set(session.scalars(select(DetectorRow.npz_sha256)))
+
+
 def get_alias(session: Session, name: str, alias: str) -> DetectorAliasRow | None:
     query = select(DetectorAliasRow).where(
         DetectorAliasRow.name == name, DetectorAliasRow.alias == alias

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import io
 import json
+import logging
 import re
 import tempfile
 import uuid
@@ -45,6 +46,8 @@ from workers.tasks import (
     store_detector_files,
     train_default_detector,
 )
+
+logger = logging.getLogger(__name__)
 
 #: The detector a detection request uses unless it names another.
 DEFAULT_DETECTOR = "default"
@@ -224,14 +227,37 @@ def set_alias(
     return row, created
 
 
+#: The name of a stored model file: its archive's SHA-256 (:func:`detector_file`).
+_STORED_FILE = re.compile(r"(?P<digest>[0-9a-f]{64})\.(npz|json)")
+
+
+def remove_unregistered_files(session: Session, detector_dir: Path) -> list[Path]:
+    """Remove the stored model files (``<SHA-256>.npz`` / ``.json``) of ``detector_dir``
+    that no detector version refers to, and return them. A training task cancelled, or
+    cut off by a restart, while it ran still stores its file (Dask cannot stop a running
+    task), and nothing registers it; call this when no job of this service runs."""
+    kept = detectors_repo.stored_digests(session)
+    removed = []
+    for path in sorted(Path(detector_dir).iterdir()):
+        match = _STORED_FILE.fullmatch(path.name)
+        if match and path.is_file() and match["digest"] not in kept:
+            path.unlink(missing_ok=True)
+            removed.append(path)
+    if removed:
+        logger.info("removed %d stored files no detector version refers to", len(removed))
+    return removed
+
+
 def start_service_jobs(
     session_factory: sessionmaker[Session], dispatcher: Dispatcher, settings: Settings
 ) -> JobRow | None:
-    """At start-up: mark the jobs a previous run left running as failed, then start
+    """At start-up: mark the jobs a previous run left running as failed, remove the
+    stored files no version refers to (:func:`remove_unregistered_files`), then start
     training the default detector if there is none and ``settings`` asks for it.
     Returns the training job, or None."""
     with session_factory() as session:
         jobs_repo.fail_running(session, "interrupted: the service stopped while it ran")
+        remove_unregistered_files(session, settings.detector_dir)
         if not settings.bootstrap_detector or detectors_repo.latest(session, DEFAULT_DETECTOR):
             session.commit()
             return None

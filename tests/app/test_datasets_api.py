@@ -5,11 +5,13 @@ the same files."""
 from __future__ import annotations
 
 import json
+import time
 
 import cv2
 import numpy as np
 import pytest
 
+from models.detection.artifact import sidecar_path
 from workers.detectors import evaluate_detector
 
 OCTET = {"Content-Type": "application/octet-stream"}
@@ -210,7 +212,10 @@ def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
     assert client.get("/v1/jobs").json()["count"] == 0
 
 
-def test_a_cancelled_training_ends_failed_and_registers_nothing(client, dataset, small_training):
+def test_a_cancelled_training_ends_failed_and_registers_nothing(
+    make_client, settings, dataset, small_training
+):
+    client = make_client()
     fill_dataset(client, dataset)
     job = client.post(
         "/v1/datasets/rooms/trainings", json={"detector": "mine", "options": small_training}
@@ -224,6 +229,17 @@ def test_a_cancelled_training_ends_failed_and_registers_nothing(client, dataset,
     assert again.json() == {"detail": f"job {job['id']} has already finished (failed)"}
     assert client.post(f"/v1/jobs/{'f' * 32}/cancel").status_code == 404
     assert client.get("/v1/detectors").json()["count"] == 0
+    # Its task runs on (Dask cannot stop it) and stores a file no version refers to; the
+    # next start removes it, and nothing else.
+    stored = settings.detector_dir
+    deadline = time.monotonic() + 300
+    while not list(stored.glob("*.json")) and time.monotonic() < deadline:
+        time.sleep(0.5)
+    (orphan,) = stored.glob("*.npz")
+    (stored / "notes.txt").write_text("not a model")
+    make_client()
+    assert not orphan.exists() and not sidecar_path(orphan).exists()
+    assert sorted(p.name for p in stored.iterdir()) == ["notes.txt"]
 
 
 def test_json_bodies_over_the_limit_are_413_declared_or_streamed(make_client, dataset):

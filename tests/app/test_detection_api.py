@@ -56,6 +56,16 @@ def test_detection_in_the_pool_equals_the_command_line(client, model, dataset):
     assert listed["count"] == 1 and listed["data"] == [result]
 
 
+def test_start_up_keeps_the_files_of_registered_versions(make_client, settings, model):
+    client = make_client()
+    first = upload_detector(client, model, "small")
+    upload_detector(client, model, "same-bytes")  # two versions, one stored file
+    make_client()
+    assert client.get(f"/v1/detectors/small/versions/{first['version']}").status_code == 200
+    names = sorted(p.name for p in settings.detector_dir.iterdir())
+    assert len(names) == 2 and {n.split(".")[1] for n in names} == {"npz", "json"}
+
+
 def test_detect_uploads_the_scan_then_detects(client, model, dataset):
     upload_detector(client, model)
     scan = dataset / "scan0010.npz"
