@@ -19,7 +19,9 @@ def test_fig6_compares_sharing_with_none(run_experiment):
     assert set(result["results"]) == {"sharing", "no sharing"}
     for summary in result["results"].values():
         _valid(summary, ("chair", "monitor", "desk", "sofa"))
+        _valid({**summary["full_height_gate"], "cropped": summary["cropped"]}, summary["ap"])
     assert result["train_images"] == 18 and result["test_images"] == 8
+    assert result["settings"]["use_height"] is True
 
 
 @pytest.mark.slow

@@ -43,8 +43,8 @@ REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_ro
 
 
 def _config(reduced: bool, **changes) -> dict:
-    # The experiments' documented runs (docs/EXPERIMENTS.md) came before the height gate;
-    # docs/DETECTION.md measures what it adds.
+    # The documented runs of fig10, fig13 and fig16 (docs/EXPERIMENTS.md) came before
+    # the height gate; fig6 measures what it adds.
     return {**(REDUCED if reduced else TRAINING_DEFAULTS), "use_height": False, **changes}
 
 
@@ -71,11 +71,18 @@ def _summary(report: dict) -> dict:
     }
 
 
+#: The name of the full protocol run with the detector's height gate (fig6).
+HEIGHT_GATED = "full_height_gate"
+
+
 def _summaries(reports: dict) -> dict:
     """``{run: {"map", "ap", "cropped": {"map", "ap"}}}``: the full-scan summary with
-    the cropped protocol's beside it."""
+    the cropped protocol's beside it (and :data:`HEIGHT_GATED`'s where it was run)."""
     return {
-        run: {**_summary(both["full"]), "cropped": _summary(both["cropped"])}
+        run: {
+            **_summary(both["full"]),
+            **{key: _summary(both[key]) for key in ("cropped", HEIGHT_GATED) if key in both},
+        }
         for run, both in reports.items()
     }
 
@@ -115,19 +122,29 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
     """Train one detector per run (``{run name: (train, test, fit_detector keywords)}``),
     evaluate each on its test scans by both protocols - whole scans (``evaluate_on``)
     and the paper's per-object crops (``evaluate_cropped``) - plot their PR curves into
-    ``NAME.png`` (full) and ``NAME_cropped.png`` and write ``NAME.json``."""
+    ``NAME.png`` (full) and ``NAME_cropped.png`` and write ``NAME.json``.
+
+    A detector trained with a height gate (``use_height``) is evaluated on whole scans
+    both without it (``full``, comparable with the ungated runs) and with it
+    (:data:`HEIGHT_GATED`, plotted into ``NAME_height_gate.png``): the gate is fitted
+    after boosting, so the model is the same."""
     reports, timings = {}, {}
     for run, (train, test, options) in runs.items():
         start = time.perf_counter()
         detector = fit_detector(train, classes, rng=0, **options)
         timings[run] = time.perf_counter() - start
         reports[run] = {
-            "full": evaluate_on(detector, test),
+            "full": evaluate_on(detector.without_gates(["height"]), test),
             "cropped": evaluate_cropped(detector, test),
         }
-    for protocol, suffix in (("full", ""), ("cropped", "_cropped")):
+        if detector.height_gates is not None:
+            reports[run][HEIGHT_GATED] = evaluate_on(detector, test)
+    protocols = [("full", "", "full"), ("cropped", "_cropped", "cropped")]
+    if all(HEIGHT_GATED in both for both in reports.values()):
+        protocols.append((HEIGHT_GATED, "_height_gate", "full, height gate"))
+    for protocol, suffix, caption in protocols:
         curves = {run: both[protocol] for run, both in reports.items()}
-        plot_pr(curves, Path(out_dir) / f"{name}{suffix}.png", f"{title} ({protocol})", classes)
+        plot_pr(curves, Path(out_dir) / f"{name}{suffix}.png", f"{title} ({caption})", classes)
     return _write(
         Path(out_dir),
         name,
@@ -147,13 +164,12 @@ def run_fig6(out_dir: Path, reduced: bool) -> dict:
     without (``search="none"``), PR per class on the same test scans."""
     classes = ("chair", "monitor", "desk", "sofa")
     train, test = _dut3d(reduced, classes)
+    settings = _config(reduced, use_height=True)  # evaluated with and without the gate
     runs = {
-        name: (train, test, _config(reduced, search=search))
+        name: (train, test, {**settings, "search": search})
         for name, search in (("sharing", "exhaustive"), ("no sharing", "none"))
     }
-    return _compare(
-        out_dir, "fig6", "Fig. 6: sharing vs no sharing", classes, runs, _config(reduced)
-    )
+    return _compare(out_dir, "fig6", "Fig. 6: sharing vs no sharing", classes, runs, settings)
 
 
 def run_fig13(out_dir: Path, reduced: bool) -> dict:
