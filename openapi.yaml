@@ -2433,6 +2433,33 @@ components:
       - mask
       title: ImageKind
       description: Which image of a scan to render.
+    JobProgress:
+      properties:
+        stage:
+          type: string
+          title: Stage
+          description: What it is doing, e.g. boosting.
+        done:
+          type: integer
+          title: Done
+          description: Steps of the stage done, 1..total.
+        total:
+          type: integer
+          title: Total
+          description: Steps of the stage.
+        at:
+          type: string
+          format: date-time
+          title: At
+          description: When the service received the report.
+      type: object
+      required:
+      - stage
+      - done
+      - total
+      - at
+      title: JobProgress
+      description: A task's latest progress report.
     JobPublic:
       properties:
         id:
@@ -2466,6 +2493,12 @@ components:
           - type: 'null'
           title: Error
           description: Why it failed.
+        progress:
+          anyOf:
+          - $ref: '#/components/schemas/JobProgress'
+          - type: 'null'
+          description: How far its task was at its latest report (null before the
+            first).
         created_at:
           type: string
           format: date-time
@@ -2484,6 +2517,7 @@ components:
       - params
       - result
       - error
+      - progress
       - created_at
       - finished_at
       title: JobPublic

@@ -9,6 +9,7 @@ import argparse
 import json
 import sys
 from collections.abc import Callable, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 EXIT_BAD_INPUT = 2
@@ -216,6 +217,30 @@ def _fraction(closed: bool, with_zero: bool = False):
     return parse
 
 
+@contextmanager
+def _stage_bars(quiet: bool):
+    """A :data:`models.progress.Progress` that draws one progress bar per stage on
+    stderr (none when ``quiet`` or stderr is not a terminal)."""
+    from tqdm import tqdm
+
+    current = {}
+
+    def report(stage: str, done: int, total: int) -> None:
+        if current.get("stage") != stage or done < current["bar"].n:  # a new stage
+            if "bar" in current:
+                current["bar"].close()
+            current["bar"] = tqdm(total=total, desc=stage, disable=quiet or None)
+            current["stage"] = stage
+        bar = current["bar"]
+        bar.update(done - bar.n)
+
+    try:
+        yield report
+    finally:
+        if "bar" in current:
+            current["bar"].close()
+
+
 def _train(args: argparse.Namespace) -> int:
     from models.detection.detector import DetectionSettings
     from workers.detectors import train_detector
@@ -245,19 +270,21 @@ def _train(args: argparse.Namespace) -> int:
             "precision": args.precision,
             "features": args.reclassify_features,
         }
-    summary = train_detector(
-        Path(args.dataset),
-        Path(args.out),
-        split=args.split,
-        classes=tuple(args.classes.split(",")),
-        n_views=args.views,
-        image_kind=args.image,
-        seed=args.seed,
-        settings=settings,
-        reclassify=reclassify,
-        calibrate=args.calibrate,
-        **options,
-    )
+    with _stage_bars(args.quiet) as progress:
+        summary = train_detector(
+            Path(args.dataset),
+            Path(args.out),
+            split=args.split,
+            classes=tuple(args.classes.split(",")),
+            n_views=args.views,
+            image_kind=args.image,
+            seed=args.seed,
+            settings=settings,
+            reclassify=reclassify,
+            calibrate=args.calibrate,
+            progress=progress,
+            **options,
+        )
     if args.json:
         print(json.dumps(summary))
     elif not args.quiet:
@@ -432,20 +459,18 @@ def _ap(value) -> str:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
     from workers.detectors import evaluate_detector
 
     overrides = {"threshold": args.threshold} if args.threshold is not None else {}
     overrides["reclassify"] = args.reclassify
     overrides["calibrated"] = args.calibrated
-    with tqdm(unit="scan", disable=args.quiet or None, desc="evaluate") as bar:
+    with _stage_bars(args.quiet) as progress:
         report = evaluate_detector(
             Path(args.model),
             Path(args.dataset),
             Path(args.out),
             args.split,
-            bar.update,
+            progress,
             protocol=args.protocol,
             skip_gates=args.skip_gates,
             **overrides,

@@ -8,7 +8,9 @@ Two kinds of work:
   records its outcome: the caller's ``on_success`` and ``succeeded`` in one transaction,
   or ``failed`` with the reason. Stopping the service cancels the jobs it runs and marks
   them failed; a job cut off by a crash stays ``running`` in the database and is marked
-  failed at the next start (:func:`app.repositories.jobs.fail_running`).
+  failed at the next start (:func:`app.repositories.jobs.fail_running`). While it waits,
+  the watcher stores the task's latest progress report on the row
+  (:mod:`workers.task_progress`) every :data:`PROGRESS_INTERVAL_S`.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+import weakref
 from collections.abc import Callable
 from concurrent.futures import CancelledError
 from dataclasses import dataclass
@@ -28,6 +31,7 @@ from app.errors import TaskFailedError
 from app.repositories import jobs as jobs_repo
 from app.tables import JobRow, utc_now
 from workers.pool import stop_pool
+from workers.task_progress import TOPIC
 
 logger = logging.getLogger(__name__)
 
@@ -35,6 +39,8 @@ logger = logging.getLogger(__name__)
 _JOIN_TIMEOUT_S = 10
 #: Tries, and the pause between them (s), to record a failed job.
 _RECORD_ATTEMPTS, _RECORD_RETRY_S = 3, 1.0
+#: How often a watcher stores its job's latest progress report, s.
+PROGRESS_INTERVAL_S = 1.0
 
 
 #: The error of a job a client cancelled.
@@ -51,6 +57,21 @@ class _Watcher:
     thread: threading.Thread
 
 
+#: The Dask key of a job's task is this prefix and the job's id.
+_JOB_KEY_PREFIX = "job-"
+
+#: The dispatchers listening to each client's progress events (a client has one handler
+#: per topic; the tests run several dispatchers on one pool).
+_listening: weakref.WeakSet[Dispatcher] = weakref.WeakSet()
+
+
+def _on_progress(event: tuple) -> None:
+    """A progress event of :mod:`workers.task_progress`, on the client's event loop."""
+    _, report = event
+    for dispatcher in list(_listening):
+        dispatcher._received(report)
+
+
 class Dispatcher:
     """Submits tasks to ``client``'s cluster; records jobs with ``session_factory``.
     ``owns_pool``: :meth:`close` stops the pool (else it only stops waiting for it)."""
@@ -62,8 +83,12 @@ class Dispatcher:
         self.session_factory = session_factory
         self.owns_pool = owns_pool
         self._watchers: dict[str, _Watcher] = {}  # by job id
+        self._live: set[str] = set()  # job ids whose task may report progress
+        self._progress: dict[str, dict] = {}  # latest report by job id, until stored
         self._closing = threading.Event()
         self._lock = threading.Lock()
+        _listening.add(self)
+        client.subscribe_topic(TOPIC, _on_progress)
 
     def run(self, task: Callable, *args, timeout_s: float):
         """``task(*args)`` on a worker; its result, or its exception raised here.
@@ -107,7 +132,8 @@ class Dispatcher:
                 job = jobs_repo.get(session, job_id)
                 if job is None or job.status != jobs_repo.RUNNING:
                     return
-            future = self.client.submit(task, *args, pure=False, key=f"job-{job_id}")
+            self._live.add(job_id)
+            future = self.client.submit(task, *args, pure=False, key=_JOB_KEY_PREFIX + job_id)
             thread = threading.Thread(
                 target=self._watch, args=(job_id, future, on_success), name=f"job-{job_id}"
             )
@@ -134,6 +160,7 @@ class Dispatcher:
         """Cancel the jobs still running (stopping the pool if it is ours), then wait for
         the watchers to record them."""
         self._closing.set()
+        _listening.discard(self)
         if self.owns_pool:
             stop_pool(self.client)
         else:
@@ -141,15 +168,59 @@ class Dispatcher:
         for watcher in self._watchers.values():
             watcher.thread.join(timeout=_JOIN_TIMEOUT_S)
 
+    def _received(self, report: dict) -> None:
+        """Keep a progress report of one of this dispatcher's running jobs (on the
+        client's event loop: no database here)."""
+        key = str(report.get("key"))
+        job_id = key.removeprefix(_JOB_KEY_PREFIX)
+        if key.startswith(_JOB_KEY_PREFIX) and job_id in self._live:
+            fields = {name: report[name] for name in ("stage", "done", "total")}
+            self._progress[job_id] = {**fields, "at": utc_now().isoformat()}
+
+    def _store_progress(self, job_id: str) -> None:
+        """Store the job's report received since the last call, if any (best effort: a
+        report that fails to store is superseded by the next)."""
+        report = self._progress.pop(job_id, None)
+        if report is None:
+            return
+        try:
+            with self.session_factory() as session:
+                job = jobs_repo.get(session, job_id)
+                if job is not None and job.status == jobs_repo.RUNNING:
+                    job.progress = report
+                    session.commit()
+        except Exception:
+            logger.exception("job %s: storing its progress failed", job_id)
+
+    def _wait(self, job_id: str, future: Future):
+        """The task's result (or its exception), storing its progress while it runs.
+        CancelledError once the service is closing."""
+        done = threading.Event()
+        future.add_done_callback(lambda _: done.set())
+        while not done.wait(PROGRESS_INTERVAL_S):
+            if self._closing.is_set():
+                raise CancelledError
+            self._store_progress(job_id)
+        return future.result()
+
     def _watch(self, job_id: str, future, on_success) -> None:
         try:
-            result = future.result()
+            self._outcome(job_id, future, on_success)
+        finally:
+            self._live.discard(job_id)
+            self._progress.pop(job_id, None)
+
+    def _outcome(self, job_id: str, future, on_success) -> None:
+        stopped = "cancelled: the service stopped before the job finished"
+        try:
+            result = self._wait(job_id, future)
         except CancelledError:
-            stopped = "cancelled: the service stopped before the job finished"
             self._record_failure(job_id, stopped if self._closing.is_set() else CANCELLED_BY_CLIENT)
             return
         except Exception as exc:
-            self._record_failure(job_id, f"{type(exc).__name__}: {exc}")
+            # A closed client fails its futures in other ways than CancelledError.
+            reason = stopped if self._closing.is_set() else f"{type(exc).__name__}: {exc}"
+            self._record_failure(job_id, reason)
             return
         try:
             with self.session_factory() as session:
@@ -158,6 +229,7 @@ class Dispatcher:
                     return  # cancelled while its result came in
                 outcome = on_success(session, job, result)
                 job.status, job.result, job.finished_at = jobs_repo.SUCCEEDED, outcome, utc_now()
+                job.progress = self._progress.pop(job_id, job.progress)
                 session.commit()
         except Exception as exc:
             logger.exception("job %s: storing its result failed", job_id)
@@ -172,6 +244,7 @@ class Dispatcher:
                     if job is not None and job.status == jobs_repo.RUNNING:
                         job.status, job.error = jobs_repo.FAILED, reason
                         job.finished_at = utc_now()
+                        job.progress = self._progress.get(job_id, job.progress)  # how far
                         session.commit()
                 return
             except SQLAlchemyError:

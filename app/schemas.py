@@ -212,6 +212,15 @@ class DetectorAliasesPublic(BaseModel):
     count: int
 
 
+class JobProgress(BaseModel):
+    """A task's latest progress report."""
+
+    stage: str = Field(description="What it is doing, e.g. boosting.")
+    done: int = Field(description="Steps of the stage done, 1..total.")
+    total: int = Field(description="Steps of the stage.")
+    at: datetime = Field(description="When the service received the report.")
+
+
 class JobPublic(BaseModel):
     """A long task run by the worker pool."""
 
@@ -223,6 +232,9 @@ class JobPublic(BaseModel):
     params: dict[str, Any]
     result: dict[str, Any] | None = Field(description="What it returned, once succeeded.")
     error: str | None = Field(description="Why it failed.")
+    progress: JobProgress | None = Field(
+        description="How far its task was at its latest report (null before the first)."
+    )
     created_at: datetime
     finished_at: datetime | None
 

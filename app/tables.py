@@ -79,7 +79,8 @@ class JobRow(Base):
     """A long task run by the worker pool (training the default detector, ...).
 
     ``status`` goes ``running`` -> ``succeeded`` | ``failed``; a job found ``running``
-    when the service starts was cut off by a stop and is marked ``failed``.
+    when the service starts was cut off by a stop and is marked ``failed``. ``progress``
+    is its task's latest report, ``{stage, done, total, at}`` (:mod:`models.progress`).
     """
 
     __tablename__ = "jobs"
@@ -90,6 +91,7 @@ class JobRow(Base):
     params: Mapped[dict] = mapped_column(JSON)
     result: Mapped[dict | None] = mapped_column(JSON, nullable=True)
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    progress: Mapped[dict | None] = mapped_column(JSON, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime, default=utc_now, index=True)
     finished_at: Mapped[datetime | None] = mapped_column(UTCDateTime, nullable=True)
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from models.detection.artifact import dataset_digest, sha256_bytes
@@ -29,6 +29,7 @@ from models.detection.training import (
     read_split,
 )
 from models.evaluation.plots import plot_pr_curves
+from models.progress import Progress, counter
 from models.reclassify.cascade import fit_cascade
 from models.reclassify.foreground import background_mask, segment_box, segment_json
 from models.scan.formats import read_scan
@@ -69,6 +70,7 @@ def train_detector(
     settings: DetectionSettings | None = None,
     reclassify: dict | None = None,
     calibrate: bool = False,
+    progress: Progress | None = None,
     **options,
 ) -> dict:
     """Fit a detector on ``dataset`` and save it to ``out`` (.npz + .json); ``options``
@@ -76,14 +78,15 @@ def train_detector(
     :data:`~models.reclassify.cascade.CASCADE_DEFAULTS` for the reclassifiers trained on
     the same scans (:func:`~models.reclassify.cascade.fit_cascade`). ``calibrate`` fits
     the per-level score calibration on them as well
-    (:func:`~models.detection.calibration.calibrate_detector`). Returns a summary (also
-    in the sidecar)."""
+    (:func:`~models.detection.calibration.calibrate_detector`). ``progress``
+    (:data:`models.progress.Progress`) hears of every stage. Returns a summary (also in
+    the sidecar)."""
     dataset, out = Path(dataset), Path(out)
     if out.suffix != ".npz":
         raise ValueError(f"--out {out}: a detector file must end in .npz")
     split, names = split_names(dataset, split, "train")
     start = time.perf_counter()
-    images = load_dataset(dataset, names, classes, image_kind)
+    images = load_dataset(dataset, names, classes, image_kind, progress)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
     config = {**TRAINING_DEFAULTS, **options}
@@ -95,12 +98,17 @@ def train_detector(
         source_views=annotated_views(dataset),
         image_kind=image_kind,
         settings=settings,
+        progress=progress,
         **config,
     )
     # One voting pass over the training scans serves both the second stage and calibration.
-    voted = detector.voting_detections(images) if reclassify is not None or calibrate else None
+    voted = None
+    if reclassify is not None or calibrate:
+        voted = detector.voting_detections(images, progress)
     if reclassify is not None:
-        detector.cascade = fit_cascade(detector, images, rng=seed, voted=voted, **reclassify)
+        detector.cascade = fit_cascade(
+            detector, images, rng=seed, voted=voted, progress=progress, **reclassify
+        )
     if calibrate:
         detector.calibration = calibrate_detector(detector, images, voted)
     used = [item.name for item in images]
@@ -199,7 +207,7 @@ def evaluate_detector(
     dataset: Path,
     out_dir: Path,
     split: str | None = None,
-    progress: Callable[[int], None] | None = None,
+    progress: Progress | None = None,
     protocol: str = "full",
     skip_gates: Sequence[str] = (),
     **overrides,
@@ -207,7 +215,8 @@ def evaluate_detector(
     """Detect on every scan of the ``dataset`` split (default ``test``), compare with its
     annotations by the paper's rule (:func:`evaluate_detections`) and write
     ``out_dir/report.json`` and ``out_dir/pr.png`` (per class; ``pr_views.png`` as well
-    for a multiview detector). ``protocol``: ``"full"`` detects on whole scans
+    for a multiview detector); ``progress`` (:data:`models.progress.Progress`) hears
+    of each scan loaded and evaluated. ``protocol``: ``"full"`` detects on whole scans
     (:func:`evaluate_on`), ``"cropped"`` on the paper's per-object crops
     (:func:`~models.detection.cropped.evaluate_cropped`). ``skip_gates``: gates not to
     apply (:meth:`Detector.without_gates`); the report's ``gates`` lists those applied.
@@ -218,14 +227,15 @@ def evaluate_detector(
     detector, name = load_named(model)
     detector = detector.without_gates(skip_gates)
     split, names = split_names(dataset, split, "test")
-    images = load_dataset(dataset, names, detector.classes, detector.image_kind)
+    images = load_dataset(dataset, names, detector.classes, detector.image_kind, progress)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
+    step = counter(progress, "detecting", len(images))
     if protocol == "full":
-        report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
+        report = evaluate_on(detector, images, annotated_views(dataset), step, **overrides)
     else:
         report = evaluate_cropped(
-            detector, images, annotated_views(dataset), progress=progress, **overrides
+            detector, images, annotated_views(dataset), progress=step, **overrides
         )
     report.update(
         {

@@ -21,6 +21,7 @@ from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
 from models.detection.training import TRAINING_DEFAULTS
+from models.progress import Progress
 from models.reclassify.cascade import CASCADE_DEFAULTS
 from models.rgbd.frame import RGBDFrame
 from models.rgbd.recognition import Recognizer
@@ -29,6 +30,7 @@ from models.scan.polar import ScanValidationError
 from workers.detectors import detect_scan, evaluate_detector, train_detector
 from workers.experiments.datasets import ensure_preset
 from workers.recognizers import segmentation_result
+from workers.task_progress import task_progress
 
 #: The simulated preset the default detector is trained on (its train split).
 BOOTSTRAP_PRESET = "dut3d"
@@ -144,12 +146,16 @@ def recognize_frame_task(
     return {"recognizer": recognizer_name, **recognizer.recognize(frame, threshold)}
 
 
-def _train_and_store(dataset: Path, detector_dir: str, seed: int, options: dict) -> dict:
+def _train_and_store(
+    dataset: Path, detector_dir: str, seed: int, options: dict, progress: Progress | None
+) -> dict:
     options = dict(options)
     reclassify = options.pop("reclassify", {})
     scratch = scratch_path(Path(detector_dir))
     try:
-        summary = train_detector(dataset, scratch, seed=seed, reclassify=reclassify, **options)
+        summary = train_detector(
+            dataset, scratch, seed=seed, reclassify=reclassify, progress=progress, **options
+        )
         summary["model"] = str(store_detector_files(scratch, Path(detector_dir)))
     finally:
         scratch.unlink(missing_ok=True)
@@ -165,9 +171,12 @@ def train_default_detector(
     and store it in ``detector_dir``. ``options``: as for :func:`train_on_items`. Returns
     the training summary of :func:`~workers.detectors.train_detector`, whose ``model`` is
     the stored .npz path."""
+    progress = task_progress()
     # One process: a Dask worker is a daemon process and cannot start a process pool.
-    dataset = ensure_preset(BOOTSTRAP_PRESET, seed, n_scenes, workers=1, root=Path(dataset_root))
-    return _train_and_store(dataset, detector_dir, seed, options)
+    dataset = ensure_preset(
+        BOOTSTRAP_PRESET, seed, n_scenes, workers=1, root=Path(dataset_root), progress=progress
+    )
+    return _train_and_store(dataset, detector_dir, seed, options, progress)
 
 
 def write_dataset_folder(folder: str, items: Sequence[dict], n_views: int) -> Path:
@@ -217,7 +226,7 @@ def train_on_items(
     defaults) overrides :data:`~models.reclassify.cascade.CASCADE_DEFAULTS`, null trains
     the voting stage only. Returns the summary of :func:`train_default_detector`."""
     dataset = write_dataset_folder(folder, items, n_views)
-    return _train_and_store(dataset, detector_dir, seed, options)
+    return _train_and_store(dataset, detector_dir, seed, options, task_progress())
 
 
 def evaluate_on_items(
@@ -235,6 +244,13 @@ def evaluate_on_items(
     when marked, else every item), with ``detector`` set to ``detector_name``; its PNG
     plots are written to ``out_dir``."""
     dataset = write_dataset_folder(folder, items, n_views)
-    report = evaluate_detector(Path(model_path), dataset, Path(out_dir), split, protocol=protocol)
+    report = evaluate_detector(
+        Path(model_path),
+        dataset,
+        Path(out_dir),
+        split,
+        progress=task_progress(),
+        protocol=protocol,
+    )
     report["detector"] = detector_name
     return report

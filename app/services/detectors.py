@@ -241,7 +241,11 @@ def remove_unregistered_files(session: Session, detector_dir: Path) -> list[Path
     for path in sorted(Path(detector_dir).iterdir()):
         match = _STORED_FILE.fullmatch(path.name)
         if match and path.is_file() and match["digest"] not in kept:
-            path.unlink(missing_ok=True)
+            try:
+                path.unlink(missing_ok=True)
+            except OSError as error:  # e.g. a shared folder owned by another user
+                logger.warning("cannot remove the unregistered %s: %s", path, error)
+                continue
             removed.append(path)
     if removed:
         logger.info("removed %d stored files no detector version refers to", len(removed))

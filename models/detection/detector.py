@@ -26,6 +26,7 @@ from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
 from models.detection.fragments import FragmentDictionary
 from models.detection.jointboost import JointBoostClassifier
+from models.progress import tracked
 from models.reclassify.cascade import Cascade
 
 #: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
@@ -232,13 +233,13 @@ class Detector:
         with a calibration, and at the trained pyramid levels."""
         return calibrated and self.calibration is not None and "scales" not in overrides
 
-    def voting_detections(self, images) -> list[list[hough.Detection]]:
+    def voting_detections(self, images, progress=None) -> list[list[hough.Detection]]:
         """The voting stage alone (no reclassifier, no calibration) on each of ``images``
         (``LabelledImage``, with depth and floor): what the second stage and the
-        calibration are fitted on."""
+        calibration are fitted on. ``progress``: :data:`models.progress.Progress`."""
         return [
             self.detect(item.image, item.depth, item.floor, reclassify=False, calibrated=False)
-            for item in images
+            for item in tracked(images, progress, "voting on the training scans")
         ]
 
     def _calibrated(self, detections: Sequence[hough.Detection]) -> list[hough.Detection]:
@@ -386,7 +387,11 @@ class Detector:
     def load(cls, path) -> Detector:
         """The detector saved at ``path`` (SHA-256 checked against ``MODEL.json``)."""
         arrays, meta = artifact.read_artifact(path)
-        if meta["format_version"] != _version_of(arrays):
+        # Some files of version 3 were written without calibration, before save() gave
+        # them version 2: what they hold reads the same.
+        if meta["format_version"] != _version_of(arrays) and (
+            (meta["format_version"], _version_of(arrays)) != (3, 2)
+        ):
             raise artifact.ArtifactError(
                 f"{Path(path)}: format version {meta['format_version']} but members of "
                 f"version {_version_of(arrays)} (a crafted or damaged file)"

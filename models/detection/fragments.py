@@ -52,6 +52,7 @@ import cv2
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
+from models.progress import tracked
 from models.scan.resample import PixelTransform, crop_and_scale
 
 #: Paper 000's exponent ``e`` of Eq. (6).
@@ -774,6 +775,7 @@ def training_examples(
     indices=None,
     jitter: int = 0,
     part_negatives: int = 0,
+    progress=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
     object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).
@@ -800,13 +802,16 @@ def training_examples(
     Background-only negatives never show the voting stage the parts of objects, which
     is where it fires most.
 
+    ``progress`` (:data:`models.progress.Progress`) hears of each image.
+
     Returns ``X`` float32 ``(n_examples, n_selected)`` and ``y`` int64 ``(n_examples,)``.
     """
     rng = np.random.default_rng() if rng is None else rng
     n_selected = len(dictionary) if indices is None else len(np.asarray(indices).reshape(-1))
     rows_x: list[np.ndarray] = []
     rows_y: list[np.ndarray] = []
-    for image, boxes, labels in zip(images, boxes_per_image, labels_per_image, strict=True):
+    examples = zip(images, boxes_per_image, labels_per_image, strict=True)
+    for image, boxes, labels in tracked(examples, progress, "training examples"):
         image = _as_image(image)
         boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
         labels = np.asarray(labels, dtype=np.int64).reshape(-1)

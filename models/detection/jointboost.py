@@ -49,6 +49,8 @@ import scipy.sparse as sp
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_array, check_is_fitted
 
+from models.progress import tracked
+
 SEARCHES = ("exhaustive", "best_first", "naive_best_first", "pair_best_first", "none")
 #: Largest number of classes the exhaustive search accepts (255 subsets).
 MAX_EXHAUSTIVE_CLASSES = 8
@@ -314,9 +316,10 @@ class JointBoostClassifier(BaseEstimator):
                 "use search='best_first' (or another heuristic) instead"
             )
 
-    def fit(self, X, Y):
+    def fit(self, X, Y, progress=None):
         """Boost ``n_rounds`` shared stumps. ``X`` (n_samples, n_features) floats, ``Y``
-        (n_samples,) integer labels in 0..C (0 = background). Returns ``self``."""
+        (n_samples,) integer labels in 0..C (0 = background); ``progress``
+        (:data:`models.progress.Progress`) hears of each round. Returns ``self``."""
         X = check_array(X, dtype=np.float64)
         Y = np.asarray(Y)
         if Y.ndim != 1 or Y.shape[0] != X.shape[0]:
@@ -345,7 +348,7 @@ class JointBoostClassifier(BaseEstimator):
         subsets = np.zeros((n_rounds, n_classes), dtype=bool)
         ks = np.zeros((n_rounds, n_classes))
         errors = np.zeros(n_rounds)
-        for r in range(n_rounds):
+        for r in tracked(range(n_rounds), progress, "boosting"):
             stats = _RoundStats(sums, w, y)
             subset, cell, err = _search(stats, n_classes, self.search)
             mask = np.zeros(n_classes, dtype=bool)

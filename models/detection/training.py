@@ -17,7 +17,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property, partial
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -43,6 +43,7 @@ from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import evaluate_detections
+from models.progress import Progress, tracked
 from models.scan.formats.npz import read_npz
 from models.scan.images import render_scan_images
 
@@ -178,12 +179,21 @@ def load_image(
         views=np.asarray(views, dtype=np.int64),
         skipped=dict(skipped),
         depth=depth,
-        floor_of=partial(_floor_of_file, folder / f"{name}.npz"),
+        floor_of=_FloorOfFile(folder / f"{name}.npz"),
     )
 
 
-def _floor_of_file(path: Path) -> Floor | None:
-    return scan_floor(read_npz(path))
+@dataclass(eq=False)
+class _FloorOfFile:
+    """The floor of the scan file ``path``, fitted once: the copies of a
+    :class:`LabelledImage` (``dataclasses.replace``) share it."""
+
+    path: Path
+
+    def __call__(self) -> Floor | None:
+        if not hasattr(self, "floor"):
+            self.floor = scan_floor(read_npz(self.path))
+        return self.floor
 
 
 def load_dataset(
@@ -191,10 +201,12 @@ def load_dataset(
     names: Sequence[str] | None = None,
     classes: Sequence[str] = DEFAULT_CLASSES,
     image_kind: str = "bearing_angle",
+    progress: Progress | None = None,
 ) -> LabelledDataset:
     """The :class:`LabelledImage` of each name (default: every ``NAME.json`` with a
     ``NAME.npz`` beside it, sorted), as a :class:`LabelledDataset`; ``image_kind``
-    chooses the image (:func:`detection_images`).
+    chooses the image (:func:`detection_images`); ``progress``
+    (:data:`models.progress.Progress`) hears of each scan.
 
     Shapes whose label is not in ``classes`` are not loaded; they are counted per label
     in each image's and the dataset's ``skipped``. A box not inside the image (``x0, y0 >=
@@ -205,7 +217,7 @@ def load_dataset(
     names = _names_in(folder) if names is None else [str(n).strip() for n in names]
     total: Counter[str] = Counter()
     items = []
-    for name in names:
+    for name in tracked(names, progress, "loading scans"):
         item = load_image(folder, name, classes, image_kind)
         total.update(item.skipped)
         items.append(item)
@@ -326,6 +338,7 @@ def hard_negatives(
     per_image: int,
     max_iou: float = 0.4,
     min_distance: int = 3,
+    progress=None,
 ) -> np.ndarray:
     """Bootstrapping (hard-negative mining): the Eq. (6) features, all fragments of the
     dictionary, of each image's ``per_image`` highest-scoring false peaks.
@@ -335,10 +348,11 @@ def hard_negatives(
     object's parts and on objects of other labels, the confusions the voting stage
     makes - unless it sits almost exactly (IoU > 0.7) on an object of another label,
     where the pixel may be that label's positive. Returns float32
-    ``(n, len(dictionary))`` rows to be added as background examples.
+    ``(n, len(dictionary))`` rows to be added as background examples. ``progress``
+    (:data:`models.progress.Progress`) hears of each image.
     """
     rows = []
-    for item in images:
+    for item in tracked(images, progress, "mining hard negatives"):
         levels = [
             hough.level_candidates(
                 item.image,
@@ -469,6 +483,7 @@ def fit_detector(
     settings: DetectionSettings | None = None,
     image_kind: str = "bearing_angle",
     learning_rate: float = 1.0,
+    progress: Progress | None = None,
 ) -> Detector:
     """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
 
@@ -499,7 +514,9 @@ def fit_detector(
     ``image_kind`` names the images given (:func:`detection_images`), recorded so the
     detector is run on the same kind. The returned detector is
     :meth:`~models.detection.detector.Detector.compacted` (only the fragments its stumps
-    use) and records the settings in ``training``.
+    use) and records the settings in ``training``. ``progress``
+    (:data:`models.progress.Progress`) hears of the examples, each boosting round and
+    any hard-negative mining.
     """
     # JointBoost checks its parameters too, but only after the features are computed.
     JointBoostClassifier(n_rounds, n_thresholds, search, learning_rate)._check_params(1)
@@ -552,6 +569,7 @@ def fit_detector(
         rng=rng,
         jitter=jitter,
         part_negatives=part_negatives,
+        progress=progress,
     )
 
     def boost(X, y) -> JointBoostClassifier:
@@ -562,7 +580,7 @@ def fit_detector(
             learning_rate=learning_rate,
             random_state=int(rng.integers(2**31)),
         )
-        return model.fit(X, y)
+        return model.fit(X, y, progress=progress)
 
     all_boxes = np.concatenate([item.boxes for item in images])
     all_labels = np.concatenate([item.labels for item in images])
@@ -591,7 +609,7 @@ def fit_detector(
     if int(detector.model.n_classes_) != n_labels:
         raise ValueError(f"model has {detector.model.n_classes_} labels, expected {n_labels}")
     for _ in range(bootstrap_rounds):
-        mined = hard_negatives(detector, images, mined_per_image)
+        mined = hard_negatives(detector, images, mined_per_image, progress=progress)
         X = np.concatenate([X, mined])
         y = np.concatenate([y, np.zeros(len(mined), dtype=y.dtype)])
         detector.model = boost(X, y)

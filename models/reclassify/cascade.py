@@ -32,6 +32,7 @@ import numpy as np
 from models.detection.hough import Detection
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import FP, IGNORED, TP, match_detections
+from models.progress import tracked
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
 from models.reclassify.features import (
     FEATURE_SETS,
@@ -303,6 +304,7 @@ def fit_cascade(
     features: str = CASCADE_DEFAULTS["features"],
     rng: np.random.Generator | int | None = None,
     voted: Sequence | None = None,
+    progress=None,
 ) -> Cascade:
     """Train the reclassifiers of ``detector`` (a ``models.detection.detector.Detector``,
     its cascade and score calibration ignored) on its training ``images``
@@ -318,7 +320,8 @@ def fit_cascade(
 
     ``classes``: class indices ``1..C`` to train (default all with training objects).
     ``voted``: the voting stage's detections on each image when already computed
-    (``detector.voting_detections(images)``).
+    (``detector.voting_detections(images)``). ``progress``
+    (:data:`models.progress.Progress`) hears of each class.
     """
     rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
     n_classes = len(detector.classes)
@@ -343,7 +346,7 @@ def fit_cascade(
         "images": len(images),
     }
     reclassifiers, examples, skipped = {}, {}, {}
-    for c in classes:
+    for c in tracked(classes, progress, "reclassifiers"):
         truths = [item.boxes[item.labels == c] for item in images]
         if not sum(len(t) for t in truths):
             continue

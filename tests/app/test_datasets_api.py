@@ -149,6 +149,9 @@ def test_training_on_a_dataset_equals_the_command_line(
     job = wait_for_job(client, response.json()["id"])
     assert job["status"] == "succeeded", job["error"]
     assert job["kind"] == "train-detector" and job["result"]["detector"] == "mine:1"
+    # The task's last progress report: the reclassifier of each of the four classes.
+    assert job["progress"]["stage"] == "reclassifiers"
+    assert job["progress"]["done"] == job["progress"]["total"] == 4
     detector = client.get("/v1/detectors/mine/versions/1").json()
     assert detector["metadata"]["training"]["dataset"]["names"] == 9  # the train split
 
@@ -171,6 +174,8 @@ def test_evaluation_of_a_detector_equals_the_command_line(
     assert response.status_code == 202, response.text
     job = wait_for_job(client, response.json()["id"])
     assert job["status"] == "succeeded", job["error"]
+    assert job["progress"]["stage"] == "detecting"
+    assert job["progress"]["done"] == job["progress"]["total"] == 3  # the test split
     evaluation = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()
 
     expected = evaluate_detector(model, dataset, tmp_path / "cli")
@@ -233,9 +238,9 @@ def test_a_cancelled_training_ends_failed_and_registers_nothing(
     # next start removes it, and nothing else.
     stored = settings.detector_dir
     deadline = time.monotonic() + 300
-    while not list(stored.glob("*.json")) and time.monotonic() < deadline:
-        time.sleep(0.5)
-    (orphan,) = stored.glob("*.npz")
+    while not list(stored.glob("?" * 64 + ".json")) and time.monotonic() < deadline:
+        time.sleep(0.5)  # the sidecar is moved into place last
+    (orphan,) = stored.glob("?" * 64 + ".npz")
     (stored / "notes.txt").write_text("not a model")
     make_client()
     assert not orphan.exists() and not sidecar_path(orphan).exists()

@@ -56,14 +56,19 @@ def test_detection_in_the_pool_equals_the_command_line(client, model, dataset):
     assert listed["count"] == 1 and listed["data"] == [result]
 
 
-def test_start_up_keeps_the_files_of_registered_versions(make_client, settings, model):
+def test_start_up_removes_only_the_files_no_version_refers_to(make_client, settings, model):
     client = make_client()
     first = upload_detector(client, model, "small")
     upload_detector(client, model, "same-bytes")  # two versions, one stored file
-    make_client()
+    kept = sorted(p.name for p in settings.detector_dir.iterdir())
+    assert len(kept) == 2 and {n.split(".")[1] for n in kept} == {"npz", "json"}
+    orphans = [settings.detector_dir / f"{'ab' * 32}{suffix}" for suffix in (".npz", ".json")]
+    for path in orphans:
+        path.write_bytes(b"a model nobody registered")
+    (settings.detector_dir / "notes.txt").write_text("not a model file")
+    make_client()  # the next start
+    assert sorted(p.name for p in settings.detector_dir.iterdir()) == sorted([*kept, "notes.txt"])
     assert client.get(f"/v1/detectors/small/versions/{first['version']}").status_code == 200
-    names = sorted(p.name for p in settings.detector_dir.iterdir())
-    assert len(names) == 2 and {n.split(".")[1] for n in names} == {"npz", "json"}
 
 
 def test_detect_uploads_the_scan_then_detects(client, model, dataset):

@@ -4,11 +4,14 @@ come back, and a task that kills its worker fails alone while the pool lives on.
 from __future__ import annotations
 
 import os
+import time
+from pathlib import Path
 
 import pytest
 from distributed import KilledWorker
 
 from app.dispatcher import Dispatcher, TaskTimeoutError
+from workers.task_progress import task_progress
 
 OCTET = {"Content-Type": "application/octet-stream"}
 
@@ -66,3 +69,56 @@ def test_a_job_cancelled_before_it_starts_never_starts(dispatcher, client):
     job = client.get(f"/v1/jobs/{'c' * 32}").json()
     assert job["status"] == "failed" and job["error"] == "cancelled: a client cancelled it"
     assert dispatcher._watchers == {}
+
+
+def _counting_task(flag: str) -> dict:
+    """Reports 1 of 2, waits for ``flag`` to exist, reports 2 of 2."""
+    progress = task_progress()
+    progress("counting", 1, 2)
+    deadline = time.monotonic() + 120
+    while not Path(flag).exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    progress("counting", 2, 2)
+    return {"counted": 2}
+
+
+def _timing_out_task() -> None:
+    raise TimeoutError("the disk did not answer")
+
+
+def _start(dispatcher, client, job_id: str, task, *args) -> None:
+    from app.tables import JobRow
+
+    with client.app.state.session_factory() as session:
+        session.add(JobRow(id=job_id, kind="k", status="running", params={}))
+        session.commit()
+    dispatcher.start_job(job_id, task, args, lambda session, job, result: result)
+
+
+def test_a_running_job_shows_its_tasks_latest_progress(dispatcher, client, tmp_path):
+    flag = tmp_path / "go"
+    _start(dispatcher, client, "ab" * 16, _counting_task, str(flag))
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline:
+        job = client.get(f"/v1/jobs/{'ab' * 16}").json()
+        if job["progress"] is not None:
+            break
+        time.sleep(0.2)
+    assert job["status"] == "running"
+    assert {k: job["progress"][k] for k in ("stage", "done", "total")} == {
+        "stage": "counting",
+        "done": 1,
+        "total": 2,
+    }
+    flag.touch()
+    dispatcher._watchers["ab" * 16].thread.join(timeout=120)
+    job = client.get(f"/v1/jobs/{'ab' * 16}").json()
+    assert job["status"] == "succeeded" and job["result"] == {"counted": 2}
+    assert (job["progress"]["done"], job["progress"]["total"]) == (2, 2)
+
+
+def test_a_task_raising_timeout_error_fails_its_job_with_it(dispatcher, client):
+    _start(dispatcher, client, "ef" * 16, _timing_out_task)
+    dispatcher._watchers["ef" * 16].thread.join(timeout=60)
+    job = client.get(f"/v1/jobs/{'ef' * 16}").json()
+    assert job["status"] == "failed" and job["error"] == "TimeoutError: the disk did not answer"

@@ -3,6 +3,7 @@ files; the numbers of a reduced run are not the paper's claims (see EXPERIMENTS.
 
 from __future__ import annotations
 
+import cv2
 import pytest
 
 
@@ -14,14 +15,17 @@ def _valid(summary, classes):
 
 
 @pytest.mark.slow
-def test_fig6_compares_sharing_with_none(run_experiment):
+def test_fig6_compares_sharing_with_none(run_experiment, tmp_path):
     result = run_experiment("fig6")
     assert set(result["results"]) == {"sharing", "no sharing"}
     for summary in result["results"].values():
         _valid(summary, ("chair", "monitor", "desk", "sofa"))
-        _valid({**summary["full_height_gate"], "cropped": summary["cropped"]}, summary["ap"])
+        gated = summary["full_height_gate"]
+        assert set(gated["ap"]) == set(summary["ap"])
+        assert all(ap is None or 0.0 <= ap <= 1.0 for ap in gated["ap"].values())
     assert result["train_images"] == 18 and result["test_images"] == 8
     assert result["settings"]["use_height"] is True
+    assert cv2.imread(str(tmp_path / "fig6_height_gate.png")) is not None
 
 
 @pytest.mark.slow

@@ -14,6 +14,7 @@ import os
 import shutil
 from pathlib import Path
 
+from models.progress import Progress, counter
 from models.sim.presets import PRESETS, generate
 
 
@@ -40,10 +41,12 @@ def ensure_preset(
     n_scenes: int | None = None,
     workers: int = 2,
     root: Path | None = None,
+    progress: Progress | None = None,
 ) -> Path:
     """The folder of ``preset`` generated with ``seed`` and ``n_scenes`` samples (default:
     the preset's size), generating it first when it is not cached. Folders live under
-    ``root`` (default: ``cache_dir() / "datasets"``)."""
+    ``root`` (default: ``cache_dir() / "datasets"``). ``progress``
+    (:data:`models.progress.Progress`) hears of each sample generated."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
     count = PRESETS[preset].default_scenes if n_scenes is None else int(n_scenes)
@@ -53,7 +56,8 @@ def ensure_preset(
         return folder
     partial = folder.with_name(folder.name + ".partial")
     shutil.rmtree(partial, ignore_errors=True)
-    generate(preset, partial, seed, n_scenes=count, workers=workers)
+    step = counter(progress, "simulating scans", count)
+    generate(preset, partial, seed, n_scenes=count, workers=workers, progress=step)
     shutil.rmtree(folder, ignore_errors=True)
     partial.rename(folder)
     return folder

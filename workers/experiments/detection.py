@@ -126,8 +126,10 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
 
     A detector trained with a height gate (``use_height``) is evaluated on whole scans
     both without it (``full``, comparable with the ungated runs) and with it
-    (:data:`HEIGHT_GATED`, plotted into ``NAME_height_gate.png``): the gate is fitted
-    after boosting, so the model is the same."""
+    (:data:`HEIGHT_GATED`, plotted into ``NAME_height_gate.png``). Fitting the gate draws
+    no random numbers and, without hard-negative mining (``bootstrap_rounds`` 0, which
+    detects with the gate), boosting does not see it: the model is the one trained
+    without it."""
     reports, timings = {}, {}
     for run, (train, test, options) in runs.items():
         start = time.perf_counter()

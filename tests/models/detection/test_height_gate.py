@@ -292,6 +292,9 @@ def test_gates_in_an_older_version_do_not_load(gated, tmp_path, version):
     write_artifact(tmp_path / "bare.npz", arrays, metadata, version=4)
     with pytest.raises(ArtifactError, match="format version 4 but members of version 2"):
         Detector.load(tmp_path / "bare.npz")
+    # Version 3 without calibration: what a few early files were; they read as version 2.
+    write_artifact(tmp_path / "early.npz", arrays, metadata, version=3)
+    assert Detector.load(tmp_path / "early.npz").height_gates is None
 
 
 def test_floor_must_match_the_image(gated):

@@ -409,6 +409,27 @@ def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir):
     assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
 
 
+def test_training_reports_its_progress_stage_by_stage(dataset_dir):
+    names = [f"scan{i:04d}" for i in range(6)]
+    reports = []
+    dataset = load_dataset(dataset_dir, names=names, progress=lambda *r: reports.append(r))
+    assert reports == [("loading scans", k, 6) for k in range(1, 7)]
+    reports.clear()
+    options = dict(n_fragments=150, n_rounds=15, n_thresholds=32, bootstrap_rounds=1)
+    told = fit_detector(dataset, CLASSES, rng=0, progress=lambda *r: reports.append(r), **options)
+    rounds = [("boosting", r, 15) for r in range(1, 16)]
+    assert reports == [
+        *[("training examples", k, 6) for k in range(1, 7)],
+        *rounds,
+        *[("mining hard negatives", k, 6) for k in range(1, 7)],
+        *rounds,  # boosting again, with the mined negatives
+    ]
+    # Being told changes nothing.
+    untold = fit_detector(dataset, CLASSES, rng=0, **options)
+    for name, array in told.model.to_arrays().items():
+        np.testing.assert_array_equal(array, untold.model.to_arrays()[name], err_msg=name)
+
+
 def test_depth_must_match_the_image(trained):
     detector, test = trained
     with pytest.raises(ValueError, match=r"depth \(10, 10\) and image .* differ in shape"):

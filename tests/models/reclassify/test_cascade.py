@@ -279,7 +279,7 @@ def test_a_detector_file_without_a_second_stage_loads_voting_only(
     arrays, meta = read_artifact(tmp_path / "new.npz")
     assert meta.pop("reclassification") is None
     arrays.pop("metadata", None)
-    write_artifact(tmp_path / "old.npz", arrays, meta)
+    write_artifact(tmp_path / "old.npz", arrays, meta, version=meta["format_version"])
     loaded = Detector.load(tmp_path / "old.npz")
     assert loaded.cascade is None
     item = test[1]
