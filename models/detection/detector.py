@@ -26,7 +26,7 @@ from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
 from models.detection.fragments import FragmentDictionary
 from models.detection.jointboost import JointBoostClassifier
-from models.progress import tracked
+from models.progress import Progress, tracked
 from models.reclassify.cascade import Cascade
 
 #: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
@@ -233,7 +233,9 @@ class Detector:
         with a calibration, and at the trained pyramid levels."""
         return calibrated and self.calibration is not None and "scales" not in overrides
 
-    def voting_detections(self, images, progress=None) -> list[list[hough.Detection]]:
+    def voting_detections(
+        self, images, progress: Progress | None = None
+    ) -> list[list[hough.Detection]]:
         """The voting stage alone (no reclassifier, no calibration) on each of ``images``
         (``LabelledImage``, with depth and floor): what the second stage and the
         calibration are fitted on. ``progress``: :data:`models.progress.Progress`."""

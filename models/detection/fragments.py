@@ -52,7 +52,7 @@ import cv2
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from models.progress import tracked
+from models.progress import Progress, tracked
 from models.scan.resample import PixelTransform, crop_and_scale
 
 #: Paper 000's exponent ``e`` of Eq. (6).
@@ -775,7 +775,7 @@ def training_examples(
     indices=None,
     jitter: int = 0,
     part_negatives: int = 0,
-    progress=None,
+    progress: Progress | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
     object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).

@@ -49,7 +49,7 @@ import scipy.sparse as sp
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_array, check_is_fitted
 
-from models.progress import tracked
+from models.progress import Progress, tracked
 
 SEARCHES = ("exhaustive", "best_first", "naive_best_first", "pair_best_first", "none")
 #: Largest number of classes the exhaustive search accepts (255 subsets).
@@ -316,7 +316,7 @@ class JointBoostClassifier(BaseEstimator):
                 "use search='best_first' (or another heuristic) instead"
             )
 
-    def fit(self, X, Y, progress=None):
+    def fit(self, X, Y, progress: Progress | None = None):
         """Boost ``n_rounds`` shared stumps. ``X`` (n_samples, n_features) floats, ``Y``
         (n_samples,) integer labels in 0..C (0 = background); ``progress``
         (:data:`models.progress.Progress`) hears of each round. Returns ``self``."""

@@ -17,7 +17,6 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -90,7 +89,7 @@ class LabelledImage:
     skipped : label -> count of the shapes of this image whose label is not a class
     depth : float32 ``(n_beam, n_rot)`` hole-filled range in metres (NaN: no return), for
         the range gate (:mod:`models.detection.range_gate`)
-    floor_of : returns the scan's floor; :attr:`floor` calls it once, on first use
+    floor_of : returns the scan's floor (:func:`load_image`'s fits it once, on first use)
     """
 
     name: str
@@ -102,7 +101,7 @@ class LabelledImage:
     depth: np.ndarray | None = field(default=None, repr=False)
     floor_of: Callable[[], Floor | None] | None = field(default=None, repr=False)
 
-    @cached_property
+    @property
     def floor(self) -> Floor | None:
         """The scan's floor (:func:`models.detection.height_gate.scan_floor`, None when
         not found or without ``floor_of``), for the height gate. Fitted on first use: it
@@ -338,7 +337,7 @@ def hard_negatives(
     per_image: int,
     max_iou: float = 0.4,
     min_distance: int = 3,
-    progress=None,
+    progress: Progress | None = None,
 ) -> np.ndarray:
     """Bootstrapping (hard-negative mining): the Eq. (6) features, all fragments of the
     dictionary, of each image's ``per_image`` highest-scoring false peaks.

@@ -32,7 +32,7 @@ import numpy as np
 from models.detection.hough import Detection
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import FP, IGNORED, TP, match_detections
-from models.progress import tracked
+from models.progress import Progress, tracked
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
 from models.reclassify.features import (
     FEATURE_SETS,
@@ -304,7 +304,7 @@ def fit_cascade(
     features: str = CASCADE_DEFAULTS["features"],
     rng: np.random.Generator | int | None = None,
     voted: Sequence | None = None,
-    progress=None,
+    progress: Progress | None = None,
 ) -> Cascade:
     """Train the reclassifiers of ``detector`` (a ``models.detection.detector.Detector``,
     its cascade and score calibration ignored) on its training ``images``
