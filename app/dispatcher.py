@@ -57,6 +57,13 @@ class _Watcher:
     thread: threading.Thread
 
 
+def _finished(future: Future) -> threading.Event:
+    """An event set once ``future`` has finished (succeeded, failed or cancelled)."""
+    done = threading.Event()
+    future.add_done_callback(lambda _: done.set())
+    return done
+
+
 #: The Dask key of a job's task is this prefix and the job's id.
 _JOB_KEY_PREFIX = "job-"
 
@@ -96,11 +103,10 @@ class Dispatcher:
         which drops it if it waits for a worker (one that runs finishes: Dask cannot
         stop it)."""
         future = self.client.submit(task, *args, pure=False)
-        try:
-            return future.result(timeout=timeout_s)
-        except TimeoutError as exc:
-            future.cancel()
-            raise TaskTimeoutError(f"the task took longer than {timeout_s:g} s") from exc
+        if not _finished(future).wait(timeout_s):  # not result(timeout): a task's own
+            future.cancel()  # TimeoutError is its error, not ours
+            raise TaskTimeoutError(f"the task took longer than {timeout_s:g} s")
+        return future.result()
 
     def run_for_request(self, what: str, task: Callable, *args, timeout_s: float):
         """:meth:`run` for a request that waits: the pool's failures become
@@ -195,8 +201,7 @@ class Dispatcher:
     def _wait(self, job_id: str, future: Future):
         """The task's result (or its exception), storing its progress while it runs.
         CancelledError once the service is closing."""
-        done = threading.Event()
-        future.add_done_callback(lambda _: done.set())
+        done = _finished(future)
         while not done.wait(PROGRESS_INTERVAL_S):
             if self._closing.is_set():
                 raise CancelledError

@@ -31,6 +31,11 @@ def test_a_task_error_is_raised_in_the_caller(dispatcher):
         dispatcher.run(int, "seven", timeout_s=60)
 
 
+def test_a_tasks_own_timeout_error_is_its_error_not_a_timeout(dispatcher):
+    with pytest.raises(TimeoutError, match="the disk did not answer"):
+        dispatcher.run(_timing_out_task, timeout_s=60)
+
+
 def test_a_task_that_outruns_its_time_raises(dispatcher):
     with pytest.raises(TaskTimeoutError, match="longer than 0.01 s"):
         dispatcher.run(os.system, "sleep 2", timeout_s=0.01)
