@@ -17,8 +17,8 @@ Progress = Callable[[str, int, int], None]
 
 def counter(progress: Progress | None, stage: str, total: int) -> Callable[[int], None] | None:
     """A ``step(n)`` that adds ``n`` to what is done of ``stage`` (of ``total``) and
-    reports it: the counting callback that :func:`~models.sim.presets.generate` and
-    :func:`~models.detection.training.evaluate_on` call. None without ``progress``."""
+    reports it: the counting callback that :func:`~models.sim.presets.generate` calls.
+    None without ``progress``."""
     if progress is None:
         return None
     done = 0

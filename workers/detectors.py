@@ -29,7 +29,7 @@ from models.detection.training import (
     read_split,
 )
 from models.evaluation.plots import plot_pr_curves
-from models.progress import Progress, counter
+from models.progress import Progress
 from models.reclassify.cascade import fit_cascade
 from models.reclassify.foreground import background_mask, segment_box, segment_json
 from models.scan.formats import read_scan
@@ -230,12 +230,11 @@ def evaluate_detector(
     images = load_dataset(dataset, names, detector.classes, detector.image_kind, progress)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
-    step = counter(progress, "detecting", len(images))
     if protocol == "full":
-        report = evaluate_on(detector, images, annotated_views(dataset), step, **overrides)
+        report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
     else:
         report = evaluate_cropped(
-            detector, images, annotated_views(dataset), progress=step, **overrides
+            detector, images, annotated_views(dataset), progress=progress, **overrides
         )
     report.update(
         {

@@ -34,7 +34,7 @@ docs/DETECTION.md reports both.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -44,6 +44,7 @@ from models.detection.fragments import scaled_for_object
 from models.detection.training import fit_factors
 from models.evaluation.boxes import box_area, intersection_area
 from models.evaluation.detection_metrics import evaluate_detections, is_small
+from models.progress import Progress, tracked
 from models.scan.resample import PixelTransform, crop_and_scale
 
 #: Crop side at the normalised scale, px (paper 000, Section III-D).
@@ -149,7 +150,7 @@ def evaluate_cropped(
     jitter: float = CROP_JITTER,
     scale_tolerance: float = SCALE_TOLERANCE,
     rng: np.random.Generator | int | None = 0,
-    progress: Callable[[int], None] | None = None,
+    progress: Progress | None = None,
     **overrides,
 ) -> dict:
     """The cropped protocol: the detector at scale 1 on every :func:`cropped_tests`
@@ -158,7 +159,8 @@ def evaluate_cropped(
     peak of a crop (a few hundred) enters the precision-recall curve unless
     ``threshold`` is given, so recall is not cut at the model's threshold.
     ``source_views`` (default the detector's) are the annotated views the detector's
-    view groups were made from; ``progress(1)`` after each scan.
+    view groups were made from; ``progress`` (:data:`models.progress.Progress`) hears
+    of each scan.
 
     Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
     jitter, scale tolerance, threshold, crops per class) and ``detections_per_crop``.
@@ -169,7 +171,7 @@ def evaluate_cropped(
     overrides = {"threshold": -np.inf, **overrides, "scales": (1.0,)}
     rng = np.random.default_rng(rng)  # a Generator passes through unchanged
     evaluated, crops = [], Counter()
-    for item in images:
+    for item in tracked(images, progress, "detecting"):
         views = None
         if detector.n_views is not None:
             views = [view_group(item.views, source, detector.n_views)]
@@ -183,8 +185,6 @@ def evaluate_cropped(
                 entry["box"] = [float(v) for v in box]
             evaluated.append({"detections": detections, "truth": test.truth})
             crops[name] += 1
-        if progress is not None:
-            progress(1)
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
     report["protocol"] = {
         "name": "cropped",

@@ -389,14 +389,13 @@ class Detector:
     def load(cls, path) -> Detector:
         """The detector saved at ``path`` (SHA-256 checked against ``MODEL.json``)."""
         arrays, meta = artifact.read_artifact(path)
+        version, members = meta["format_version"], _version_of(arrays)
         # Some files of version 3 were written without calibration, before save() gave
         # them version 2: what they hold reads the same.
-        if meta["format_version"] != _version_of(arrays) and (
-            (meta["format_version"], _version_of(arrays)) != (3, 2)
-        ):
+        if version != members and (version, members) != (3, 2):
             raise artifact.ArtifactError(
-                f"{Path(path)}: format version {meta['format_version']} but members of "
-                f"version {_version_of(arrays)} (a crafted or damaged file)"
+                f"{Path(path)}: format version {version} but members of version {members} "
+                "(a crafted or damaged file)"
             )
         classes = meta.get("classes")
         if not (isinstance(classes, list) and classes and all(isinstance(c, str) for c in classes)):

@@ -398,22 +398,21 @@ def evaluate_on(
     detector: Detector,
     images: Sequence[LabelledImage],
     source_views: int = DEFAULT_SOURCE_VIEWS,
-    progress=None,
+    progress: Progress | None = None,
     **overrides,
 ) -> dict:
     """Detect on each image (with its depth and floor: the range and height gates;
     ``overrides`` replace the detection settings) and compare with its annotations by
     the paper's rule (``evaluate_detections``; truth views grouped like the detector's);
-    ``progress(1)`` after each image. Returns the report, with ``protocol`` (name "full", the peak
-    threshold in voting units, whether the scores were ``calibrated``),
-    ``detections_per_image`` and ``detect_ms_median`` added."""
+    ``progress`` (:data:`models.progress.Progress`) hears of each image. Returns the
+    report, with ``protocol`` (name "full", the peak threshold in voting units, whether
+    the scores were ``calibrated``), ``detections_per_image`` and ``detect_ms_median``
+    added."""
     evaluated, seconds = [], []
-    for item in images:
+    for item in tracked(images, progress, "detecting"):
         start = time.perf_counter()
         detections = detector.detect(item.image, item.depth, item.floor, **overrides)
         seconds.append(time.perf_counter() - start)
-        if progress is not None:
-            progress(1)
         views = None
         if detector.n_views is not None:
             views = view_group(item.views, source_views, detector.n_views)
