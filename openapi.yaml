@@ -334,6 +334,51 @@ paths:
           title: Detector
         description: 'The detector to run: NAME (its highest version), NAME:VERSION
           or NAME:ALIAS.'
+      - name: threshold
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: number
+          - type: 'null'
+          description: Peak threshold on the voting score instead of the detector's.
+          title: Threshold
+        description: Peak threshold on the voting score instead of the detector's.
+      - name: reclassify
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: Run the second stage, where the detector has one.
+          default: true
+          title: Reclassify
+        description: Run the second stage, where the detector has one.
+      - name: calibrated
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: Rank by calibrated log-odds, where the detector is calibrated;
+            false ranks by the voting score.
+          default: true
+          title: Calibrated
+        description: Rank by calibrated log-odds, where the detector is calibrated;
+          false ranks by the voting score.
+      - name: skip_gate
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: array
+            items:
+              enum:
+              - range
+              - height
+              type: string
+          - type: 'null'
+          description: A gate of the detector not to apply (repeatable).
+          title: Skip Gate
+        description: A gate of the detector not to apply (repeatable).
       responses:
         '201':
           description: Successful Response
@@ -428,6 +473,51 @@ paths:
           title: Detector
         description: 'The detector to run: NAME (its highest version), NAME:VERSION
           or NAME:ALIAS.'
+      - name: threshold
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: number
+          - type: 'null'
+          description: Peak threshold on the voting score instead of the detector's.
+          title: Threshold
+        description: Peak threshold on the voting score instead of the detector's.
+      - name: reclassify
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: Run the second stage, where the detector has one.
+          default: true
+          title: Reclassify
+        description: Run the second stage, where the detector has one.
+      - name: calibrated
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: Rank by calibrated log-odds, where the detector is calibrated;
+            false ranks by the voting score.
+          default: true
+          title: Calibrated
+        description: Rank by calibrated log-odds, where the detector is calibrated;
+          false ranks by the voting score.
+      - name: skip_gate
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: array
+            items:
+              enum:
+              - range
+              - height
+              type: string
+          - type: 'null'
+          description: A gate of the detector not to apply (repeatable).
+          title: Skip Gate
+        description: A gate of the detector not to apply (repeatable).
       responses:
         '201':
           description: Successful Response
@@ -2002,6 +2092,12 @@ components:
             $ref: '#/components/schemas/DetectedObject'
           type: array
           title: Detections
+        settings:
+          anyOf:
+          - $ref: '#/components/schemas/DetectionRunSettings'
+          - type: 'null'
+          description: What it ran with; null for results stored by earlier versions
+            of the service.
         timings_ms:
           additionalProperties:
             type: number
@@ -2019,6 +2115,35 @@ components:
       - timings_ms
       title: DetectionPublic
       description: A stored detection result of one detector version on one scan.
+    DetectionRunSettings:
+      properties:
+        threshold:
+          type: number
+          title: Threshold
+          description: Peak threshold on the voting score.
+        gates:
+          items:
+            type: string
+          type: array
+          title: Gates
+          description: The gates applied (range, height).
+        reclassify:
+          type: boolean
+          title: Reclassify
+          description: Whether the second stage ran.
+        calibrated:
+          type: boolean
+          title: Calibrated
+          description: Whether scores are calibrated log-odds.
+      type: object
+      required:
+      - threshold
+      - gates
+      - reclassify
+      - calibrated
+      title: DetectionRunSettings
+      description: 'What a detection ran with: the detector''s defaults and the request''s
+        options.'
     DetectionsPublic:
       properties:
         data:

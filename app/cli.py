@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Callable, Sequence
 from contextlib import contextmanager
@@ -77,11 +78,21 @@ def _positive(kind: type) -> Callable[[str], float]:
             value = kind(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"not a {kind.__name__}: {text!r}") from None
-        if value <= 0:
-            raise argparse.ArgumentTypeError(f"must be positive, got {text}")
+        if not 0 < value < math.inf:
+            raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
         return value
 
     return parse
+
+
+def _finite(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text}")
+    return value
 
 
 def _resolution(text: str) -> tuple[float, float]:
@@ -319,15 +330,16 @@ def _add_skip_gates(parser: argparse.ArgumentParser) -> None:
 
 
 def _detect(args: argparse.Namespace) -> int:
-    from workers.detectors import detect_files
+    from workers.detectors import DetectionOptions, detect_files
 
-    overrides = {"threshold": args.threshold} if args.threshold is not None else {}
-    overrides["reclassify"] = args.reclassify
-    overrides["calibrated"] = args.calibrated
-    scans = [Path(s) for s in args.scans]
-    results = detect_files(
-        Path(args.model), scans, segment=args.segment, skip_gates=args.skip_gates, **overrides
+    options = DetectionOptions(
+        threshold=args.threshold,
+        reclassify=args.reclassify,
+        calibrated=args.calibrated,
+        skip_gates=tuple(args.skip_gates),
     )
+    scans = [Path(s) for s in args.scans]
+    results = detect_files(Path(args.model), scans, segment=args.segment, options=options)
     for result in results:
         if args.json:
             print(json.dumps(result))
@@ -672,7 +684,7 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="no height-above-floor gate (default on; docs/DETECTION.md)",
     )
-    train.add_argument("--threshold", type=float, default=0.0, help="detection score threshold")
+    train.add_argument("--threshold", type=_finite, default=0.0, help="detection score threshold")
     train.add_argument(
         "--low-confidence",
         type=_band,
@@ -734,7 +746,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect = verbs.add_parser("detect", help="run a detector on scans")
     detect.add_argument("model", help="MODEL.npz written by scandet train")
     detect.add_argument("scans", nargs="+", metavar="SCAN", help=".npz, .3d, .ply or .pcd")
-    detect.add_argument("--threshold", type=float, default=None, help="override the model's")
+    detect.add_argument("--threshold", type=_finite, default=None, help="override the model's")
     detect.add_argument("--json", action="store_true", help="one JSON result per scan per line")
     detect.add_argument(
         "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
@@ -766,7 +778,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--split", default=None, help="SPLIT.txt of names (default test if present; all)"
     )
-    evaluate.add_argument("--threshold", type=float, default=None, help="override the model's")
+    evaluate.add_argument("--threshold", type=_finite, default=None, help="override the model's")
     evaluate.add_argument(
         "--protocol",
         choices=("full", "cropped"),

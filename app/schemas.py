@@ -120,6 +120,15 @@ class DetectedObject(BaseModel):
     box3d: Box3D | None
 
 
+class DetectionRunSettings(BaseModel):
+    """What a detection ran with: the detector's defaults and the request's options."""
+
+    threshold: float = Field(description="Peak threshold on the voting score.")
+    gates: list[str] = Field(description="The gates applied (range, height).")
+    reclassify: bool = Field(description="Whether the second stage ran.")
+    calibrated: bool = Field(description="Whether scores are calibrated log-odds.")
+
+
 class DetectionPublic(BaseModel):
     """A stored detection result of one detector version on one scan."""
 
@@ -129,6 +138,10 @@ class DetectionPublic(BaseModel):
     created_at: datetime
     image_size: list[int] = Field(description="[width, height] of the scan's images, pixels.")
     detections: list[DetectedObject]
+    settings: DetectionRunSettings | None = Field(
+        default=None,
+        description="What it ran with; null for results stored by earlier versions of the service.",
+    )
     timings_ms: dict[str, float] = Field(description="image, detect and segment times, ms.")
 
     @classmethod

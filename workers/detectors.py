@@ -10,8 +10,10 @@ when there is one and every pair otherwise; evaluation likewise uses ``test``.
 from __future__ import annotations
 
 import json
+import math
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from models.detection.artifact import dataset_digest, sha256_bytes
@@ -140,43 +142,79 @@ def load_named(model: Path, load=Detector.load):
     return load(model), f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
 
 
+@dataclass(frozen=True)
+class DetectionOptions:
+    """What one detection run may change of a trained detector (``scandet detect``'s
+    flags, ``POST /v1/detect``'s query): the peak ``threshold`` on the voting score
+    (None: the detector's), whether the second stage runs (``reclassify``) and scores
+    are calibrated (``calibrated``) where the detector has them, and the gates
+    (:data:`~models.detection.detector.GATES`) not to apply (``skip_gates``)."""
+
+    threshold: float | None = None
+    reclassify: bool = True
+    calibrated: bool = True
+    skip_gates: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        if self.threshold is not None and not math.isfinite(self.threshold):
+            raise ValueError(f"threshold must be a finite number, got {self.threshold}")
+        object.__setattr__(self, "skip_gates", tuple(sorted(set(self.skip_gates))))
+
+
+#: No options: the detector as it was trained.
+AS_TRAINED = DetectionOptions()
+
+
 def detect_files(
     model: Path,
     scans: Sequence[Path],
     segment: bool = True,
-    skip_gates: Sequence[str] = (),
-    **overrides,
+    options: DetectionOptions = AS_TRAINED,
 ) -> list[dict]:
     """Run the detector saved at ``model`` on each scan file (any format ``read_scan``
-    takes), without its gates ``skip_gates`` (:meth:`Detector.without_gates`); one
-    detection result (:func:`detect_scan`) per scan, with its ``scan`` path."""
+    takes) with ``options``; one detection result (:func:`detect_scan`) per scan, with
+    its ``scan`` path."""
     detector, name = load_named(model)
-    detector = detector.without_gates(skip_gates)
+    detector.without_gates(options.skip_gates)  # unknown gates fail before any scan is read
     results = []
     for path in scans:
         start = time.perf_counter()
         scan = read_scan(path)
         read_ms = (time.perf_counter() - start) * 1e3
-        result = detect_scan(detector, name, scan, segment, **overrides)
+        result = detect_scan(detector, name, scan, segment, options)
         result["timings_ms"]["image"] = round(result["timings_ms"]["image"] + read_ms, 1)
         results.append({"scan": str(path), **result})
     return results
 
 
 def detect_scan(
-    detector: Detector, name: str, scan: PolarScan, segment: bool = True, **overrides
+    detector: Detector,
+    name: str,
+    scan: PolarScan,
+    segment: bool = True,
+    options: DetectionOptions = AS_TRAINED,
 ) -> dict:
     """One detection result (DESIGN.md) for ``scan``: ``image_size`` [width, height],
-    ``detections``, ``detector`` (``name``) and ``timings_ms`` (``image``, ``detect``,
-    ``segment``). ``overrides`` replace the detector's detection settings. With
-    ``segment`` every detection also gets its object's points
+    ``detections``, ``detector`` (``name``), ``settings`` (what ran: ``threshold``,
+    ``gates`` applied, ``reclassify`` and ``calibrated``, true only where the detector
+    has that stage and ``options`` kept it) and ``timings_ms`` (``image``, ``detect``,
+    ``segment``). With ``segment`` every detection also gets its object's points
     (:func:`~models.reclassify.foreground.segment_box`): ``points``, ``mask`` (COCO RLE),
     ``centroid`` and ``box3d`` in the sensor frame (metres)."""
+    detector = detector.without_gates(options.skip_gates)
+    overrides = {} if options.threshold is None else {"threshold": options.threshold}
     start = time.perf_counter()
     image, depth = detection_images(scan, detector.image_kind)
     floor = scan_floor(scan) if detector.height_gates is not None else None
     loaded = time.perf_counter()
-    detections = detector.detect(image, depth, floor, **overrides)
+    detections = detector.detect(
+        image,
+        depth,
+        floor,
+        reclassify=options.reclassify,
+        calibrated=options.calibrated,
+        **overrides,
+    )
     done = time.perf_counter()
     items = detector.detections_json(detections)
     timings = {
@@ -194,6 +232,12 @@ def detect_scan(
         "image_size": list(image.shape[::-1]),
         "detections": items,
         "detector": name,
+        "settings": {
+            "threshold": float(overrides.get("threshold", detector.settings.threshold)),
+            "gates": list(detector.gates),
+            "reclassify": options.reclassify and detector.cascade is not None,
+            "calibrated": detector.calibrates(options.calibrated, overrides),
+        },
         "timings_ms": timings,
     }
 

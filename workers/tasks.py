@@ -27,7 +27,13 @@ from models.rgbd.frame import RGBDFrame
 from models.rgbd.recognition import Recognizer
 from models.scan.formats.npz import read_npz_bytes
 from models.scan.polar import ScanValidationError
-from workers.detectors import detect_scan, evaluate_detector, train_detector
+from workers.detectors import (
+    AS_TRAINED,
+    DetectionOptions,
+    detect_scan,
+    evaluate_detector,
+    train_detector,
+)
 from workers.experiments.datasets import ensure_preset
 from workers.recognizers import segmentation_result
 from workers.task_progress import task_progress
@@ -108,18 +114,19 @@ def detect_stored_scan(
     scan_path: str,
     scan_sha256: str,
     max_uncompressed_bytes: int,
+    options: DetectionOptions = AS_TRAINED,
 ) -> dict:
-    """The detection result (:func:`~workers.detectors.detect_scan`, with segmentation) of
-    the stored detector ``model_path`` on the scan archive at ``scan_path``, whose bytes
-    must hash to ``scan_sha256``. The result's ``detector`` is ``detector_name``. A
-    stored file that cannot be used raises :class:`StoredFileError`."""
+    """The detection result (:func:`~workers.detectors.detect_scan`, with segmentation and
+    ``options``) of the stored detector ``model_path`` on the scan archive at
+    ``scan_path``, whose bytes must hash to ``scan_sha256``. The result's ``detector`` is
+    ``detector_name``. A stored file that cannot be used raises :class:`StoredFileError`."""
     data = _read_verified(scan_path, scan_sha256)
     try:
         scan = read_npz_bytes(data, max_uncompressed_bytes=max_uncompressed_bytes)
         detector = _stored_detector(model_path)
     except (ScanValidationError, ArtifactError) as exc:
         raise StoredFileError(str(exc)) from exc
-    return detect_scan(detector, detector_name, scan)
+    return detect_scan(detector, detector_name, scan, options=options)
 
 
 @lru_cache(maxsize=4)

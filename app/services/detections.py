@@ -21,6 +21,7 @@ from app.services.detectors import detector_file, find_detector
 from app.services.scans import get_scan_row
 from app.settings import Settings
 from app.tables import DetectionRow
+from workers.detectors import AS_TRAINED, DetectionOptions
 from workers.tasks import StoredFileError, detect_stored_scan
 
 
@@ -33,13 +34,19 @@ class PlannedDetection:
     detector_id: int
     detector_name: str
     detector_path: str
+    options: DetectionOptions
 
 
 def plan_detection(
-    session: Session, blobs: BlobStore, settings: Settings, scan_id: str, detector: str
+    session: Session,
+    blobs: BlobStore,
+    settings: Settings,
+    scan_id: str,
+    detector: str,
+    options: DetectionOptions = AS_TRAINED,
 ) -> PlannedDetection:
     """The stored scan ``scan_id`` and detector ``detector`` (``NAME`` or
-    ``NAME:VERSION``) to run. Raises :class:`~app.errors.NotFoundError` /
+    ``NAME:VERSION``) to run with ``options``. Raises :class:`~app.errors.NotFoundError` /
     :class:`~app.errors.NotReadyError` (:func:`find_detector`)."""
     scan = get_scan_row(session, scan_id)
     row = find_detector(session, detector)
@@ -49,6 +56,7 @@ def plan_detection(
         detector_id=row.id,
         detector_name=f"{row.name}:{row.version}",
         detector_path=str(detector_file(settings, row)),
+        options=options,
     )
 
 
@@ -68,6 +76,7 @@ def run_detection(dispatcher: Dispatcher, settings: Settings, plan: PlannedDetec
             plan.scan_path,
             plan.scan_id,  # a scan's id is the SHA-256 of its blob
             settings.max_uncompressed_bytes,
+            plan.options,
             timeout_s=settings.detect_timeout_s,
         )
     except StoredFileError as exc:

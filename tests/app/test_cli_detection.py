@@ -64,6 +64,12 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
         assert result["scan"] == scan
         assert result["detector"].startswith("model:")
         assert set(result["timings_ms"]) == {"image", "detect", "segment"}
+        assert result["settings"] == {
+            "threshold": 0.5,
+            "gates": ["range", "height"],
+            "reclassify": True,
+            "calibrated": False,  # trained without --calibrate
+        }
         for d in result["detections"]:
             assert d["label"] in ("chair", "monitor", "desk", "sofa")
             assert d["score"] > 0.5 and len(d["box"]) == 4
@@ -114,10 +120,12 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
     }
     for skipped, detections in expected.items():
         assert main([*argv, *[a for name in skipped for a in ("--skip-gate", name)]]) == 0
-        found = json.loads(capsys.readouterr().out)["detections"]
-        assert [(d["label"], d["score"]) for d in found] == [
+        result = json.loads(capsys.readouterr().out)
+        assert [(d["label"], d["score"]) for d in result["detections"]] == [
             (d["label"], d["score"]) for d in detector.detections_json(detections)
         ]
+        assert result["settings"]["gates"] == [g for g in detector.gates if g not in skipped]
+        assert not result["settings"]["reclassify"] and result["settings"]["threshold"] == -1
     assert len(expected[()]) < len(expected[("height",)]) < len(expected[("height", "range")])
     for skipped, applied in (([], ["range", "height"]), (["height"], ["range"])):
         out = tmp_path / f"report-{len(skipped)}"
@@ -262,6 +270,23 @@ def test_bad_fractions_exit_2(dataset, tmp_path, capsys, argv, message):
         main(["train", str(dataset), "--out", str(tmp_path / "m.npz"), *argv])
     assert exit_info.value.code == 2
     assert f"expected a number in {message}" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("verb", ["detect", "evaluate", "train"])
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf", "high"])
+def test_thresholds_must_be_finite_numbers(dataset, model, tmp_path, capsys, verb, value):
+    argv = {
+        "detect": ["detect", str(model), str(dataset / "scan0009.npz")],
+        "evaluate": ["evaluate", str(model), str(dataset), "--out", str(tmp_path / "r")],
+        "train": ["train", str(dataset), "--out", str(tmp_path / "m.npz")],
+    }[verb]
+    with pytest.raises(SystemExit) as exit_info:
+        main([*argv, f"--threshold={value}"])  # = keeps "-inf" a value
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    reason = "not a number" if value == "high" else "must be a finite number"
+    assert "--threshold" in err and reason in err
+    assert not (tmp_path / "m.npz").exists() and not (tmp_path / "r").exists()
 
 
 def test_views_must_divide_the_annotated_views(small_args, dataset, tmp_path, capsys):

@@ -17,7 +17,7 @@ from fastapi.testclient import TestClient
 from app.main import create_app
 from app.tables import JobRow
 from models.detection.artifact import npz_bytes
-from workers.detectors import detect_files
+from workers.detectors import DetectionOptions, detect_files
 
 OCTET = {"Content-Type": "application/octet-stream"}
 
@@ -54,6 +54,66 @@ def test_detection_in_the_pool_equals_the_command_line(client, model, dataset):
 
     listed = client.get(response.headers["Location"]).json()
     assert listed["count"] == 1 and listed["data"] == [result]
+
+
+def test_request_options_change_the_run_and_are_recorded(client, model, dataset):
+    """The query's options run as ``scandet detect``'s flags do, and the stored result
+    says what ran. A higher peak threshold keeps exactly the voting detections above it
+    (NMS is greedy by score, so no survivor's suppressor is cut)."""
+    scan = dataset / "scan0010.npz"
+    upload_detector(client, model)
+    scan_id = upload_scan(client, scan)
+    url = f"/v1/scans/{scan_id}/detections"
+
+    default = client.post(url, params={"detector": "small"}).json()
+    assert default["settings"] == {
+        "threshold": 0.0,
+        "gates": ["range", "height"],
+        "reclassify": True,
+        "calibrated": False,
+    }
+    votes_params = {"detector": "small", "reclassify": "false"}
+    votes = client.post(url, params=votes_params).json()
+    assert votes["settings"]["reclassify"] is False
+    assert all(d["stage"] == "vote" for d in votes["detections"])
+    cut = float(np.median([d["score"] for d in votes["detections"]]))
+    high = client.post(url, params={**votes_params, "threshold": cut}).json()
+    assert high["settings"]["threshold"] == cut
+    assert high["detections"] == [d for d in votes["detections"] if d["score"] > cut]
+    assert 0 < len(high["detections"]) < len(votes["detections"])
+
+    params = {"detector": "small", "skip_gate": ["height", "range"], "calibrated": "false"}
+    ungated = client.post(url, params=params).json()
+    options = DetectionOptions(calibrated=False, skip_gates=("range", "height"))
+    assert ungated["detections"] == detect_files(model, [scan], options=options)[0]["detections"]
+    assert ungated["settings"]["gates"] == []
+    listed = client.get(url).json()["data"]
+    assert [r["settings"] for r in listed] == [
+        r["settings"] for r in (default, votes, high, ungated)
+    ]
+
+
+@pytest.mark.parametrize(
+    ("params", "field"),
+    [
+        ({"threshold": "nan"}, "threshold"),
+        ({"threshold": "inf"}, "threshold"),
+        ({"threshold": "high"}, "threshold"),
+        ({"skip_gate": "floor"}, "skip_gate"),
+        ({"reclassify": "perhaps"}, "reclassify"),
+    ],
+)
+def test_bad_request_options_are_refused_and_nothing_is_stored(
+    client, model, dataset, params, field
+):
+    upload_detector(client, model)
+    scan_id = upload_scan(client, dataset / "scan0010.npz")
+    response = client.post(
+        f"/v1/scans/{scan_id}/detections", params={"detector": "small", **params}
+    )
+    assert response.status_code == 422, response.text
+    assert field in json.dumps(response.json()["detail"])
+    assert client.get(f"/v1/scans/{scan_id}/detections").json()["count"] == 0
 
 
 def test_start_up_removes_only_the_files_no_version_refers_to(make_client, settings, model):

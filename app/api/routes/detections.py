@@ -8,7 +8,7 @@ These endpoints commit before waiting (see :mod:`app.services.detections`), and
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from fastapi import APIRouter, Depends, Query, Request, Response
 from sqlalchemy.orm import Session
@@ -23,6 +23,8 @@ from app.services.detections import plan_detection, run_detection, store_detecti
 from app.services.detectors import DEFAULT_DETECTOR, REFERENCE_PATTERN
 from app.services.scans import get_scan_row, store_scan
 from app.settings import Settings
+from models.detection.detector import GATES
+from workers.detectors import DetectionOptions
 
 router = APIRouter(tags=["detections"])
 
@@ -33,6 +35,38 @@ DetectorReference = Annotated[
         description="The detector to run: NAME (its highest version), NAME:VERSION or NAME:ALIAS.",
     ),
 ]
+
+
+def detection_options(
+    threshold: Annotated[
+        float | None,
+        Query(
+            allow_inf_nan=False,
+            description="Peak threshold on the voting score instead of the detector's.",
+        ),
+    ] = None,
+    reclassify: Annotated[
+        bool,
+        Query(description="Run the second stage, where the detector has one."),
+    ] = True,
+    calibrated: Annotated[
+        bool,
+        Query(
+            description="Rank by calibrated log-odds, where the detector is calibrated; "
+            "false ranks by the voting score."
+        ),
+    ] = True,
+    skip_gate: Annotated[
+        list[Literal[GATES]] | None,
+        Query(description="A gate of the detector not to apply (repeatable)."),
+    ] = None,
+) -> DetectionOptions:
+    """The per-request :class:`~workers.detectors.DetectionOptions`, as ``scandet
+    detect``'s flags; the result's ``settings`` says what ran."""
+    return DetectionOptions(threshold, reclassify, calibrated, tuple(skip_gate or ()))
+
+
+OptionsDep = Annotated[DetectionOptions, Depends(detection_options)]
 
 _DETECTION_ERRORS = {
     404: {"model": ErrorMessage, "description": "No such scan or detector."},
@@ -55,8 +89,9 @@ def _detect(
     settings: Settings,
     scan_id: str,
     detector: str,
+    options: DetectionOptions,
 ) -> DetectionPublic:
-    plan = plan_detection(session, blobs, settings, scan_id, detector)
+    plan = plan_detection(session, blobs, settings, scan_id, detector, options)
     session.commit()  # no transaction stays open while the worker detects
     result = run_detection(dispatcher, settings, plan)
     row = store_detection(session, plan, result)
@@ -80,9 +115,11 @@ def detect_in_scan(
     blobs: BlobStoreDep,
     dispatcher: DispatcherDep,
     settings: SettingsDep,
+    options: OptionsDep,
     detector: DetectorReference = DEFAULT_DETECTOR,
 ) -> DetectionPublic:
-    return _detect(request, response, session, blobs, dispatcher, settings, scan_id, detector)
+    args = (request, response, session, blobs, dispatcher, settings, scan_id, detector, options)
+    return _detect(*args)
 
 
 @router.post(
@@ -106,13 +143,16 @@ def upload_and_detect(
     blobs: BlobStoreDep,
     dispatcher: DispatcherDep,
     settings: SettingsDep,
+    options: OptionsDep,
     detector: DetectorReference = DEFAULT_DETECTOR,
 ) -> DetectionPublic:
     stored = store_scan(
         session, blobs, data, settings.max_uncompressed_bytes, settings.max_scan_cells
     )
     session.commit()  # the scan is kept whatever happens to its detection
-    return _detect(request, response, session, blobs, dispatcher, settings, stored.row.id, detector)
+    scan_id = stored.row.id
+    args = (request, response, session, blobs, dispatcher, settings, scan_id, detector, options)
+    return _detect(*args)
 
 
 @router.get(
