@@ -2348,6 +2348,32 @@ components:
           title: Protocol
           description: Whole scans, or the paper's cropped and scaled objects.
           default: full
+        threshold:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Threshold
+          description: 'Peak threshold on the voting score: instead of the detector''s
+            (full), instead of none (cropped, where every peak counts).'
+        reclassify:
+          type: boolean
+          title: Reclassify
+          description: Run the second stage, if any.
+          default: true
+        calibrated:
+          type: boolean
+          title: Calibrated
+          description: Rank a calibrated detector's detections by log-odds.
+          default: true
+        skip_gates:
+          items:
+            type: string
+            enum:
+            - range
+            - height
+          type: array
+          title: Skip Gates
+          description: Gates of the detector not to apply (full).
       type: object
       required:
       - detector

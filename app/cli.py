@@ -329,16 +329,24 @@ def _add_skip_gates(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _detect(args: argparse.Namespace) -> int:
-    from workers.detectors import DetectionOptions, detect_files
+def _detection_options(args: argparse.Namespace):
+    """``detect`` / ``evaluate``'s ``--threshold``, ``--no-reclassify``,
+    ``--uncalibrated`` and ``--skip-gate`` as :class:`~workers.detectors.DetectionOptions`."""
+    from workers.detectors import DetectionOptions
 
-    options = DetectionOptions(
+    return DetectionOptions(
         threshold=args.threshold,
         reclassify=args.reclassify,
         calibrated=args.calibrated,
         skip_gates=tuple(args.skip_gates),
     )
+
+
+def _detect(args: argparse.Namespace) -> int:
+    from workers.detectors import detect_files
+
     scans = [Path(s) for s in args.scans]
+    options = _detection_options(args)
     results = detect_files(Path(args.model), scans, segment=args.segment, options=options)
     for result in results:
         if args.json:
@@ -473,9 +481,6 @@ def _ap(value) -> str:
 def _evaluate(args: argparse.Namespace) -> int:
     from workers.detectors import evaluate_detector
 
-    overrides = {"threshold": args.threshold} if args.threshold is not None else {}
-    overrides["reclassify"] = args.reclassify
-    overrides["calibrated"] = args.calibrated
     with _stage_bars(args.quiet) as progress:
         report = evaluate_detector(
             Path(args.model),
@@ -484,8 +489,7 @@ def _evaluate(args: argparse.Namespace) -> int:
             args.split,
             progress,
             protocol=args.protocol,
-            skip_gates=args.skip_gates,
-            **overrides,
+            options=_detection_options(args),
         )
     if not args.quiet:
         aps = ", ".join(f"{name} {_ap(c['ap'])}" for name, c in report["classes"].items())

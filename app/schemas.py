@@ -17,7 +17,8 @@ from app.tables import (
     RecognitionRow,
     ScanRow,
 )
-from models.detection.detector import DEFAULT_SOURCE_VIEWS
+from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES
+from workers.detectors import DetectionOptions
 
 
 class AngleSpan(BaseModel):
@@ -348,6 +349,25 @@ class EvaluationCreate(BaseModel):
     protocol: Literal["full", "cropped"] = Field(
         default="full", description="Whole scans, or the paper's cropped and scaled objects."
     )
+    threshold: float | None = Field(
+        default=None,
+        allow_inf_nan=False,
+        description="Peak threshold on the voting score: instead of the detector's (full), "
+        "instead of none (cropped, where every peak counts).",
+    )
+    reclassify: bool = Field(default=True, description="Run the second stage, if any.")
+    calibrated: bool = Field(
+        default=True, description="Rank a calibrated detector's detections by log-odds."
+    )
+    skip_gates: list[Literal[GATES]] = Field(
+        default_factory=list, description="Gates of the detector not to apply (full)."
+    )
+
+    def options(self) -> DetectionOptions:
+        """The run's options, as ``scandet evaluate``'s flags give them."""
+        return DetectionOptions(
+            self.threshold, self.reclassify, self.calibrated, tuple(self.skip_gates)
+        )
 
 
 class EvaluationPublic(BaseModel):

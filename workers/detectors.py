@@ -160,6 +160,14 @@ class DetectionOptions:
             raise ValueError(f"threshold must be a finite number, got {self.threshold}")
         object.__setattr__(self, "skip_gates", tuple(sorted(set(self.skip_gates))))
 
+    def detect_kwargs(self) -> dict:
+        """These options as :meth:`Detector.detect` keywords (the gates are skipped with
+        :meth:`Detector.without_gates`)."""
+        kwargs = {"reclassify": self.reclassify, "calibrated": self.calibrated}
+        if self.threshold is not None:
+            kwargs["threshold"] = self.threshold
+        return kwargs
+
 
 #: No options: the detector as it was trained.
 AS_TRAINED = DetectionOptions()
@@ -202,19 +210,11 @@ def detect_scan(
     (:func:`~models.reclassify.foreground.segment_box`): ``points``, ``mask`` (COCO RLE),
     ``centroid`` and ``box3d`` in the sensor frame (metres)."""
     detector = detector.without_gates(options.skip_gates)
-    overrides = {} if options.threshold is None else {"threshold": options.threshold}
     start = time.perf_counter()
     image, depth = detection_images(scan, detector.image_kind)
     floor = scan_floor(scan) if detector.height_gates is not None else None
     loaded = time.perf_counter()
-    detections = detector.detect(
-        image,
-        depth,
-        floor,
-        reclassify=options.reclassify,
-        calibrated=options.calibrated,
-        **overrides,
-    )
+    detections = detector.detect(image, depth, floor, **options.detect_kwargs())
     done = time.perf_counter()
     items = detector.detections_json(detections)
     timings = {
@@ -233,10 +233,12 @@ def detect_scan(
         "detections": items,
         "detector": name,
         "settings": {
-            "threshold": float(overrides.get("threshold", detector.settings.threshold)),
+            "threshold": float(
+                detector.settings.threshold if options.threshold is None else options.threshold
+            ),
             "gates": list(detector.gates),
-            "reclassify": options.reclassify and detector.cascade is not None,
-            "calibrated": detector.calibrates(options.calibrated, overrides),
+            "reclassify": detector.reclassifies(options.reclassify),
+            "calibrated": detector.calibrates(options.calibrated),
         },
         "timings_ms": timings,
     }
@@ -253,8 +255,7 @@ def evaluate_detector(
     split: str | None = None,
     progress: Progress | None = None,
     protocol: str = "full",
-    skip_gates: Sequence[str] = (),
-    **overrides,
+    options: DetectionOptions = AS_TRAINED,
 ) -> dict:
     """Detect on every scan of the ``dataset`` split (default ``test``), compare with its
     annotations by the paper's rule (:func:`evaluate_detections`) and write
@@ -262,14 +263,15 @@ def evaluate_detector(
     for a multiview detector); ``progress`` (:data:`models.progress.Progress`) hears
     of each scan loaded and evaluated. ``protocol``: ``"full"`` detects on whole scans
     (:func:`evaluate_on`), ``"cropped"`` on the paper's per-object crops
-    (:func:`~models.detection.cropped.evaluate_cropped`). ``skip_gates``: gates not to
-    apply (:meth:`Detector.without_gates`); the report's ``gates`` lists those applied.
+    (:func:`~models.detection.cropped.evaluate_cropped`). ``options`` change the
+    detector's run as in :func:`detect_scan`; the report's ``gates`` lists those applied.
     Returns the report."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
     model, dataset, out_dir = Path(model), Path(dataset), Path(out_dir)
     detector, name = load_named(model)
-    detector = detector.without_gates(skip_gates)
+    detector = detector.without_gates(options.skip_gates)
+    overrides = options.detect_kwargs()
     split, names = split_names(dataset, split, "test")
     images = load_dataset(dataset, names, detector.classes, detector.image_kind, progress)
     if not images:

@@ -245,11 +245,12 @@ def evaluate_on_items(
     out_dir: str,
     split: str | None,
     protocol: str,
+    options: DetectionOptions = AS_TRAINED,
 ) -> dict:
-    """The report of :func:`~workers.detectors.evaluate_detector` for the stored
-    detector ``model_path`` on the dataset of ``items`` (``split``: None for ``test``
-    when marked, else every item), with ``detector`` set to ``detector_name``; its PNG
-    plots are written to ``out_dir``."""
+    """The report of :func:`~workers.detectors.evaluate_detector` (``protocol``,
+    ``options``) for the stored detector ``model_path`` on the dataset of ``items``
+    (``split``: None for ``test`` when marked, else every item), with ``detector`` set
+    to ``detector_name``; its PNG plots are written to ``out_dir``."""
     dataset = write_dataset_folder(folder, items, n_views)
     report = evaluate_detector(
         Path(model_path),
@@ -258,6 +259,7 @@ def evaluate_on_items(
         split,
         progress=task_progress(),
         protocol=protocol,
+        options=options,
     )
     report["detector"] = detector_name
     return report

@@ -13,8 +13,11 @@ Shapes (also in the OpenAPI description):
 from __future__ import annotations
 
 import logging
+import math
 
 from fastapi import FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 from app.errors import (
@@ -34,6 +37,25 @@ async def _scan_rejected(_request: Request, exc: ScanValidationError) -> JSONRes
     return JSONResponse(
         status_code=422, content={"detail": {"field": exc.key, "message": str(exc)}}
     )
+
+
+def _json_safe(value):
+    """``value`` with every NaN or infinite float replaced by its name (``"nan"``,
+    ``"inf"``, ``"-inf"``), which strict JSON cannot hold."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return str(value)
+    if isinstance(value, dict):
+        return {key: _json_safe(item) for key, item in value.items()}
+    if isinstance(value, list):
+        return [_json_safe(item) for item in value]
+    return value
+
+
+async def _invalid_request(_request: Request, exc: RequestValidationError) -> JSONResponse:
+    # FastAPI's own handler echoes each bad input, and a NaN in a JSON body (Python's
+    # parser accepts it) would make that answer itself fail to encode: a 500.
+    errors = _json_safe(jsonable_encoder(exc.errors()))
+    return JSONResponse(status_code=422, content={"detail": errors})
 
 
 async def _rejected(_request: Request, exc: RejectedError) -> JSONResponse:
@@ -69,6 +91,7 @@ async def _unexpected(_request: Request, _exc: Exception) -> JSONResponse:
 
 
 def install_error_handlers(app: FastAPI) -> None:
+    app.add_exception_handler(RequestValidationError, _invalid_request)
     app.add_exception_handler(ScanValidationError, _scan_rejected)
     app.add_exception_handler(RejectedError, _rejected)
     app.add_exception_handler(NotFoundError, _not_found)

@@ -12,6 +12,7 @@ from __future__ import annotations
 import shutil
 import uuid
 from collections.abc import Callable
+from dataclasses import asdict
 
 from sqlalchemy.orm import Session
 
@@ -23,7 +24,7 @@ from app.services.datasets import dataset_task_input, get_dataset
 from app.services.detectors import check_name_kind, detector_file, find_detector, registering
 from app.settings import Settings
 from app.tables import EvaluationRow, JobRow
-from workers.detectors import PROTOCOLS
+from workers.detectors import AS_TRAINED, PROTOCOLS, DetectionOptions
 from workers.tasks import check_training_options, evaluate_on_items, train_on_items
 
 TRAINING_JOB = "train-detector"
@@ -79,10 +80,11 @@ def plan_evaluation(
     dataset_name: str,
     split: str | None,
     protocol: str,
+    options: DetectionOptions = AS_TRAINED,
 ) -> tuple[JobRow, Callable[[], None]]:
     """A job evaluating ``detector_reference`` (``NAME`` or ``NAME:VERSION``) on dataset
     ``dataset_name``'s ``split`` (None: ``test`` when marked, else every item) by
-    ``protocol`` (``full`` or ``cropped``); it stores an evaluation."""
+    ``protocol`` (``full`` or ``cropped``) with ``options``; it stores an evaluation."""
     if protocol not in PROTOCOLS:
         raise RejectedError(f"protocol: {protocol!r} is not one of {', '.join(PROTOCOLS)}")
     detector = find_detector(session, detector_reference)
@@ -92,6 +94,7 @@ def plan_evaluation(
         raise RejectedError(f"split: dataset {dataset.name} has no {split} items")
     name = f"{detector.name}:{detector.version}"
     params = {"detector": name, "dataset": dataset.name, "split": split, "protocol": protocol}
+    params["options"] = {**asdict(options), "skip_gates": list(options.skip_gates)}
     job = _new_job(session, EVALUATION_JOB, params)
     out_dir = settings.data_dir / "evaluations" / job.id
     detector_id, dataset_id = detector.id, dataset.id
@@ -121,4 +124,5 @@ def plan_evaluation(
         str(out_dir),
         split,
     )
-    return job, lambda: dispatcher.start_job(job.id, evaluate_on_items, (*args, protocol), record)
+    args = (*args, protocol, options)
+    return job, lambda: dispatcher.start_job(job.id, evaluate_on_items, args, record)

@@ -163,7 +163,8 @@ def evaluate_cropped(
     of each scan.
 
     Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
-    jitter, scale tolerance, threshold, crops per class) and ``detections_per_crop``.
+    jitter, scale tolerance, threshold, whether the second stage ran, crops per class)
+    and ``detections_per_crop``.
     """
     if "scales" in overrides:
         raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")
@@ -192,6 +193,7 @@ def evaluate_cropped(
         "jitter": jitter,
         "scale_tolerance": scale_tolerance,
         "threshold": float(overrides["threshold"]),
+        "reclassify": detector.reclassifies(overrides.get("reclassify", True)),
         "crops": {name: crops[name] for name in detector.classes},
     }
     counts = [len(e["detections"]) for e in evaluated]

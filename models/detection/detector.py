@@ -222,11 +222,16 @@ class Detector:
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
         detections = hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
-        if reclassify and self.cascade is not None:
+        if self.reclassifies(reclassify):
             detections = self.cascade.apply(image, detections, self.label_classes)
         if self.calibrates(calibrated, overrides):
             detections = self._calibrated(detections)
         return detections
+
+    def reclassifies(self, reclassify: bool = True) -> bool:
+        """Whether :meth:`detect` with ``reclassify`` runs the second stage: only with a
+        :attr:`cascade`."""
+        return reclassify and self.cascade is not None
 
     def calibrates(self, calibrated: bool = True, overrides=()) -> bool:
         """Whether :meth:`detect` with ``calibrated`` and ``overrides`` calibrates: only

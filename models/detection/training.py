@@ -406,8 +406,8 @@ def evaluate_on(
     the paper's rule (``evaluate_detections``; truth views grouped like the detector's);
     ``progress`` (:data:`models.progress.Progress`) hears of each image. Returns the
     report, with ``protocol`` (name "full", the peak threshold in voting units, whether
-    the scores were ``calibrated``), ``detections_per_image`` and ``detect_ms_median``
-    added."""
+    the second stage ran and the scores were ``calibrated``), ``detections_per_image``
+    and ``detect_ms_median`` added."""
     evaluated, seconds = [], []
     for item in tracked(images, progress, "detecting"):
         start = time.perf_counter()
@@ -425,7 +425,12 @@ def evaluate_on(
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
     threshold = overrides.get("threshold", detector.settings.threshold)
     calibrated = detector.calibrates(overrides.get("calibrated", True), overrides)
-    report["protocol"] = {"name": "full", "threshold": float(threshold), "calibrated": calibrated}
+    report["protocol"] = {
+        "name": "full",
+        "threshold": float(threshold),
+        "reclassify": detector.reclassifies(overrides.get("reclassify", True)),
+        "calibrated": calibrated,
+    }
     report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
     report["detect_ms_median"] = round(float(np.median(seconds)) * 1e3, 1)
     return report

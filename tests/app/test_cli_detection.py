@@ -102,7 +102,12 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     for entry in report["classes"].values():
         assert entry["ap"] is None or 0.0 <= entry["ap"] <= 1.0
     assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert report["protocol"] == {"name": "full", "threshold": 0.0, "calibrated": False}
+    assert report["protocol"] == {
+        "name": "full",
+        "threshold": 0.0,
+        "reclassify": True,
+        "calibrated": False,
+    }
 
 
 def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path, capsys):

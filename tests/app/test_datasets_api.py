@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from models.detection.artifact import sidecar_path
-from workers.detectors import evaluate_detector
+from workers.detectors import DetectionOptions, evaluate_detector
 
 OCTET = {"Content-Type": "application/octet-stream"}
 
@@ -192,6 +192,31 @@ def test_evaluation_of_a_detector_equals_the_command_line(
     assert listed["count"] == 1 and listed["data"][0]["report"] is None
 
 
+def test_an_evaluation_runs_with_the_requests_options(
+    wait_for_job, client, dataset, model, tmp_path
+):
+    fill_dataset(client, dataset)
+    client.post("/v1/detectors/small/versions", content=model.read_bytes(), headers=OCTET)
+    body = {"detector": "small", "dataset": "rooms", "threshold": -1.0, "reclassify": False}
+    body["skip_gates"] = ["height"]
+    job = wait_for_job(client, client.post("/v1/evaluations", json=body).json()["id"])
+    assert job["status"] == "succeeded", job["error"]
+    assert job["params"]["options"] == {
+        "threshold": -1.0,
+        "reclassify": False,
+        "calibrated": True,
+        "skip_gates": ["height"],
+    }
+    report = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()["report"]
+    options = DetectionOptions(threshold=-1.0, reclassify=False, skip_gates=("height",))
+    expected = evaluate_detector(model, dataset, tmp_path / "cli", options=options)
+    default = evaluate_detector(model, dataset, tmp_path / "default")
+    assert report["classes"] == expected["classes"] != default["classes"]
+    assert report["gates"] == ["range"] and report["protocol"]["threshold"] == -1.0
+    assert report["protocol"]["reclassify"] is False
+    assert report["detections_per_image"] > default["detections_per_image"]
+
+
 def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
     client.post("/v1/detectors/small/versions", content=model.read_bytes(), headers=OCTET)
     bogus = client.post("/v1/datasets/rooms/trainings", json={"detector": "m", "options": {"x": 1}})
@@ -214,6 +239,14 @@ def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
         assert response.status_code == status and response.json()["detail"] == detail
     bad_protocol = {"detector": "small", "dataset": "rooms", "protocol": "sideways"}
     assert client.post("/v1/evaluations", json=bad_protocol).status_code == 422
+    for text, field in [
+        ('{"detector": "small", "dataset": "rooms", "threshold": NaN}', "threshold"),
+        ('{"detector": "small", "dataset": "rooms", "skip_gates": ["floor"]}', "skip_gates"),
+    ]:
+        response = client.post(
+            "/v1/evaluations", content=text, headers={"Content-Type": "application/json"}
+        )
+        assert response.status_code == 422 and field in json.dumps(response.json()["detail"])
     assert client.get("/v1/jobs").json()["count"] == 0
 
 

@@ -66,9 +66,8 @@ def evaluate_detector(
     settings: SettingsDep,
     dispatcher: DispatcherDep,
 ) -> JobPublic:
-    job, start = plan_evaluation(
-        session, blobs, settings, dispatcher, body.detector, body.dataset, body.split, body.protocol
-    )
+    what = (body.detector, body.dataset, body.split, body.protocol, body.options())
+    job, start = plan_evaluation(session, blobs, settings, dispatcher, *what)
     return accept_job(job, start, background, request, response)
 
 
