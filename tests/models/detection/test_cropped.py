@@ -126,6 +126,9 @@ class _Oracle:
         self.shift, self.n_views = shift, n_views
         self.thresholds, self.views = [], []
 
+    def reclassifies(self, reclassify=True) -> bool:
+        return False  # one stage
+
     def detect(self, image, depth, reclassify=True, **overrides):
         assert overrides["scales"] == (1.0,) and depth is None
         self.thresholds.append(overrides["threshold"])
