@@ -340,10 +340,14 @@ paths:
         schema:
           anyOf:
           - type: number
+            maximum: 3.4028234663852886e+38
+            minimum: -3.4028234663852886e+38
           - type: 'null'
-          description: Peak threshold on the voting score instead of the detector's.
+          description: Peak threshold on the voting score instead of the detector's
+            (a finite number).
           title: Threshold
-        description: Peak threshold on the voting score instead of the detector's.
+        description: Peak threshold on the voting score instead of the detector's
+          (a finite number).
       - name: reclassify
         in: query
         required: false
@@ -479,10 +483,14 @@ paths:
         schema:
           anyOf:
           - type: number
+            maximum: 3.4028234663852886e+38
+            minimum: -3.4028234663852886e+38
           - type: 'null'
-          description: Peak threshold on the voting score instead of the detector's.
+          description: Peak threshold on the voting score instead of the detector's
+            (a finite number).
           title: Threshold
-        description: Peak threshold on the voting score instead of the detector's.
+        description: Peak threshold on the voting score instead of the detector's
+          (a finite number).
       - name: reclassify
         in: query
         required: false
@@ -2351,10 +2359,13 @@ components:
         threshold:
           anyOf:
           - type: number
+            maximum: 3.4028234663852886e+38
+            minimum: -3.4028234663852886e+38
           - type: 'null'
           title: Threshold
-          description: 'Peak threshold on the voting score: instead of the detector''s
-            (full), instead of none (cropped, where every peak counts).'
+          description: 'Peak threshold on the voting score (a finite number): instead
+            of the detector''s (full), instead of none (cropped, where every peak
+            counts).'
         reclassify:
           type: boolean
           title: Reclassify
@@ -2363,7 +2374,8 @@ components:
         calibrated:
           type: boolean
           title: Calibrated
-          description: Rank a calibrated detector's detections by log-odds.
+          description: Rank a calibrated detector's detections by log-odds (full;
+            cropped never calibrates).
           default: true
         skip_gates:
           items:

@@ -18,7 +18,7 @@ from app.tables import (
     ScanRow,
 )
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES
-from workers.detectors import DetectionOptions
+from workers.detectors import THRESHOLD_LIMIT, DetectionOptions
 
 
 class AngleSpan(BaseModel):
@@ -351,13 +351,17 @@ class EvaluationCreate(BaseModel):
     )
     threshold: float | None = Field(
         default=None,
+        ge=-THRESHOLD_LIMIT,
+        le=THRESHOLD_LIMIT,
         allow_inf_nan=False,
-        description="Peak threshold on the voting score: instead of the detector's (full), "
-        "instead of none (cropped, where every peak counts).",
+        description="Peak threshold on the voting score (a finite number): instead of the "
+        "detector's (full), instead of none (cropped, where every peak counts).",
     )
     reclassify: bool = Field(default=True, description="Run the second stage, if any.")
     calibrated: bool = Field(
-        default=True, description="Rank a calibrated detector's detections by log-odds."
+        default=True,
+        description="Rank a calibrated detector's detections by log-odds (full; cropped "
+        "never calibrates).",
     )
     skip_gates: list[Literal[GATES]] = Field(
         default_factory=list, description="Gates of the detector not to apply (full)."

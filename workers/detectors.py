@@ -10,16 +10,17 @@ when there is one and every pair otherwise; evaluation likewise uses ``test``.
 from __future__ import annotations
 
 import json
-import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
-from models.detection.detector import DEFAULT_SOURCE_VIEWS, DetectionSettings, Detector
+from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES, DetectionSettings, Detector
 from models.detection.height_gate import scan_floor
 from models.detection.training import (
     DEFAULT_CLASSES,
@@ -142,6 +143,10 @@ def load_named(model: Path, load=Detector.load):
     return load(model), f"{model.stem}:{sha256_bytes(model.read_bytes())[:12]}"
 
 
+#: Score maps are float32: a peak threshold beyond their range would overflow there.
+THRESHOLD_LIMIT = float(np.finfo(np.float32).max)
+
+
 @dataclass(frozen=True)
 class DetectionOptions:
     """What one detection run may change of a trained detector (``scandet detect``'s
@@ -156,8 +161,14 @@ class DetectionOptions:
     skip_gates: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        if self.threshold is not None and not math.isfinite(self.threshold):
-            raise ValueError(f"threshold must be a finite number, got {self.threshold}")
+        if self.threshold is not None and not abs(self.threshold) <= THRESHOLD_LIMIT:
+            raise ValueError(
+                f"threshold must be a finite number within +-{THRESHOLD_LIMIT:.3g}, "
+                f"got {self.threshold}"
+            )
+        unknown = sorted(set(self.skip_gates) - set(GATES))
+        if unknown:
+            raise ValueError(f"unknown gates {unknown}; choose from {', '.join(GATES)}")
         object.__setattr__(self, "skip_gates", tuple(sorted(set(self.skip_gates))))
 
     def detect_kwargs(self) -> dict:
@@ -183,7 +194,6 @@ def detect_files(
     takes) with ``options``; one detection result (:func:`detect_scan`) per scan, with
     its ``scan`` path."""
     detector, name = load_named(model)
-    detector.without_gates(options.skip_gates)  # unknown gates fail before any scan is read
     results = []
     for path in scans:
         start = time.perf_counter()
@@ -203,9 +213,10 @@ def detect_scan(
     options: DetectionOptions = AS_TRAINED,
 ) -> dict:
     """One detection result (DESIGN.md) for ``scan``: ``image_size`` [width, height],
-    ``detections``, ``detector`` (``name``), ``settings`` (what ran: ``threshold``,
-    ``gates`` applied, ``reclassify`` and ``calibrated``, true only where the detector
-    has that stage and ``options`` kept it) and ``timings_ms`` (``image``, ``detect``,
+    ``detections``, ``detector`` (``name``), ``settings`` (what ran: ``threshold``, the
+    ``gates`` applied (:meth:`Detector.applied_gates`: not the height gate where no
+    floor was found), ``reclassify`` and ``calibrated``, true only where the detector has
+    that stage and ``options`` kept it) and ``timings_ms`` (``image``, ``detect``,
     ``segment``). With ``segment`` every detection also gets its object's points
     (:func:`~models.reclassify.foreground.segment_box`): ``points``, ``mask`` (COCO RLE),
     ``centroid`` and ``box3d`` in the sensor frame (metres)."""
@@ -236,7 +247,7 @@ def detect_scan(
             "threshold": float(
                 detector.settings.threshold if options.threshold is None else options.threshold
             ),
-            "gates": list(detector.gates),
+            "gates": list(detector.applied_gates(depth, floor)),
             "reclassify": detector.reclassifies(options.reclassify),
             "calibrated": detector.calibrates(options.calibrated),
         },
@@ -282,10 +293,14 @@ def evaluate_detector(
         report = evaluate_cropped(
             detector, images, annotated_views(dataset), progress=progress, **overrides
         )
+    # The scans the height gate could not judge (no floor found): listed, not hidden.
+    height_gated = protocol == "full" and "height" in detector.gates
+    floorless = sorted(item.name for item in images if item.floor is None) if height_gated else []
     report.update(
         {
             "detector": name,
             "gates": list(detector.gates) if protocol == "full" else [],
+            "scans_without_floor": floorless,
             "dataset": {"path": str(dataset.resolve()), "split": split, "images": len(images)},
             "skipped_labels": images.skipped,
         }

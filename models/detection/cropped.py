@@ -163,7 +163,8 @@ def evaluate_cropped(
     of each scan.
 
     Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
-    jitter, scale tolerance, threshold, whether the second stage ran, crops per class)
+    jitter, scale tolerance, threshold, whether the second stage ran, ``calibrated``
+    (never), crops per class)
     and ``detections_per_crop``.
     """
     if "scales" in overrides:
@@ -194,6 +195,7 @@ def evaluate_cropped(
         "scale_tolerance": scale_tolerance,
         "threshold": float(overrides["threshold"]),
         "reclassify": detector.reclassifies(overrides.get("reclassify", True)),
+        "calibrated": False,  # one scale: a calibration is per trained pyramid level
         "crops": {name: crops[name] for name in detector.classes},
     }
     counts = [len(e["detections"]) for e in evaluated]

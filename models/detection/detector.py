@@ -166,11 +166,12 @@ class Detector:
         """The ``keep`` of :func:`models.detection.hough.detect` for a scan with this
         depth (metres) and floor: the range gate (with a depth) and the height gate (with
         a depth and a floor) that the detector has; None when neither applies."""
+        applied = self.applied_gates(depth, floor)
         gates = []
-        if depth is not None and self.range_gates is not None:
+        if "range" in applied:
             margin = range_gate.pyramid_margin(self.scales)
             gates.append(range_gate.gate(self.range_gates, depth, margin))
-        if depth is not None and floor is not None and self.height_gates is not None:
+        if "height" in applied:
             gates.append(height_gate.gate(self.height_gates, depth, floor))
         if not gates:
             return None
@@ -186,6 +187,15 @@ class Detector:
             return kept
 
         return keep
+
+    def applied_gates(
+        self, depth: np.ndarray | None, floor: height_gate.Floor | None = None
+    ) -> tuple[str, ...]:
+        """The gates (:data:`GATES`) :meth:`keep` applies to a scan with this depth and
+        floor: each one the detector has, the range gate with a depth, the height gate
+        with a depth and a floor (a scan whose floor was not found is not height-gated)."""
+        usable = {"range": depth is not None, "height": depth is not None and floor is not None}
+        return tuple(name for name in self.gates if usable[name])
 
     def detect(
         self,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -11,7 +12,11 @@ import pytest
 from app.cli import main
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.detector import Detector
+from models.detection.height_gate import scan_floor
 from models.detection.training import load_image
+from models.scan.formats.npz import read_npz
+from models.scan.geometry import polar_to_cartesian
+from workers.detectors import DetectionOptions, detect_scan, load_named
 
 
 def test_train_writes_archive_and_sidecar(dataset, model):
@@ -108,6 +113,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
         "reclassify": True,
         "calibrated": False,
     }
+    assert report["gates"] == ["range", "height"] and report["scans_without_floor"] == []
 
 
 def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path, capsys):
@@ -139,6 +145,25 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
         assert json.loads((out / "report.json").read_text())["gates"] == applied
     with pytest.raises(ValueError, match="unknown gates"):
         detector.without_gates(["floor"])
+    with pytest.raises(ValueError, match="unknown gates"):
+        DetectionOptions(skip_gates=["floor"])
+    with pytest.raises(ValueError, match="finite number within"):
+        DetectionOptions(threshold=1e300)
+
+
+def test_a_scan_without_a_floor_is_not_height_gated_and_says_so(dataset, model):
+    scan = read_npz(dataset / "scan0010.npz")
+    points = polar_to_cartesian(scan.range, scan.theta, scan.phi, scan.c, scan.epsilon)
+    below = points[..., 2] < 0  # (n_rot, n_beam), as the ranges: no return below the sensor
+    floorless = replace(scan, range=np.where(below, np.nan, scan.range))
+    assert scan_floor(scan) is not None and scan_floor(floorless) is None
+    detector, name = load_named(model)
+    found = detect_scan(detector, name, floorless, segment=False)
+    skipped = detect_scan(detector, name, floorless, False, DetectionOptions(skip_gates=["height"]))
+    assert found["settings"]["gates"] == skipped["settings"]["gates"] == ["range"]
+    assert found["detections"] == skipped["detections"]
+    gated = detect_scan(detector, name, scan, segment=False)
+    assert gated["settings"]["gates"] == ["range", "height"]
 
 
 def test_evaluate_cropped_protocol_counts_one_crop_per_object(dataset, model, tmp_path, capsys):

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
+from app.cli import main
 from app.main import create_app
 from app.tables import JobRow
 from models.detection.artifact import npz_bytes
@@ -93,11 +94,39 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     ]
 
 
+def test_a_calibrated_detector_ranks_by_the_voting_score_when_asked(
+    client, dataset, small_args, tmp_path
+):
+    path = tmp_path / "calibrated.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--quiet", "--calibrate", *small_args]
+    assert main(argv) == 0
+    upload_detector(client, path, "calibrated")
+    scan = (dataset / "scan0010.npz").read_bytes()
+    results = {
+        calibrated: client.post(
+            "/v1/detect",
+            params={"detector": "calibrated", "calibrated": calibrated, "reclassify": "false"},
+            content=scan,
+            headers=OCTET,
+        ).json()
+        for calibrated in ("true", "false")
+    }
+    assert results["true"]["settings"]["calibrated"] is True
+    assert results["false"]["settings"]["calibrated"] is False
+    ranked = results["true"]["detections"]
+    assert ranked and all(d["vote_score"] is not None for d in ranked)
+    # The same detections; uncalibrated, each scores its voting score.
+    assert sorted((d["label"], d["box"], d["vote_score"]) for d in ranked) == sorted(
+        (d["label"], d["box"], d["score"]) for d in results["false"]["detections"]
+    )
+
+
 @pytest.mark.parametrize(
     ("params", "field"),
     [
         ({"threshold": "nan"}, "threshold"),
         ({"threshold": "inf"}, "threshold"),
+        ({"threshold": "1e300"}, "threshold"),
         ({"threshold": "high"}, "threshold"),
         ({"skip_gate": "floor"}, "skip_gate"),
         ({"reclassify": "perhaps"}, "reclassify"),

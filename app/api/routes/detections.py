@@ -24,7 +24,7 @@ from app.services.detectors import DEFAULT_DETECTOR, REFERENCE_PATTERN
 from app.services.scans import get_scan_row, store_scan
 from app.settings import Settings
 from models.detection.detector import GATES
-from workers.detectors import DetectionOptions
+from workers.detectors import THRESHOLD_LIMIT, DetectionOptions
 
 router = APIRouter(tags=["detections"])
 
@@ -41,8 +41,11 @@ def detection_options(
     threshold: Annotated[
         float | None,
         Query(
+            ge=-THRESHOLD_LIMIT,
+            le=THRESHOLD_LIMIT,
             allow_inf_nan=False,
-            description="Peak threshold on the voting score instead of the detector's.",
+            description="Peak threshold on the voting score instead of the detector's "
+            "(a finite number).",
         ),
     ] = None,
     reclassify: Annotated[
@@ -118,8 +121,9 @@ def detect_in_scan(
     options: OptionsDep,
     detector: DetectorReference = DEFAULT_DETECTOR,
 ) -> DetectionPublic:
-    args = (request, response, session, blobs, dispatcher, settings, scan_id, detector, options)
-    return _detect(*args)
+    return _detect(
+        request, response, session, blobs, dispatcher, settings, scan_id, detector, options
+    )
 
 
 @router.post(
@@ -151,8 +155,9 @@ def upload_and_detect(
     )
     session.commit()  # the scan is kept whatever happens to its detection
     scan_id = stored.row.id
-    args = (request, response, session, blobs, dispatcher, settings, scan_id, detector, options)
-    return _detect(*args)
+    return _detect(
+        request, response, session, blobs, dispatcher, settings, scan_id, detector, options
+    )
 
 
 @router.get(
