@@ -164,8 +164,7 @@ def evaluate_cropped(
 
     Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
     jitter, scale tolerance, threshold, whether the second stage ran, ``calibrated``
-    (never), crops per class)
-    and ``detections_per_crop``.
+    (never), crops per class) and ``detections_per_crop``.
     """
     if "scales" in overrides:
         raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")
