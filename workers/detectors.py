@@ -244,12 +244,8 @@ def detect_scan(
         "detections": items,
         "detector": name,
         "settings": {
-            "threshold": float(
-                detector.settings.threshold if options.threshold is None else options.threshold
-            ),
+            **detector.run_settings(**options.detect_kwargs()),
             "gates": list(detector.applied_gates(depth, floor)),
-            "reclassify": detector.reclassifies(options.reclassify),
-            "calibrated": detector.calibrates(options.calibrated),
         },
         "timings_ms": timings,
     }

@@ -192,9 +192,7 @@ def evaluate_cropped(
         "size": size,
         "jitter": jitter,
         "scale_tolerance": scale_tolerance,
-        "threshold": float(overrides["threshold"]),
-        "reclassify": detector.reclassifies(overrides.get("reclassify", True)),
-        "calibrated": False,  # one scale: a calibration is per trained pyramid level
+        **detector.run_settings(**overrides),  # never calibrated: one scale
         "crops": {name: crops[name] for name in detector.classes},
     }
     counts = [len(e["detections"]) for e in evaluated]

@@ -248,6 +248,16 @@ class Detector:
         with a calibration, and at the trained pyramid levels."""
         return calibrated and self.calibration is not None and "scales" not in overrides
 
+    def run_settings(self, reclassify: bool = True, calibrated: bool = True, **overrides) -> dict:
+        """What :meth:`detect` with these arguments runs with: the peak ``threshold``
+        (float), and whether it ``reclassify``-es and its scores are ``calibrated``
+        (:meth:`reclassifies`, :meth:`calibrates`). Reports record it."""
+        return {
+            "threshold": float(overrides.get("threshold", self.settings.threshold)),
+            "reclassify": self.reclassifies(reclassify),
+            "calibrated": self.calibrates(calibrated, overrides),
+        }
+
     def voting_detections(
         self, images, progress: Progress | None = None
     ) -> list[list[hough.Detection]]:

@@ -423,14 +423,7 @@ def evaluate_on(
             }
         )
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
-    threshold = overrides.get("threshold", detector.settings.threshold)
-    calibrated = detector.calibrates(overrides.get("calibrated", True), overrides)
-    report["protocol"] = {
-        "name": "full",
-        "threshold": float(threshold),
-        "reclassify": detector.reclassifies(overrides.get("reclassify", True)),
-        "calibrated": calibrated,
-    }
+    report["protocol"] = {"name": "full", **detector.run_settings(**overrides)}
     report["detections_per_image"] = float(np.mean([len(e["detections"]) for e in evaluated]))
     report["detect_ms_median"] = round(float(np.median(seconds)) * 1e3, 1)
     return report

@@ -66,8 +66,17 @@ def evaluate_detector(
     settings: SettingsDep,
     dispatcher: DispatcherDep,
 ) -> JobPublic:
-    what = (body.detector, body.dataset, body.split, body.protocol, body.options())
-    job, start = plan_evaluation(session, blobs, settings, dispatcher, *what)
+    job, start = plan_evaluation(
+        session,
+        blobs,
+        settings,
+        dispatcher,
+        body.detector,
+        body.dataset,
+        body.split,
+        body.protocol,
+        body.options(),
+    )
     return accept_job(job, start, background, request, response)
 
 

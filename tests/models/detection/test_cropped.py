@@ -126,8 +126,10 @@ class _Oracle:
         self.shift, self.n_views = shift, n_views
         self.thresholds, self.views = [], []
 
-    def reclassifies(self, reclassify=True) -> bool:
-        return False  # one stage
+    def run_settings(self, reclassify=True, calibrated=True, **overrides) -> dict:
+        # One stage, never calibrated.
+        threshold = float(overrides["threshold"])
+        return {"threshold": threshold, "reclassify": False, "calibrated": False}
 
     def detect(self, image, depth, reclassify=True, **overrides):
         assert overrides["scales"] == (1.0,) and depth is None
