@@ -510,6 +510,7 @@ def _openapi(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from models.detection.images import IMAGE_KINDS
     from models.detection.training import DEFAULT_CLASSES
     from models.reclassify.cascade import CASCADE_DEFAULTS
     from models.rgbd.segmentation import SegmentationSettings
@@ -673,7 +674,12 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument(
         "--views", type=_views, default=None, help="multiview: view groups per class (12, 6, 4, 2)"
     )
-    train.add_argument("--image", choices=["bearing_angle", "depth"], default="bearing_angle")
+    train.add_argument(
+        "--image",
+        choices=IMAGE_KINDS,
+        default="bearing_angle",
+        help="the scan image to detect on: the paper's BA, depth, or both as two channels",
+    )
     train.add_argument(
         "--no-range-gate",
         dest="use_range",

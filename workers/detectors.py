@@ -22,10 +22,10 @@ from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES, DetectionSettings, Detector
 from models.detection.height_gate import scan_floor
+from models.detection.images import detection_images
 from models.detection.training import (
     DEFAULT_CLASSES,
     TRAINING_DEFAULTS,
-    detection_images,
     evaluate_on,
     fit_detector,
     load_dataset,

@@ -20,6 +20,7 @@ from pathlib import Path
 from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
+from models.detection.images import IMAGE_KINDS
 from models.detection.training import TRAINING_DEFAULTS
 from models.progress import Progress
 from models.reclassify.cascade import CASCADE_DEFAULTS
@@ -56,7 +57,8 @@ class StoredFileError(RuntimeError):
 
 
 def check_training_options(options: dict) -> None:
-    """Raise ``ValueError`` naming the keys of ``options`` that training does not take."""
+    """Raise ``ValueError`` naming the keys of ``options`` that training does not take,
+    or an ``image_kind`` it does not know."""
     unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
     reclassify = options.get("reclassify") or {}
     if not isinstance(reclassify, dict):
@@ -64,6 +66,11 @@ def check_training_options(options: dict) -> None:
     unknown |= {f"reclassify.{key}" for key in set(reclassify) - set(CASCADE_DEFAULTS)}
     if unknown:
         raise ValueError(f"unknown training options {sorted(unknown)}")
+    if options.get("image_kind", IMAGE_KINDS[0]) not in IMAGE_KINDS:
+        raise ValueError(
+            f"training option image_kind must be one of {list(IMAGE_KINDS)}, "
+            f"got {options['image_kind']!r}"
+        )
 
 
 def _read_verified(path: str, sha256: str) -> bytes:

@@ -36,7 +36,7 @@ from models.detection.artifact import (
     sidecar_path,
 )
 from models.detection.detector import Detector
-from models.detection.training import IMAGE_KINDS
+from models.detection.images import IMAGE_KINDS
 from models.rgbd.recognition import FORMAT as RECOGNIZER_FORMAT
 from models.rgbd.recognition import FORMAT_VERSION as RECOGNIZER_VERSION
 from models.rgbd.recognition import Recognizer

@@ -32,10 +32,13 @@ from models.atomic_write import write_bytes_atomic
 #: how detections rank, so an older reader must refuse them, not ignore them); a
 #: detector without them is still written as version 2. Version 4 added the optional
 #: ``height_gates`` (they remove detections; an older reader would keep them), and a
-#: detector without them is written as version 2 or 3.
+#: detector without them is written as version 2 or 3. Version 5 added
+#: ``fragments/n_channels``, fragments of a multi-channel image (an older reader would
+#: refuse their filter indices, or misread a two-channel image); a one-channel detector
+#: is written as version 2, 3 or 4.
 FORMAT = "scandet.detector"
-FORMAT_VERSION = 4
-READABLE_VERSIONS = (1, 2, 3, 4)
+FORMAT_VERSION = 5
+READABLE_VERSIONS = (1, 2, 3, 4, 5)
 
 #: Zip timestamps are fixed so that equal detectors give equal bytes.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)

@@ -114,7 +114,7 @@ def cropped_tests(
             scaled, to_scaled = scaled_for_object(item.image, boxes[j])
             centre = to_scaled.to_target(boxes[j])
             shift = rng.uniform(-jitter, jitter, size=2)
-            n_rows, n_cols = scaled.shape
+            n_rows, n_cols = scaled.shape[:2]
             x0 = _crop_origin((centre[0] + centre[2]) / 2, n_cols, size, shift[0])
             y0 = _crop_origin((centre[1] + centre[3]) / 2, n_rows, size, shift[1])
             x1, y1 = min(n_cols, x0 + size), min(n_rows, y0 + size)

@@ -25,6 +25,7 @@ import numpy as np
 from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
 from models.detection.fragments import FragmentDictionary
+from models.detection.images import n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.progress import Progress, tracked
 from models.reclassify.cascade import Cascade
@@ -66,6 +67,8 @@ def _height_bounds(gates, n_labels: int) -> np.ndarray:
 def _version_of(arrays) -> int:
     """The detector format version (:mod:`models.detection.artifact`) that an archive
     with these members carries: the version :meth:`Detector.save` writes for them."""
+    if "fragments/n_channels" in arrays:
+        return 5
     if "height_gates" in arrays:
         return 4
     if any(name.startswith("calibration/") for name in arrays):
@@ -106,8 +109,10 @@ class Detector:
     height_gates : float64 ``(L, 4)`` low/high bottom-edge and top-edge heights above
         the floor (m) per label (:mod:`models.detection.height_gate`); None = no height
         gate
-    image_kind : the image it detects on, ``"bearing_angle"`` or ``"depth"``
-        (:func:`models.detection.training.detection_images`)
+    image_kind : the image it detects on, one of
+        :data:`models.detection.images.IMAGE_KINDS` (``"bearing_angle"``, ``"depth"`` or
+        both as two channels, :func:`~models.detection.images.detection_images`); its
+        channel count is the dictionary's
     settings : detection defaults
     training : JSON-able description of how it was trained (config, dataset hash, ...)
     cascade : the reclassifiers of the second stage (:mod:`models.reclassify.cascade`),
@@ -142,6 +147,11 @@ class Detector:
         self.scales = tuple(float(s) for s in self.scales)
         if len(set(self.scales)) != len(self.scales):
             raise ValueError(f"pyramid scales must be distinct, got {self.scales}")
+        if n_channels(self.image_kind) != self.dictionary.n_channels:
+            raise ValueError(
+                f"{self.image_kind} images have {n_channels(self.image_kind)} channel(s); the "
+                f"fragments are cut from {self.dictionary.n_channels}"
+            )
         n_labels = len(self.label_classes)
         if self.label_levels is None:
             self.label_levels = np.ones((n_labels, len(self.scales)), dtype=bool)
@@ -218,10 +228,11 @@ class Detector:
         the detections are re-ranked by it.
         ``Detection.label`` is the model label: see :meth:`detections_json` for class
         and view."""
-        if depth is not None and np.shape(depth) != np.shape(image):
+        shape = np.shape(image)[:2]
+        if depth is not None and np.shape(depth) != shape:
             raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
         if floor is not None and (
-            floor.per_metre.shape != np.shape(image) or floor.at_zero.shape != np.shape(image)[1:]
+            floor.per_metre.shape != shape or floor.at_zero.shape != shape[1:]
         ):
             raise ValueError(
                 f"floor {floor.per_metre.shape} and image {np.shape(image)} differ in shape"

@@ -103,24 +103,36 @@ SPATIAL_FILTERS: tuple[tuple[str, np.ndarray], ...] = (
 
 def _as_image(image: np.ndarray) -> np.ndarray:
     image = np.asarray(image)
-    if image.ndim != 2:
-        raise ValueError(f"expected a 2-D image, got shape {image.shape}")
+    if image.ndim not in (2, 3):
+        raise ValueError(f"expected an (H, W) or (H, W, C) image, got shape {image.shape}")
     return np.ascontiguousarray(image, dtype=np.float32)
 
 
+def image_channels(image: np.ndarray) -> int:
+    """1 for an ``(H, W)`` image, ``C`` for an ``(H, W, C)`` one."""
+    return 1 if np.ndim(image) == 2 else int(np.shape(image)[2])
+
+
 def apply_filter(image: np.ndarray, index: int) -> np.ndarray:
-    """``|image * s_index|``: the image filtered by spatial filter ``index`` of
-    :data:`SPATIAL_FILTERS`, absolute value, float32, same shape ``(H, W)``.
+    """``|image * s_index|``: channel ``index // len(SPATIAL_FILTERS)`` of the image
+    filtered by spatial filter ``index % len(SPATIAL_FILTERS)`` of :data:`SPATIAL_FILTERS`,
+    absolute value, float32 ``(H, W)`` (an ``(H, W)`` image has channel 0 only).
 
     Borders are replicated; NaN pixels in the result are set to 0.
     """
-    if not 0 <= int(index) < len(SPATIAL_FILTERS):
-        raise ValueError(f"filter index {index} not in 0..{len(SPATIAL_FILTERS) - 1}")
     image = _as_image(image)
-    if int(index) == 0:
+    channel, index = divmod(int(index), len(SPATIAL_FILTERS))
+    if not 0 <= channel < image_channels(image):
+        raise ValueError(
+            f"filter index {channel * len(SPATIAL_FILTERS) + index} needs channel {channel}; "
+            f"the image has {image_channels(image)}"
+        )
+    if image.ndim == 3:
+        image = np.ascontiguousarray(image[..., channel])
+    if index == 0:
         out = np.abs(image)
     else:
-        kernel = SPATIAL_FILTERS[int(index)][1]
+        kernel = SPATIAL_FILTERS[index][1]
         out = np.abs(cv2.filter2D(image, cv2.CV_32F, kernel, borderType=cv2.BORDER_REPLICATE))
     return np.nan_to_num(out, copy=False, nan=0.0, posinf=0.0, neginf=0.0)
 
@@ -135,7 +147,10 @@ class FragmentDictionary:
     sizes : ndarray of shape (n,), int
         Odd side lengths.
     filter_index : ndarray of shape (n,), int
-        Index into :data:`SPATIAL_FILTERS`.
+        Channel and filter (:func:`apply_filter`): the fragment is cut from, and
+        correlated with, channel ``filter_index // len(SPATIAL_FILTERS)`` of the image
+        filtered by ``SPATIAL_FILTERS[filter_index % len(SPATIAL_FILTERS)]``; with one
+        channel, an index into :data:`SPATIAL_FILTERS`.
     offset : ndarray of shape (n, 2), int
         (row, col) of the fragment's centre pixel minus the window's centre pixel, in the
         normalised (28 x 56) window.
@@ -143,6 +158,9 @@ class FragmentDictionary:
         Class of the object the fragment was cut from.
     mask_radius : int
         ``m`` of the ``(2 m + 1)`` square vote mask ``w_j`` (0: a delta at the offset).
+    n_channels : int
+        Channels of the images the fragments are cut from and detect on (1: ``(H, W)``
+        images; 2: ``models.detection.images``' ``bearing_angle+depth``).
     """
 
     patches: np.ndarray
@@ -151,11 +169,14 @@ class FragmentDictionary:
     offset: np.ndarray
     source_class: np.ndarray
     mask_radius: int = 0
+    n_channels: int = 1
 
     def __post_init__(self) -> None:
         n = len(self.sizes)
         if int(self.mask_radius) != self.mask_radius or self.mask_radius < 0:
             raise ValueError(f"mask_radius must be a whole number >= 0, got {self.mask_radius}")
+        if int(self.n_channels) != self.n_channels or self.n_channels < 1:
+            raise ValueError(f"n_channels must be a whole number >= 1, got {self.n_channels}")
         if self.patches.ndim != 3 or self.patches.shape[0] != n:
             raise ValueError(f"patches must be (n, S, S) with n = {n}, got {self.patches.shape}")
         if self.offset.shape != (n, 2):
@@ -168,8 +189,9 @@ class FragmentDictionary:
             or np.any(self.sizes > min(self.patches.shape[1:]))
         ):
             raise ValueError("fragment sizes must be odd and fit the patch array")
-        if n and not np.all((0 <= self.filter_index) & (self.filter_index < len(SPATIAL_FILTERS))):
-            raise ValueError("filter_index out of range")
+        n_filters = len(SPATIAL_FILTERS) * int(self.n_channels)
+        if n and not np.all((0 <= self.filter_index) & (self.filter_index < n_filters)):
+            raise ValueError(f"filter_index out of range 0..{n_filters - 1}")
 
     def __len__(self) -> int:
         return len(self.sizes)
@@ -192,8 +214,9 @@ class FragmentDictionary:
         return tuple(out)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
-        """Plain arrays for ``np.savez`` (no pickle needed to load them back)."""
-        return {
+        """Plain arrays for ``np.savez`` (no pickle needed to load them back);
+        ``n_channels`` only when above 1, so one-channel archives keep their members."""
+        arrays = {
             "patches": self.patches,
             "sizes": self.sizes,
             "filter_index": self.filter_index,
@@ -201,12 +224,16 @@ class FragmentDictionary:
             "source_class": self.source_class,
             "mask_radius": np.array(self.mask_radius, dtype=np.int64),
         }
+        if self.n_channels > 1:
+            arrays["n_channels"] = np.array(self.n_channels, dtype=np.int64)
+        return arrays
 
     @classmethod
     def from_arrays(cls, arrays) -> FragmentDictionary:
         """Inverse of :meth:`to_arrays`; ``arrays`` is any mapping (e.g. an ``NpzFile``).
-        Arrays written before the mask radius existed have a delta mask (0)."""
-        required = [key for key in cls.__dataclass_fields__ if key != "mask_radius"]
+        Arrays written before the mask radius existed have a delta mask (0); arrays
+        without ``n_channels`` have one channel."""
+        required = [k for k in cls.__dataclass_fields__ if k not in ("mask_radius", "n_channels")]
         missing = [key for key in required if key not in arrays]
         if missing:
             raise ValueError(f"fragment dictionary arrays lack {missing}")
@@ -217,6 +244,7 @@ class FragmentDictionary:
             offset=np.asarray(arrays["offset"], dtype=np.int64).reshape(-1, 2),
             source_class=np.asarray(arrays["source_class"], dtype=np.int64),
             mask_radius=int(arrays["mask_radius"]) if "mask_radius" in arrays else 0,
+            n_channels=int(arrays["n_channels"]) if "n_channels" in arrays else 1,
         )
 
     def subset(self, indices) -> FragmentDictionary:
@@ -229,6 +257,7 @@ class FragmentDictionary:
             self.offset[indices],
             self.source_class[indices],
             self.mask_radius,
+            self.n_channels,
         )
 
 
@@ -249,7 +278,7 @@ def sample_fragments(
 ) -> FragmentDictionary:
     """Cut ``n_fragments`` random square fragments from normalised object windows.
 
-    object_windows : sequence of 2-D float arrays
+    object_windows : sequence of float arrays, ``(h, w)`` or all ``(h, w, C)``
         Object crops already scaled with ``scale_to_fit(crop, 28, 56)`` (BA radians or
         [0, 1] floats, holes filled).
     classes : sequence of int, one per window
@@ -259,7 +288,7 @@ def sample_fragments(
 
     Each fragment: a random odd size, a window drawn uniformly among those at least that
     large (sizes no window can hold are never drawn), a random position fully inside
-    it and off its 1-pixel rim, a random filter. The fragment is cut from the
+    it and off its 1-pixel rim, a random channel and filter. The fragment is cut from the
     *filtered* window. Flat fragments
     (standard deviation below :data:`FLAT_WINDOW_STD`, e.g. a derivative of a constant
     region) carry no information and are redrawn up to ``max_tries`` times.
@@ -268,12 +297,16 @@ def sample_fragments(
     classes = np.asarray(classes, dtype=np.int64)
     if len(windows) != len(classes):
         raise ValueError(f"{len(windows)} windows but {len(classes)} classes")
+    channels = {image_channels(window) for window in windows}
+    if len(channels) > 1:
+        raise ValueError(f"object windows have different channel counts {sorted(channels)}")
+    n_channels = channels.pop() if channels else 1
     smallest, largest = int(sizes[0]), int(sizes[1])
     if smallest % 2 == 0 or largest % 2 == 0 or not 1 <= smallest <= largest:
         raise ValueError(f"sizes must be odd (smallest, largest), got {sizes}")
     # A fragment stays off the window's 1-pixel rim (see below), so it is at most the
     # window's smaller side minus 2.
-    fits = np.array([min(w.shape) - 2 for w in windows], dtype=np.int64)
+    fits = np.array([min(w.shape[:2]) - 2 for w in windows], dtype=np.int64)
     candidate_sizes = np.arange(smallest, largest + 1, 2)
     candidate_sizes = candidate_sizes[candidate_sizes <= (fits.max() if len(fits) else 0)]
     if len(candidate_sizes) == 0:
@@ -289,7 +322,7 @@ def sample_fragments(
         for _ in range(max_tries):
             size = int(rng.choice(candidate_sizes))
             w = int(rng.choice(np.flatnonzero(fits >= size)))
-            f = int(rng.integers(len(SPATIAL_FILTERS)))
+            f = int(rng.integers(n_channels * len(SPATIAL_FILTERS)))
             if (w, f) not in filtered_cache:
                 filtered_cache[(w, f)] = apply_filter(windows[w], f)
             filtered = filtered_cache[(w, f)]
@@ -307,7 +340,9 @@ def sample_fragments(
         patches[j, :size, :size] = patch
         out_sizes[j], filters[j], sources[j] = size, f, classes[w]
         offsets[j] = (r0 + half - n_rows // 2, c0 + half - n_cols // 2)
-    return FragmentDictionary(patches, out_sizes, filters, offsets, sources, mask_radius)
+    return FragmentDictionary(
+        patches, out_sizes, filters, offsets, sources, mask_radius, n_channels
+    )
 
 
 def _power(ncc: np.ndarray) -> np.ndarray:
@@ -543,7 +578,7 @@ def iter_feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices
     Lets a caller handle maps one at a time instead of holding all of them (150 maps of
     a 361 x 400 image are 87 MB).
     """
-    shape = _as_image(image).shape
+    shape = _as_image(image).shape[:2]
     for k, *votes in iter_shifted_votes(image, dictionary, indices):
         yield k, _place_shifted(*votes, shape=shape)
 
@@ -556,7 +591,7 @@ def feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None
     """
     image = _as_image(image)
     selected = _selection(dictionary, indices)
-    out = np.empty((len(selected),) + image.shape, dtype=np.float32)
+    out = np.empty((len(selected),) + image.shape[:2], dtype=np.float32)
     for k, response in iter_feature_maps(image, dictionary, selected):
         out[k] = response
     return out
@@ -578,7 +613,7 @@ def features_at(
     """
     image = _as_image(image)
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
-    n_rows, n_cols = image.shape
+    n_rows, n_cols = image.shape[:2]
     if len(points) and (
         points.min() < 0 or points[:, 0].max() >= n_rows or points[:, 1].max() >= n_cols
     ):
@@ -606,7 +641,7 @@ def _delta_features_at(
     image: np.ndarray, dictionary: FragmentDictionary, points: np.ndarray, selected: np.ndarray
 ) -> np.ndarray:
     """:func:`features_at` with a delta mask, for points inside the image."""
-    n_rows, n_cols = image.shape
+    n_rows, n_cols = image.shape[:2]
     out = np.zeros((len(points), len(selected)), dtype=np.float32)
     if len(points) == 0 or len(selected) == 0:
         return out
@@ -659,7 +694,7 @@ def scaled_for_object(image: np.ndarray, box) -> tuple[np.ndarray, PixelTransfor
     ``min(28 / h, 56 / w)`` with ``h``, ``w`` the box's height and width."""
     x0, y0, x1, y1 = (float(v) for v in box)
     factor = min(OBJECT_WINDOW[0] / (y1 - y0), OBJECT_WINDOW[1] / (x1 - x0))
-    n_rows, n_cols = image.shape
+    n_rows, n_cols = image.shape[:2]
     height = max(1, round(n_rows * factor))
     width = max(1, round(n_cols * factor))
     return crop_and_scale(image, None, height, width)
@@ -681,7 +716,8 @@ def object_window(image: np.ndarray, box) -> np.ndarray:
     r0, c0 = row - height // 2, col - width // 2
     pad = max(0, -r0, -c0, r0 + height - scaled.shape[0], c0 + width - scaled.shape[1])
     if pad:
-        scaled = np.pad(scaled, pad, mode="edge")
+        spread = ((pad, pad), (pad, pad)) + ((0, 0),) * (scaled.ndim - 2)
+        scaled = np.pad(scaled, spread, mode="edge")
         r0, c0 = r0 + pad, c0 + pad
     return np.ascontiguousarray(scaled[r0 : r0 + height, c0 : c0 + width])
 
@@ -823,16 +859,15 @@ def training_examples(
             scaled, transform = scaled_for_object(image, boxes[k])
             scaled_boxes = transform.to_target(boxes)
             target = scaled_boxes[k]
-            centre = np.clip(centre_pixel(target), 0, np.array(scaled.shape) - 1)
-            negatives = _negative_points(scaled.shape, scaled_boxes, target, n_negatives, rng)
+            shape = scaled.shape[:2]
+            centre = np.clip(centre_pixel(target), 0, np.array(shape) - 1)
+            negatives = _negative_points(shape, scaled_boxes, target, n_negatives, rng)
             if part_negatives:
-                parts = _part_points(scaled.shape, scaled_boxes, k, part_negatives, rng)
+                parts = _part_points(shape, scaled_boxes, k, part_negatives, rng)
                 negatives = np.concatenate([negatives, parts])
             steps = np.arange(-jitter, jitter + 1)
             shifts = np.stack(np.meshgrid(steps, steps, indexing="ij"), axis=-1).reshape(-1, 2)
-            positives = np.unique(
-                np.clip(centre[None, :] + shifts, 0, np.array(scaled.shape) - 1), axis=0
-            )
+            positives = np.unique(np.clip(centre[None, :] + shifts, 0, np.array(shape) - 1), axis=0)
             points = np.concatenate([positives, negatives])
             rows_x.append(features_at(scaled, dictionary, points, indices))
             y = np.zeros(len(points), dtype=np.int64)

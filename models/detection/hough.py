@@ -59,8 +59,8 @@ def score_maps(
         that touch none of them are skipped (with their fragments).
     """
     image = np.asarray(image)
-    if image.ndim != 2:
-        raise ValueError(f"expected a 2-D image, got shape {image.shape}")
+    if image.ndim not in (2, 3):
+        raise ValueError(f"expected an (H, W) or (H, W, C) image, got shape {image.shape}")
     features = np.asarray(model.features_, dtype=np.int64)
     n_classes = int(model.n_classes_)
     if len(features) and (features.min() < 0 or features.max() >= len(dictionary)):
@@ -89,11 +89,11 @@ def score_maps(
     # class it shares with.
     patterns, pattern_of = np.unique(subsets[rounds] & wanted, axis=0, return_inverse=True)
     pattern_of = dict(zip(rounds.tolist(), pattern_of.reshape(-1).tolist(), strict=True))
-    sums = np.zeros((len(patterns),) + image.shape, dtype=np.float32)
+    sums = np.zeros((len(patterns),) + image.shape[:2], dtype=np.float32)
     raw = dictionary.mask_radius == 0
     comparisons = vote_thresholds(thresholds, raw)
     for k, source, row_shift, col_shift in iter_shifted_votes(image, dictionary, selected, raw):
-        overlap = shifted_overlap(image.shape, source.shape, row_shift, col_shift)
+        overlap = shifted_overlap(image.shape[:2], source.shape, row_shift, col_shift)
         if overlap is None:
             continue
         target, reached = overlap[0], source[overlap[1]]
@@ -107,7 +107,7 @@ def score_maps(
                 step = cv2.threshold(reached, w, steps[r], cv2.THRESH_BINARY)[1]
             total = sums[pattern_of[r]][target]
             cv2.add(total, step, dst=total)  # in place on the view; faster than numpy's +=
-    scores = np.zeros((n_classes,) + image.shape, dtype=np.float32)
+    scores = np.zeros((n_classes,) + image.shape[:2], dtype=np.float32)
     for c in np.flatnonzero(wanted):
         scores[c] = np.float32(constant[c])
         for p in np.flatnonzero(patterns[:, c]):
@@ -290,8 +290,8 @@ def detect(
     Returns the kept detections by decreasing score.
     """
     image = np.asarray(image)
-    if image.ndim != 2:
-        raise ValueError(f"expected a 2-D image, got shape {image.shape}")
+    if image.ndim not in (2, 3):
+        raise ValueError(f"expected an (H, W) or (H, W, C) image, got shape {image.shape}")
     n_classes = int(model.n_classes_)
     sizes = np.asarray(box_sizes, dtype=np.float64)
     if sizes.shape != (n_classes, 2) or np.any(sizes <= 0):

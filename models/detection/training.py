@@ -38,13 +38,13 @@ from models.detection.fragments import (
     training_examples,
 )
 from models.detection.height_gate import Floor, box_edge_heights, fit_height_gates, scan_floor
+from models.detection.images import detection_images
 from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import evaluate_detections
 from models.progress import Progress, tracked
 from models.scan.formats.npz import read_npz
-from models.scan.images import render_scan_images
 
 #: The classes of paper 000's multiclass detector (label ``k + 1`` for ``classes[k]``).
 DEFAULT_CLASSES = ("chair", "monitor", "desk", "sofa")
@@ -123,22 +123,6 @@ def _names_in(folder: Path) -> list[str]:
     return sorted(p.stem for p in folder.glob("*.json") if (folder / f"{p.stem}.npz").exists())
 
 
-#: The images a detector can be trained on (paper 000's Fig. 13 compares the two).
-IMAGE_KINDS = ("bearing_angle", "depth")
-
-
-def detection_images(scan, kind: str = "bearing_angle") -> tuple[np.ndarray, np.ndarray]:
-    """The float32 image a detector sees, in image layout, holes filled
-    (``render_scan_images``): BA radians, or depth metres, with NaN left (no return in a
-    whole region) set to 0; and the hole-filled depth in metres (NaN kept)."""
-    if kind not in IMAGE_KINDS:
-        raise ValueError(f"unknown image kind {kind!r}; expected one of {IMAGE_KINDS}")
-    images = render_scan_images(scan)
-    depth = np.asarray(images.depth.metres, dtype=np.float32)
-    image = images.bearing_angle if kind == "bearing_angle" else depth
-    return np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0), depth
-
-
 def load_image(
     folder, name: str, classes: Sequence[str] = DEFAULT_CLASSES, image_kind: str = "bearing_angle"
 ) -> LabelledImage:
@@ -149,7 +133,7 @@ def load_image(
     annotation = read_annotation(json_path)
     scan = read_npz(folder / f"{name}.npz")
     image, depth = detection_images(scan, image_kind)
-    n_rows, n_cols = image.shape
+    n_rows, n_cols = image.shape[:2]
     if (annotation.image_height, annotation.image_width) != (n_rows, n_cols):
         raise ValueError(
             f"{json_path}: imageHeight x imageWidth {annotation.image_height}x"

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models.detection.hough import Detection
+from models.detection.images import first_channel
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import FP, IGNORED, TP, match_detections
 from models.progress import Progress, tracked
@@ -139,8 +140,10 @@ class Reclassifier:
 
     def describe(self, image: np.ndarray, boxes) -> np.ndarray:
         """The features ``(n, d)`` of ``boxes`` ``(n, 4)`` (pixel edges) in ``image``
-        (float32 ``(rows, cols)``, the detector's BA radians or depth metres)."""
-        return window_features(window_stack(image, boxes, self.window), self.features)
+        (the detector's float32 image: ``(rows, cols)`` BA radians or depth metres, or
+        ``(rows, cols, 2)`` BA and depth, of which the BA channel is described)."""
+        windows = window_stack(first_channel(image), boxes, self.window)
+        return window_features(windows, self.features)
 
     def accepts(self, image: np.ndarray, boxes) -> np.ndarray:
         """bool ``(n,)``: the reclassifier takes each box for an object of its class."""
@@ -160,8 +163,8 @@ class Cascade:
     def apply(
         self, image: np.ndarray, detections: Sequence[Detection], label_classes
     ) -> list[Detection]:
-        """The voting stage's ``detections`` on ``image`` (the float32 ``(rows, cols)``
-        image the detector saw; model labels, ``label_classes[label - 1]`` is the class)
+        """The voting stage's ``detections`` on ``image`` (the float32 image the detector
+        saw, :meth:`Reclassifier.describe`; model labels, ``label_classes[label - 1]`` is the class)
         after reclassification. For a class with a reclassifier, boxes at or above its
         ``precise_above`` stay (``stage="vote"``, ``low_confidence=False``) and the others
         only when the reclassifier accepts them (``stage="reclassified"``,
@@ -276,7 +279,8 @@ def class_windows(
     sizes = np.concatenate([np.zeros((0, 2))] + [b[:, [3, 2]] - b[:, [1, 0]] for b in mine])
     windows, y = [], []
     for index, (item, positives) in enumerate(zip(images, mine, strict=True)):
-        negatives = background_boxes(item.image.shape, positives, sizes, n_background, rng)
+        image = first_channel(item.image)
+        negatives = background_boxes(image.shape, positives, sizes, n_background, rng)
         boxes = [positives, negatives]
         labels = [np.ones(len(positives)), np.zeros(len(negatives))]
         if extra is not None:
@@ -284,7 +288,7 @@ def class_windows(
             labels.append(np.asarray(extra[index][1], dtype=np.float64).reshape(-1))
         boxes = np.concatenate(boxes)
         if len(boxes):
-            windows.append(window_stack(item.image, boxes, window))
+            windows.append(window_stack(image, boxes, window))
             y.append(np.concatenate(labels))
     if not windows:
         raise ValueError(f"no examples of class {class_index}")

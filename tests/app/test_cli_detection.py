@@ -245,6 +245,21 @@ def test_train_without_height_gate(small_args, dataset, tmp_path, capsys):
     assert "height_gates" not in np.load(path).files
 
 
+def test_train_and_detect_on_ba_and_depth_together(small_args, dataset, tmp_path, capsys):
+    path = tmp_path / "both.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--json", "--image", "bearing_angle+depth"]
+    assert main([*argv, *small_args]) == 0  # both stages: the reclassifier reads the BA channel
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["image_kind"] == "bearing_angle+depth" and summary["reclassification"]
+    assert json.loads(path.with_suffix(".json").read_text())["format_version"] == 5
+    assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["detections"] and result["detector"].startswith("both:")
+    with pytest.raises(SystemExit):
+        main(["train", str(dataset), "--out", str(tmp_path / "x.npz"), "--image", "rgb"])
+    assert "invalid choice: 'rgb'" in capsys.readouterr().err
+
+
 def test_train_voting_stage_only(small_args, dataset, tmp_path, capsys):
     path = tmp_path / "votes.npz"
     argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json", *small_args]

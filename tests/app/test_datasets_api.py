@@ -222,6 +222,9 @@ def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
     bogus = client.post("/v1/datasets/rooms/trainings", json={"detector": "m", "options": {"x": 1}})
     assert bogus.status_code == 422
     assert bogus.json()["detail"] == "options: unknown training options ['x']"
+    body = {"detector": "m", "options": {"image_kind": "rgb"}}
+    bogus = client.post("/v1/datasets/rooms/trainings", json=body)
+    assert bogus.status_code == 422 and "image_kind must be one of" in bogus.json()["detail"]
     empty = client.post("/v1/datasets/rooms/trainings", json={"detector": "m"})
     assert empty.status_code == 422 and empty.json()["detail"] == "dataset rooms has no items"
     scan_id, annotation = one_scan

@@ -355,3 +355,84 @@ def test_vote_threshold_selects_exactly_the_votes_above_a_threshold(rng):
         np.testing.assert_array_equal(votes > np.float32(w_vote), votes.astype(np.float64) > t)
     with pytest.raises(ValueError, match="finite"):
         vote_thresholds([0.5, np.nan], raw=True)
+
+
+# Two-channel images (models.detection.images' bearing_angle+depth): a fragment of
+# channel k is the one-channel fragment of image[..., k].
+
+
+@pytest.fixture
+def two_channel_dictionary(rng) -> FragmentDictionary:
+    windows = [
+        np.stack([textured(rng, 24, 40), 3.0 * textured(rng, 24, 40)], axis=-1) for _ in range(6)
+    ]
+    return sample_fragments(windows, rng.integers(1, 3, len(windows)), 80, rng)
+
+
+def test_two_channel_fragments_are_cut_from_both_channels(rng):
+    ba, depth = textured(rng, 28, 45), 2.5 + textured(rng, 28, 45)
+    fragments = sample_fragments([np.stack([ba, depth], axis=-1)], [1], 200, rng)
+    n_filters = len(SPATIAL_FILTERS)
+    assert fragments.n_channels == 2
+    channels = fragments.filter_index // n_filters
+    assert set(channels.tolist()) == {0, 1} and fragments.filter_index.max() < 2 * n_filters
+    for j in range(len(fragments)):
+        half = int(fragments.sizes[j]) // 2
+        row, col = 28 // 2 + int(fragments.offset[j, 0]), 45 // 2 + int(fragments.offset[j, 1])
+        plane = (ba, depth)[channels[j]]
+        filtered = apply_filter(plane, int(fragments.filter_index[j]) % n_filters)
+        cut = filtered[row - half : row + half + 1, col - half : col + half + 1]
+        np.testing.assert_array_equal(cut, fragments.patch(j))
+    with pytest.raises(ValueError, match="channel"):
+        sample_fragments([ba, np.stack([ba, depth], axis=-1)], [1, 1], 3, rng)
+
+
+def test_two_channel_maps_match_matchtemplate_on_their_channel(rng, two_channel_dictionary):
+    image = np.stack([textured(rng, 41, 57), 4.0 * textured(rng, 41, 57)], axis=-1)
+    maps = feature_maps(image, two_channel_dictionary)
+    n_filters = len(SPATIAL_FILTERS)
+    for j in range(len(two_channel_dictionary)):
+        channel, kernel = divmod(int(two_channel_dictionary.filter_index[j]), n_filters)
+        one_channel = two_channel_dictionary.subset([j])
+        one_channel = FragmentDictionary(
+            one_channel.patches,
+            one_channel.sizes,
+            np.array([kernel]),
+            one_channel.offset,
+            one_channel.source_class,
+        )
+        expected = reference_response(image[..., channel], one_channel, 0)
+        np.testing.assert_allclose(maps[j], expected, atol=2e-5)
+    points = np.stack([rng.integers(0, 41, 30), rng.integers(0, 57, 30)], axis=1)
+    np.testing.assert_allclose(
+        features_at(image, two_channel_dictionary, points),
+        maps[:, points[:, 0], points[:, 1]].T,
+        atol=2e-5,
+    )
+
+
+def test_a_fragment_of_a_missing_channel_is_refused(rng, two_channel_dictionary):
+    with pytest.raises(ValueError, match="channel 1"):
+        apply_filter(textured(rng, 20, 20), len(SPATIAL_FILTERS))
+    second = np.flatnonzero(two_channel_dictionary.filter_index >= len(SPATIAL_FILTERS))
+    with pytest.raises(ValueError, match="channel"):
+        feature_maps(textured(rng, 30, 30), two_channel_dictionary, second[:1])
+    with pytest.raises(ValueError, match="filter_index out of range"):
+        FragmentDictionary(
+            two_channel_dictionary.patches,
+            two_channel_dictionary.sizes,
+            two_channel_dictionary.filter_index,
+            two_channel_dictionary.offset,
+            two_channel_dictionary.source_class,
+        )
+
+
+def test_two_channel_dictionary_round_trips_and_one_channel_arrays_are_unchanged(
+    dictionary, two_channel_dictionary
+):
+    assert "n_channels" not in dictionary.to_arrays()
+    arrays = two_channel_dictionary.to_arrays()
+    assert int(arrays["n_channels"]) == 2
+    loaded = FragmentDictionary.from_arrays(arrays)
+    assert loaded.n_channels == 2 and loaded.subset([0, 1]).n_channels == 2
+    np.testing.assert_array_equal(loaded.filter_index, two_channel_dictionary.filter_index)

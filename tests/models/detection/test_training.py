@@ -13,7 +13,7 @@ import pytest
 from models.detection.artifact import ArtifactError, sidecar_path
 from models.detection.calibration import calibrate_detector
 from models.detection.detector import Detector, view_group
-from models.detection.fragments import OBJECT_WINDOW
+from models.detection.fragments import OBJECT_WINDOW, SPATIAL_FILTERS
 from models.detection.training import (
     LabelledImage,
     active_levels,
@@ -146,7 +146,10 @@ def _random_boxes(detections, shape, rng):
 
 
 def test_detector_finds_objects_better_than_random_boxes(trained):
-    detector, test = trained
+    _finds_objects_better_than_random_boxes(*trained)
+
+
+def _finds_objects_better_than_random_boxes(detector, test):
     rng = np.random.default_rng(SEED + 1000)
     found, control = [], []
     for item in test:
@@ -155,7 +158,7 @@ def test_detector_finds_objects_better_than_random_boxes(trained):
         truth = truth_json(item, CLASSES)
         found.append({"detections": detections, "truth": truth})
         control.append(
-            {"detections": _random_boxes(detections, item.image.shape, rng), "truth": truth}
+            {"detections": _random_boxes(detections, item.image.shape[:2], rng), "truth": truth}
         )
     report = evaluate_detections(found, CLASSES)
     baseline = evaluate_detections(control, CLASSES)
@@ -434,3 +437,59 @@ def test_depth_must_match_the_image(trained):
     detector, test = trained
     with pytest.raises(ValueError, match=r"depth \(10, 10\) and image .* differ in shape"):
         detector.detect(test[0].image, np.ones((10, 10), dtype=np.float32))
+
+
+# BA and depth as the two channels of one image (models.detection.images).
+
+
+@pytest.fixture(scope="module")
+def trained_on_both(dataset_dir):
+    dataset = load_dataset(dataset_dir, classes=CLASSES, image_kind="bearing_angle+depth")
+    train, test = dataset[:-N_TEST], dataset[-N_TEST:]
+    detector = fit_detector(
+        train,
+        CLASSES,
+        n_fragments=600,
+        n_rounds=60,
+        n_thresholds=64,
+        search="best_first",
+        n_negatives=20,
+        rng=np.random.default_rng(SEED),
+        image_kind="bearing_angle+depth",
+    )
+    return detector, test
+
+
+def test_two_channel_images_are_the_ba_and_depth_images(dataset_dir):
+    names = ["scan0000", "scan0001"]
+    both = load_dataset(dataset_dir, names=names, image_kind="bearing_angle+depth")
+    ba = load_dataset(dataset_dir, names=names)
+    depth = load_dataset(dataset_dir, names=names, image_kind="depth")
+    for b, a, d in zip(both, ba, depth, strict=True):
+        assert b.image.shape == a.image.shape + (2,) and b.image.dtype == np.float32
+        np.testing.assert_array_equal(b.image[..., 0], a.image)
+        np.testing.assert_array_equal(b.image[..., 1], d.image)
+        np.testing.assert_array_equal(b.boxes, a.boxes)
+    with pytest.raises(ValueError, match="unknown image kind 'rgb'"):
+        load_dataset(dataset_dir, names=names, image_kind="rgb")
+
+
+def test_two_channel_detector_uses_both_and_finds_objects(trained_on_both):
+    detector, test = trained_on_both
+    channels = detector.dictionary.filter_index // len(SPATIAL_FILTERS)
+    assert detector.dictionary.n_channels == 2 and set(channels.tolist()) == {0, 1}
+    _finds_objects_better_than_random_boxes(detector, test)
+
+
+def test_two_channel_artifact_round_trips_as_version_5(trained_on_both, tmp_path):
+    detector, test = trained_on_both
+    digest = detector.save(tmp_path / "model.npz")
+    sidecar = json.loads(sidecar_path(tmp_path / "model.npz").read_text())
+    # An older reader would misread the channel of a fragment: format 5.
+    assert sidecar["format_version"] == 5 and sidecar["image_kind"] == "bearing_angle+depth"
+    loaded = Detector.load(tmp_path / "model.npz")
+    assert loaded.save(tmp_path / "again.npz") == digest
+    item = test[0]
+    _same_detections(loaded.detect(item.image, item.depth), detector.detect(item.image, item.depth))
+    with pytest.raises(ValueError, match="bearing_angle images have 1 channel"):
+        replace(detector, image_kind="bearing_angle")

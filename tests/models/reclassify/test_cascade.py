@@ -129,6 +129,24 @@ def test_cascade_changes_nothing_outside_the_band(square_reclassifier):
     assert out == []
 
 
+def test_a_two_channel_image_is_judged_by_its_ba_channel(square_reclassifier):
+    reclassifier, items = square_reclassifier
+    item = items[0]
+    # BA and depth as models.detection.images stacks them; the depth channel is noise.
+    depth = np.random.default_rng(4).random(item.image.shape).astype(np.float32) * 5
+    both = np.stack([item.image, depth], axis=-1)
+    boxes = np.stack([item.boxes[0], [0.0, 0.0, 30.0, 30.0], [40.0, 20.0, 90.0, 50.0]])
+    np.testing.assert_array_equal(
+        reclassifier.describe(both, boxes), reclassifier.describe(item.image, boxes)
+    )
+    rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
+    two_channel_items = [_Item(np.stack([i.image, depth], axis=-1), i.boxes) for i in items]
+    windows, y = class_windows(two_channel_items, 1, (32, 32), 20, rng_a)
+    expected_windows, expected_y = class_windows(items, 1, (32, 32), 20, rng_b)
+    np.testing.assert_array_equal(windows, expected_windows)
+    np.testing.assert_array_equal(y, expected_y)
+
+
 def test_training_boxes_of_the_voting_stage_are_labelled_by_the_papers_rule():
     truth = np.array([[0, 0, 40, 40], [100, 0, 104, 4]], dtype=float)  # the second is tiny
     detections = [
