@@ -173,7 +173,8 @@ class DetectorPublic(BaseModel):
     classes: list[str]
     n_views: int | None = Field(description="Views per class of a multiview detector.")
     image_kind: str = Field(
-        description="The image it works on: bearing_angle or depth scan images, rgbd frames."
+        description="The image it works on: bearing_angle, depth or bearing_angle+depth "
+        "(two channels) scan images, rgbd frames."
     )
     two_stage: bool = Field(description="Whether it reclassifies low-confidence boxes.")
     calibrated: bool = Field(description="Whether its scores are calibrated log-odds.")

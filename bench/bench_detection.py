@@ -10,7 +10,9 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
 * the issue's reference case: the same model on 3 pyramid levels (1.0, 0.8, 0.64);
 * the fragment maps alone, ours (shared window norms, direct sums for small fragments)
   next to the obvious peer: one ``cv2.matchTemplate(TM_CCOEFF_NORMED)`` per fragment,
-  cubed and shifted.
+  cubed and shifted;
+* a detector trained the same way on the two-channel ``bearing_angle+depth`` image, on
+  both pyramids (its fragments come from either channel: more filtered images per level).
 
 Writes section "detection" of docs/PERFORMANCE.md.
 """
@@ -95,6 +97,16 @@ def _median_ms(function, items) -> float:
     return float(np.median(times) * 1e3)
 
 
+def _detect_ms(detector, test) -> tuple[float, float]:
+    """(trained pyramid, 3 reference levels) detection ms of ``detector`` on ``test``."""
+    full = _median_ms(lambda item: detector.detect(item.image, item.depth, item.floor), test)
+    reference = _median_ms(
+        lambda item: detector.detect(item.image, item.depth, item.floor, scales=REFERENCE_SCALES),
+        test,
+    )
+    return full, reference
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small model, 4 test scans")
@@ -112,11 +124,7 @@ def main() -> int:
     shape = test[0].image.shape
     _ = [item.floor for item in test]  # fitted on first use: not inside the timings
 
-    full_ms = _median_ms(lambda item: detector.detect(item.image, item.depth, item.floor), test)
-    reference_ms = _median_ms(
-        lambda item: detector.detect(item.image, item.depth, item.floor, scales=REFERENCE_SCALES),
-        test,
-    )
+    full_ms, reference_ms = _detect_ms(detector, test)
     scans = [read_npz(folder / f"{item.name}.npz") for item in test]
     floor_ms = _median_ms(scan_floor, scans)
     ours_maps_ms = _median_ms(lambda item: feature_maps(item.image, detector.dictionary), test)
@@ -127,6 +135,12 @@ def main() -> int:
         feature_maps(test[0].image, detector.dictionary)
         - matchtemplate_maps(test[0].image, detector.dictionary)
     ).max()
+    both_kind = "bearing_angle+depth"
+    both_train = load_dataset(folder, read_split(folder, "train"), image_kind=both_kind)
+    both = fit_detector(both_train, rng=0, image_kind=both_kind, **config)
+    both_test = load_dataset(folder, [item.name for item in test], image_kind=both_kind)
+    _ = [item.floor for item in both_test]
+    both_full_ms, both_reference_ms = _detect_ms(both, both_test)
     levels = ", ".join(f"{s:g}" for s in detector.scales)
     markdown = "\n".join(
         [
@@ -146,6 +160,9 @@ def main() -> int:
             f"active levels per label, range and height gates | {full_ms:.0f} |",
             f"| `Detector.detect`, 3 levels ({', '.join(map(str, REFERENCE_SCALES))}), every "
             f"label, both gates | {reference_ms:.0f} |",
+            f"| the same on the `{both_kind}` image ({len(both.dictionary)} fragments, "
+            f"{len(both.scales)} levels) | {both_full_ms:.0f} |",
+            f"| the same on the `{both_kind}` image, 3 levels | {both_reference_ms:.0f} |",
             f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",
             f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
             f"fragments, full resolution) | {ours_maps_ms:.0f} |",

@@ -240,7 +240,7 @@ def detect_scan(
             item.update(segment_json(found))
         timings["segment"] = round((time.perf_counter() - done) * 1e3, 1)
     return {
-        "image_size": list(image.shape[::-1]),
+        "image_size": list(depth.shape[::-1]),  # [width, height]: the image may have channels
         "detections": items,
         "detector": name,
         "settings": {

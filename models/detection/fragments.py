@@ -17,7 +17,9 @@ the same.
 Conventions (all inside images are row/column, never x/y):
 
 * Images are 2-D float arrays, e.g. BA images in radians ([0, pi]) or any float image in
-  [0, 1]; they are converted to float32. NaN pixels (no return) must be filled first
+  [0, 1], or ``(H, W, C)`` stacks of such channels (``models.detection.images``' BA and
+  depth), whose fragments each belong to one channel (:func:`apply_filter`); they are
+  converted to float32. NaN pixels (no return) must be filled first
   (``models.scan.hole_filling``); any NaN left is treated as 0 after filtering.
 * Fragments are stored *already filtered*: they are cut from ``|window * s_j|``, so the
   filter never sees the fragment's own border.

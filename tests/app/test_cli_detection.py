@@ -255,6 +255,8 @@ def test_train_and_detect_on_ba_and_depth_together(small_args, dataset, tmp_path
     assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["detections"] and result["detector"].startswith("both:")
+    # [width, height]: the ranges are (rotation steps = columns, beams = rows).
+    assert result["image_size"] == list(np.load(dataset / "scan0010.npz")["range"].shape)
     with pytest.raises(SystemExit):
         main(["train", str(dataset), "--out", str(tmp_path / "x.npz"), "--image", "rgb"])
     assert "invalid choice: 'rgb'" in capsys.readouterr().err

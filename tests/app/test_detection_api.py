@@ -172,6 +172,23 @@ def test_detect_uploads_the_scan_then_detects(client, model, dataset):
     assert result["detections"] == detect_files(model, [scan])[0]["detections"]
 
 
+def test_a_ba_and_depth_detector_detects_over_http(client, dataset, small_args, tmp_path):
+    model = tmp_path / "both.npz"
+    argv = ["train", str(dataset), "--out", str(model), "--quiet", *small_args]
+    assert main([*argv, "--image", "bearing_angle+depth", "--no-reclassify"]) == 0
+    registered = upload_detector(client, model, "both")
+    assert registered["image_kind"] == "bearing_angle+depth"
+    scan = dataset / "scan0010.npz"
+    response = client.post(
+        "/v1/detect", params={"detector": "both:1"}, content=scan.read_bytes(), headers=OCTET
+    )
+    assert response.status_code == 201, response.text
+    result, expected = response.json(), detect_files(model, [scan])[0]
+    assert result["detections"] == expected["detections"] and result["detections"]
+    # [width, height]: the ranges are (rotation steps = columns, beams = rows).
+    assert result["image_size"] == expected["image_size"] == list(np.load(scan)["range"].shape)
+
+
 def test_versions_count_up_and_are_listed(client, model):
     first, second = upload_detector(client, model), upload_detector(client, model)
     assert (first["version"], second["version"]) == (1, 2)

@@ -31,7 +31,7 @@ def test_fig6_compares_sharing_with_none(run_experiment, tmp_path):
 @pytest.mark.slow
 def test_fig13_compares_ba_with_depth(run_experiment):
     result = run_experiment("fig13")
-    assert set(result["results"]) == {"BA", "depth"}
+    assert set(result["results"]) == {"BA", "depth", "BA + depth"}
     for summary in result["results"].values():
         _valid(summary, ("chair", "monitor"))
 

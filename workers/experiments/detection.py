@@ -176,11 +176,12 @@ def run_fig6(out_dir: Path, reduced: bool) -> dict:
 
 def run_fig13(out_dir: Path, reduced: bool) -> dict:
     """Fig. 13: chair and monitor detectors trained on BA images and on depth images
-    of the same scans."""
+    of the same scans, and (our addition) on both as one two-channel image."""
     classes = ("chair", "monitor")
+    kinds = (("BA", "bearing_angle"), ("depth", "depth"), ("BA + depth", "bearing_angle+depth"))
     runs = {
         name: (*_dut3d(reduced, classes, kind), _config(reduced, image_kind=kind))
-        for name, kind in (("BA", "bearing_angle"), ("depth", "depth"))
+        for name, kind in kinds
     }
     title = "Fig. 13: BA vs depth images"
     return _compare(out_dir, "fig13", title, classes, runs, _config(reduced))
