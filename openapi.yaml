@@ -2262,8 +2262,8 @@ components:
         image_kind:
           type: string
           title: Image Kind
-          description: 'The image it works on: bearing_angle or depth scan images,
-            rgbd frames.'
+          description: 'The image it works on: bearing_angle, depth or bearing_angle+depth
+            (two channels) scan images, rgbd frames.'
         two_stage:
           type: boolean
           title: Two Stage

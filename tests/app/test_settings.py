@@ -75,6 +75,10 @@ def test_unknown_default_training_options_are_refused_at_once(make_settings):
     ):
         make_settings(bootstrap_training={"bogus": 1, "n_rounds": 5, "reclassify": {"x": 1}})
     assert make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training == {"n_rounds": 5}
+    with pytest.raises(ValidationError, match="image_kind must be one of .* got 'rgb'"):
+        make_settings(bootstrap_training={"image_kind": "rgb"})
+    both = {"image_kind": "bearing_angle+depth"}
+    assert make_settings(bootstrap_training=both).bootstrap_training == both
 
 
 def test_an_empty_scheduler_address_means_the_local_pool(monkeypatch):
