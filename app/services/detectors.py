@@ -36,7 +36,6 @@ from models.detection.artifact import (
     sidecar_path,
 )
 from models.detection.detector import Detector
-from models.detection.images import IMAGE_KINDS
 from models.rgbd.recognition import FORMAT as RECOGNIZER_FORMAT
 from models.rgbd.recognition import FORMAT_VERSION as RECOGNIZER_VERSION
 from models.rgbd.recognition import Recognizer
@@ -139,15 +138,10 @@ def upload_detector(session: Session, settings: Settings, name: str, data: bytes
             sidecar = {**metadata, "npz_sha256": sha256_bytes(data)}
             write_bytes_atomic(sidecar_path(path), (json.dumps(sidecar, indent=1) + "\n").encode())
             # Every member present and well-formed:
-            model = Recognizer.load(path) if recognizer else Detector.load(path)
+            (Recognizer.load if recognizer else Detector.load)(path)
         except Exception as exc:  # noqa: BLE001 - untrusted bytes: any failure is a bad upload
             reason = str(exc) if isinstance(exc, ArtifactError) else f"{type(exc).__name__}: {exc}"
             raise RejectedError(reason.replace(str(path), "the upload")) from None
-        if not recognizer and model.image_kind not in IMAGE_KINDS:
-            raise RejectedError(
-                f"the upload detects on {model.image_kind!r} images; this scandet makes "
-                f"{', '.join(IMAGE_KINDS)}"
-            )
         stored = store_detector_files(path, settings.detector_dir)
     return register_detector(session, name, stored)
 

@@ -24,8 +24,8 @@ import numpy as np
 
 from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
-from models.detection.fragments import FragmentDictionary
-from models.detection.images import n_channels
+from models.detection.fragments import FragmentDictionary, image_channels
+from models.detection.images import IMAGE_KINDS, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.progress import Progress, tracked
 from models.reclassify.cascade import Cascade
@@ -228,6 +228,11 @@ class Detector:
         the detections are re-ranked by it.
         ``Detection.label`` is the model label: see :meth:`detections_json` for class
         and view."""
+        if image_channels(image) != self.dictionary.n_channels:
+            raise ValueError(
+                f"a {self.image_kind} detector needs {self.dictionary.n_channels}-channel "
+                f"images, got shape {np.shape(image)}"
+            )
         shape = np.shape(image)[:2]
         if depth is not None and np.shape(depth) != shape:
             raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
@@ -436,6 +441,11 @@ class Detector:
         classes = meta.get("classes")
         if not (isinstance(classes, list) and classes and all(isinstance(c, str) for c in classes)):
             raise artifact.ArtifactError(f"{Path(path)}: classes must be a list of names")
+        if meta.get("image_kind") not in IMAGE_KINDS:
+            raise artifact.ArtifactError(
+                f"{Path(path)} detects on {meta.get('image_kind')!r} images; this scandet "
+                f"makes {', '.join(IMAGE_KINDS)}"
+            )
         try:
             band = meta["detection"]["low_confidence"]
             cascade = None

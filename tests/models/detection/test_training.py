@@ -493,3 +493,5 @@ def test_two_channel_artifact_round_trips_as_version_5(trained_on_both, tmp_path
     _same_detections(loaded.detect(item.image, item.depth), detector.detect(item.image, item.depth))
     with pytest.raises(ValueError, match="bearing_angle images have 1 channel"):
         replace(detector, image_kind="bearing_angle")
+    with pytest.raises(ValueError, match="needs 2-channel images, got shape"):
+        detector.detect(item.image[..., 0], item.depth)
