@@ -24,7 +24,7 @@ import numpy as np
 
 from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
-from models.detection.fragments import FragmentDictionary, image_channels
+from models.detection.fragments import FragmentDictionary
 from models.detection.images import IMAGE_KINDS, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.progress import Progress, tracked
@@ -228,11 +228,6 @@ class Detector:
         the detections are re-ranked by it.
         ``Detection.label`` is the model label: see :meth:`detections_json` for class
         and view."""
-        if image_channels(image) != self.dictionary.n_channels:
-            raise ValueError(
-                f"a {self.image_kind} detector needs {self.dictionary.n_channels}-channel "
-                f"images, got shape {np.shape(image)}"
-            )
         shape = np.shape(image)[:2]
         if depth is not None and np.shape(depth) != shape:
             raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")

@@ -115,6 +115,16 @@ def image_channels(image: np.ndarray) -> int:
     return 1 if np.ndim(image) == 2 else int(np.shape(image)[2])
 
 
+def _check_channels(image: np.ndarray, dictionary: FragmentDictionary) -> None:
+    """A dictionary's fragments are correlated with images of its own channel count
+    only: another image would be read channel by channel as if it were that one."""
+    if image_channels(image) != dictionary.n_channels:
+        raise ValueError(
+            f"the fragments are cut from {dictionary.n_channels}-channel images; got an "
+            f"image of shape {np.shape(image)}"
+        )
+
+
 def apply_filter(image: np.ndarray, index: int) -> np.ndarray:
     """``|image * s_index|``: channel ``index // len(SPATIAL_FILTERS)`` of the image
     filtered by spatial filter ``index % len(SPATIAL_FILTERS)`` of :data:`SPATIAL_FILTERS`,
@@ -123,8 +133,10 @@ def apply_filter(image: np.ndarray, index: int) -> np.ndarray:
     Borders are replicated; NaN pixels in the result are set to 0.
     """
     image = _as_image(image)
+    if int(index) < 0:
+        raise ValueError(f"filter index {index} is negative")
     channel, index = divmod(int(index), len(SPATIAL_FILTERS))
-    if not 0 <= channel < image_channels(image):
+    if channel >= image_channels(image):
         raise ValueError(
             f"filter index {channel * len(SPATIAL_FILTERS) + index} needs channel {channel}; "
             f"the image has {image_channels(image)}"
@@ -246,7 +258,7 @@ class FragmentDictionary:
             offset=np.asarray(arrays["offset"], dtype=np.int64).reshape(-1, 2),
             source_class=np.asarray(arrays["source_class"], dtype=np.int64),
             mask_radius=int(arrays["mask_radius"]) if "mask_radius" in arrays else 0,
-            n_channels=int(arrays["n_channels"]) if "n_channels" in arrays else 1,
+            n_channels=_stored_channels(arrays),
         )
 
     def subset(self, indices) -> FragmentDictionary:
@@ -261,6 +273,17 @@ class FragmentDictionary:
             self.mask_radius,
             self.n_channels,
         )
+
+
+def _stored_channels(arrays) -> int:
+    """``n_channels`` of :meth:`FragmentDictionary.to_arrays`' output: absent means 1;
+    stored, it is a whole number above 1 (``to_arrays`` writes no other)."""
+    if "n_channels" not in arrays:
+        return 1
+    stored = np.asarray(arrays["n_channels"])
+    if stored.shape != () or stored.dtype.kind not in "iu" or int(stored) < 2:
+        raise ValueError(f"n_channels must be a whole number above 1, got {stored!r}")
+    return int(stored)
 
 
 def centre_pixel(box) -> tuple[int, int]:
@@ -566,6 +589,7 @@ def iter_shifted_votes(
     if raw and dictionary.mask_radius:
         raise ValueError("raw NCC maps need a delta vote mask (mask_radius 0)")
     image = _as_image(image)
+    _check_channels(image, dictionary)
     selected = _selection(dictionary, indices)
     for f in np.unique(dictionary.filter_index[selected]):
         filtered = _FilteredImage(apply_filter(image, int(f)))
@@ -614,6 +638,7 @@ def features_at(
     the ``(2 m + 1)^2`` pixels around it (0 beyond the image).
     """
     image = _as_image(image)
+    _check_channels(image, dictionary)
     points = np.asarray(points, dtype=np.int64).reshape(-1, 2)
     n_rows, n_cols = image.shape[:2]
     if len(points) and (
@@ -818,7 +843,8 @@ def training_examples(
     """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
     object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).
 
-    images : sequence of 2-D float arrays (BA images, holes filled)
+    images : sequence of float arrays (BA images, holes filled; ``(H, W, C)`` for a
+        multi-channel dictionary)
     boxes_per_image : sequence of ``(n_objects, 4)`` ``[x0, y0, x1, y1]`` pixel-edge boxes
     labels_per_image : sequence of ``(n_objects,)`` class indices, >= 1 (0 = background)
 

@@ -264,7 +264,8 @@ def detect(
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
-    image : 2-D float image (holes filled), in the pixels the boxes are reported in
+    image : float image ``(H, W)``, or ``(H, W, C)`` for a multi-channel dictionary
+        (holes filled), in the pixels the boxes are reported in
     box_sizes : ``(C, 2)`` (height, width) of each class's box at the *normalised* scale
         (where objects fit 28 x 56, e.g. the mean training box after scaling); row
         ``c - 1`` for class ``c``

@@ -3,12 +3,12 @@
 A dataset folder (as written by ``models.sim.presets.generate``) holds ``NAME.npz`` scans
 and ``NAME.json`` LabelMe annotations. :func:`load_dataset` turns each pair into a
 :class:`LabelledImage`: the hole-filled bearing-angle (BA) image in radians, image layout
-(``render_scan_images``), and the boxes, class indices and views of the shapes whose
-label is one of ``classes``. :func:`fit_detector` samples fragments from the training
-objects, fits a :class:`~models.detection.jointboost.JointBoostClassifier` on Eq. (6)
-features and returns a :class:`Detector` that runs
-:func:`models.detection.hough.detect` with box sizes and pyramid scales derived from the
-training boxes.
+(or the depth image, or both: ``models.detection.images``), and the boxes, class indices
+and views of the shapes whose label is one of ``classes``. :func:`fit_detector` samples
+fragments from the training objects, fits a
+:class:`~models.detection.jointboost.JointBoostClassifier` on Eq. (6) features and returns
+a :class:`Detector` that runs :func:`models.detection.hough.detect` with box sizes and
+pyramid scales derived from the training boxes.
 """
 
 from __future__ import annotations
@@ -33,12 +33,13 @@ from models.detection.fragments import (
     OBJECT_WINDOW,
     centre_pixel,
     features_at,
+    image_channels,
     object_window,
     sample_fragments,
     training_examples,
 )
 from models.detection.height_gate import Floor, box_edge_heights, fit_height_gates, scan_floor
-from models.detection.images import detection_images
+from models.detection.images import detection_images, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
@@ -81,8 +82,10 @@ class LabelledImage:
     """One annotated scan.
 
     name : file stem (``NAME.npz`` / ``NAME.json``)
-    image : float32 ``(n_beam, n_rot)`` BA radians, hole-filled, image layout; any NaN
-        left by the hole filling (e.g. no return at all in a region) is set to 0
+    image : float32 ``(n_beam, n_rot)`` BA radians (or depth metres, or ``(n_beam, n_rot,
+        2)`` both: :func:`~models.detection.images.detection_images`), hole-filled, image
+        layout; any NaN left by the hole filling (e.g. no return at all in a region) is
+        set to 0
     boxes : float64 ``(n, 4)`` ``[x0, y0, x1, y1]`` pixel edges
     labels : int64 ``(n,)`` class indices ``1..C`` (``classes[label - 1]``)
     views : int64 ``(n,)`` the annotated view, -1 when unknown
@@ -537,6 +540,12 @@ def fit_detector(
     ]
     if missing:
         raise ValueError(f"no training objects of {missing}")
+    channels = {image_channels(item.image) for item in images}
+    if channels - {n_channels(image_kind)}:
+        raise ValueError(
+            f"{image_kind} images have {n_channels(image_kind)} channel(s); the training "
+            f"images have {sorted(channels)}"
+        )
     dictionary = sample_fragments(
         windows, window_classes, n_fragments, rng, mask_radius=mask_radius
     )

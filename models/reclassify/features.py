@@ -121,7 +121,7 @@ def window_stack(image, boxes, shape) -> np.ndarray:
     whole window); a box with no area inside the image raises ``ValueError`` naming it.
     ``shape``: (rows, cols) of the window.
     Non-finite pixels (NaN: no return) are taken as 0, as in the detection images
-    (``models.detection.training.detection_images``).
+    (``models.detection.images.detection_images``).
 
     Resampling is exact area averaging (each window pixel is the mean of the image over
     its footprint, fractional pixels weighted by their overlap), separably in float64

@@ -411,12 +411,40 @@ def test_two_channel_maps_match_matchtemplate_on_their_channel(rng, two_channel_
     )
 
 
+def test_two_channel_maps_are_the_textbook_ncc_on_a_depth_like_channel(rng, two_channel_dictionary):
+    """Channel 1 like a depth image: metres, a few cm of relief on a 5 m offset, where
+    float32 correlation of the raw values loses digits (matchTemplate's own result is
+    off by ~3e-4 here); against the float64 textbook NCC."""
+    n_rows, n_cols = 45, 60
+    image = np.stack([textured(rng, n_rows, n_cols), 5 + 0.05 * textured(rng, n_rows, n_cols)], -1)
+    maps = feature_maps(image, two_channel_dictionary)
+    n_filters = len(SPATIAL_FILTERS)
+    depth_fragments = np.flatnonzero(two_channel_dictionary.filter_index >= n_filters)
+    for j in rng.choice(depth_fragments, 10, replace=False):
+        j = int(j)
+        kernel = int(two_channel_dictionary.filter_index[j]) - n_filters
+        filtered = apply_filter(image[..., 1], kernel)
+        half = int(two_channel_dictionary.sizes[j]) // 2
+        dr, dc = (int(v) for v in two_channel_dictionary.offset[j])
+        for _ in range(20):
+            row, col = int(rng.integers(n_rows)), int(rng.integers(n_cols))
+            r, c = row + dr, col + dc
+            inside = half <= r < n_rows - half and half <= c < n_cols - half
+            patch = two_channel_dictionary.patch(j)
+            expected = direct_ncc(filtered, patch, r, c) ** 3 if inside else 0.0
+            assert maps[j, row, col] == pytest.approx(expected, abs=2e-5)
+
+
 def test_a_fragment_of_a_missing_channel_is_refused(rng, two_channel_dictionary):
     with pytest.raises(ValueError, match="channel 1"):
         apply_filter(textured(rng, 20, 20), len(SPATIAL_FILTERS))
-    second = np.flatnonzero(two_channel_dictionary.filter_index >= len(SPATIAL_FILTERS))
-    with pytest.raises(ValueError, match="channel"):
-        feature_maps(textured(rng, 30, 30), two_channel_dictionary, second[:1])
+    with pytest.raises(ValueError, match="negative"):
+        apply_filter(textured(rng, 20, 20), -1)
+    # Only channel-0 fragments selected: still a two-channel dictionary's fragments.
+    first = np.flatnonzero(two_channel_dictionary.filter_index < len(SPATIAL_FILTERS))
+    for call in (feature_maps, lambda image, d, k: features_at(image, d, [[5, 5]], k)):
+        with pytest.raises(ValueError, match="cut from 2-channel images"):
+            call(textured(rng, 30, 30), two_channel_dictionary, first[:1])
     with pytest.raises(ValueError, match="filter_index out of range"):
         FragmentDictionary(
             two_channel_dictionary.patches,
@@ -436,3 +464,6 @@ def test_two_channel_dictionary_round_trips_and_one_channel_arrays_are_unchanged
     loaded = FragmentDictionary.from_arrays(arrays)
     assert loaded.n_channels == 2 and loaded.subset([0, 1]).n_channels == 2
     np.testing.assert_array_equal(loaded.filter_index, two_channel_dictionary.filter_index)
+    for stored in (np.array(1), np.array(2.7), np.array([2])):
+        with pytest.raises(ValueError, match="n_channels must be a whole number above 1"):
+            FragmentDictionary.from_arrays({**arrays, "n_channels": stored})

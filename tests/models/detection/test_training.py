@@ -10,8 +10,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from models.detection.artifact import ArtifactError, sidecar_path
+from models.detection.artifact import ArtifactError, read_artifact, sidecar_path, write_artifact
 from models.detection.calibration import calibrate_detector
+from models.detection.cropped import evaluate_cropped
 from models.detection.detector import Detector, view_group
 from models.detection.fragments import OBJECT_WINDOW, SPATIAL_FILTERS
 from models.detection.training import (
@@ -493,5 +494,40 @@ def test_two_channel_artifact_round_trips_as_version_5(trained_on_both, tmp_path
     _same_detections(loaded.detect(item.image, item.depth), detector.detect(item.image, item.depth))
     with pytest.raises(ValueError, match="bearing_angle images have 1 channel"):
         replace(detector, image_kind="bearing_angle")
-    with pytest.raises(ValueError, match="needs 2-channel images, got shape"):
+    with pytest.raises(ValueError, match="cut from 2-channel images; got an image of shape"):
         detector.detect(item.image[..., 0], item.depth)
+
+
+def test_version_5_needs_its_channels_and_channels_need_version_5(trained_on_both, tmp_path):
+    """A reader of versions 1-4 would take a depth fragment's filter index for a
+    missing filter, or a two-channel detector for a BA one: such files are refused."""
+    detector, _ = trained_on_both
+    detector.save(tmp_path / "m.npz")
+    arrays, metadata = read_artifact(tmp_path / "m.npz")
+    write_artifact(tmp_path / "old.npz", arrays, metadata, version=4)
+    with pytest.raises(ArtifactError, match="format version 4 but members of version 5"):
+        Detector.load(tmp_path / "old.npz")
+    del arrays["fragments/n_channels"]
+    write_artifact(tmp_path / "bare.npz", arrays, metadata, version=5)
+    with pytest.raises(ArtifactError, match="format version 5 but members of version 4"):
+        Detector.load(tmp_path / "bare.npz")
+
+
+def test_images_and_detectors_must_have_the_same_channels(trained, trained_on_both):
+    ba_detector, ba_test = trained
+    both_detector, both_test = trained_on_both
+    with pytest.raises(ValueError, match="cut from 1-channel images; got an image of shape"):
+        ba_detector.detect(both_test[0].image, both_test[0].depth)
+    with pytest.raises(ValueError, match="bearing_angle images have 1 channel.* training images"):
+        fit_detector(both_test, CLASSES, n_fragments=10, image_kind="bearing_angle")
+    with pytest.raises(ValueError, match="bearing_angle\\+depth images have 2 channel"):
+        fit_detector(ba_test, CLASSES, n_fragments=10, image_kind="bearing_angle+depth")
+
+
+def test_two_channel_detector_under_the_cropped_protocol(trained, trained_on_both):
+    """The crops are cut around the same objects whatever the image; the two-channel
+    crops are cut from both channels."""
+    reports = [evaluate_cropped(detector, test) for detector, test in (trained, trained_on_both)]
+    assert reports[1]["protocol"]["crops"] == reports[0]["protocol"]["crops"]
+    assert sum(reports[1]["protocol"]["crops"].values()) > 0
+    assert 0 < reports[1]["map"] <= 1
