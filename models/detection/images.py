@@ -23,11 +23,15 @@ IMAGE_CHANNELS: dict[str, tuple[str, ...]] = {
 IMAGE_KINDS = tuple(IMAGE_CHANNELS)
 
 
-def n_channels(kind: str) -> int:
-    """How many channels an image of ``kind`` has (1 or 2)."""
+def _channels_of(kind: str) -> tuple[str, ...]:
     if kind not in IMAGE_CHANNELS:
         raise ValueError(f"unknown image kind {kind!r}; expected one of {IMAGE_KINDS}")
-    return len(IMAGE_CHANNELS[kind])
+    return IMAGE_CHANNELS[kind]
+
+
+def n_channels(kind: str) -> int:
+    """How many channels an image of ``kind`` has (1 or 2)."""
+    return len(_channels_of(kind))
 
 
 def detection_images(scan, kind: str = "bearing_angle") -> tuple[np.ndarray, np.ndarray]:
@@ -35,9 +39,7 @@ def detection_images(scan, kind: str = "bearing_angle") -> tuple[np.ndarray, np.
     (``render_scan_images``), NaN left (no return in a whole region) set to 0: ``(H, W)``
     BA radians or depth metres, or ``(H, W, 2)`` both; and the hole-filled depth in metres
     ``(H, W)`` (NaN kept) for the gates."""
-    channels = IMAGE_CHANNELS.get(kind)
-    if channels is None:
-        raise ValueError(f"unknown image kind {kind!r}; expected one of {IMAGE_KINDS}")
+    channels = _channels_of(kind)
     images = render_scan_images(scan)
     depth = np.asarray(images.depth.metres, dtype=np.float32)
     planes = {"bearing_angle": images.bearing_angle, "depth": depth}
