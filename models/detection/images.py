@@ -4,8 +4,8 @@ Paper 000 detects on BA images and compares them with depth images (Section III-
 ``bearing_angle+depth`` is our addition: a two-channel ``(H, W, 2)`` image, BA radians
 in channel 0 and depth metres in channel 1, from which the fragment dictionary cuts
 fragments of either channel (``models.detection.fragments``), so JointBoost chooses per
-round which image describes a part best. On the simulated scans it beats both single
-images (docs/DETECTION.md, "BA and depth together").
+round which image describes a part best. On the simulated scans it is clearly better
+than BA, and than depth on whole scans (docs/DETECTION.md, "BA and depth together").
 """
 
 from __future__ import annotations
