@@ -152,6 +152,10 @@ class Detector:
                 f"{self.image_kind} images have {n_channels(self.image_kind)} channel(s); the "
                 f"fragments are cut from {self.dictionary.n_channels}"
             )
+        if self.cascade is not None and any(
+            r.n_channels != self.dictionary.n_channels for r in self.cascade.reclassifiers.values()
+        ):
+            raise ValueError("the reclassifiers describe images of another channel count")
         n_labels = len(self.label_classes)
         if self.label_levels is None:
             self.label_levels = np.ones((n_labels, len(self.scales)), dtype=bool)
@@ -443,11 +447,13 @@ class Detector:
             )
         try:
             band = meta["detection"]["low_confidence"]
+            dictionary = FragmentDictionary.from_arrays(artifact.unprefixed(arrays, "fragments"))
             cascade = None
             if meta.get("reclassification") is not None:
                 cascade = Cascade.from_arrays(
                     artifact.unprefixed(arrays, "reclassify"),
                     meta["reclassification"].get("config", {}),
+                    dictionary.n_channels,
                 )
             calibration = None
             if meta.get("calibration") is not None:
@@ -459,7 +465,7 @@ class Detector:
                 "low_confidence": None if band is None else tuple(band),
             }
             return cls(
-                dictionary=FragmentDictionary.from_arrays(artifact.unprefixed(arrays, "fragments")),
+                dictionary=dictionary,
                 model=JointBoostClassifier.from_arrays(artifact.unprefixed(arrays, "jointboost")),
                 classes=tuple(meta["classes"]),
                 label_classes=arrays["label_classes"],

@@ -48,11 +48,3 @@ def detection_images(scan, kind: str = "bearing_angle") -> tuple[np.ndarray, np.
     else:
         image = np.stack([np.asarray(planes[name], dtype=np.float32) for name in channels], -1)
     return np.nan_to_num(np.asarray(image, dtype=np.float32), nan=0.0), depth
-
-
-def first_channel(image: np.ndarray) -> np.ndarray:
-    """``image`` itself when ``(H, W)``; channel 0 of an ``(H, W, C)`` image (the BA image
-    of ``bearing_angle+depth``). The reclassifier describes this one: HOG-LBP is the
-    paper's descriptor of BA images."""
-    image = np.asarray(image)
-    return image if image.ndim == 2 else image[..., 0]

@@ -30,7 +30,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models.detection.hough import Detection
-from models.detection.images import first_channel
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import FP, IGNORED, TP, match_detections
 from models.progress import Progress, tracked
@@ -131,19 +130,28 @@ class Reclassifier:
     model : RUS-SMOTEboost on those features, label 1 = the class, 0 = not
     precise_above : voting score at and above which boxes skip the reclassifier
     features : the feature set (``models.reclassify.features.window_features``)
+    n_channels : channels of the detector's image; the features of each are
+        concatenated (a ``bearing_angle+depth`` detector's describe BA and depth)
     """
 
     window: tuple[int, int]
     model: RUSSMOTEBoostClassifier
     precise_above: float
     features: str = CASCADE_DEFAULTS["features"]
+    n_channels: int = 1
 
     def describe(self, image: np.ndarray, boxes) -> np.ndarray:
         """The features ``(n, d)`` of ``boxes`` ``(n, 4)`` (pixel edges) in ``image``
         (the detector's float32 image: ``(rows, cols)`` BA radians or depth metres, or
-        ``(rows, cols, 2)`` BA and depth, of which the BA channel is described)."""
-        windows = window_stack(first_channel(image), boxes, self.window)
-        return window_features(windows, self.features)
+        ``(rows, cols, C)`` of :attr:`n_channels` channels, BA and depth)."""
+        image = np.asarray(image)
+        channels = 1 if image.ndim == 2 else image.shape[2]
+        if channels != self.n_channels:
+            raise ValueError(
+                f"the reclassifier describes {self.n_channels}-channel images; got an image "
+                f"of shape {image.shape}"
+            )
+        return window_features(window_stack(image, boxes, self.window), self.features)
 
     def accepts(self, image: np.ndarray, boxes) -> np.ndarray:
         """bool ``(n,)``: the reclassifier takes each box for an object of its class."""
@@ -164,7 +172,8 @@ class Cascade:
         self, image: np.ndarray, detections: Sequence[Detection], label_classes
     ) -> list[Detection]:
         """The voting stage's ``detections`` on ``image`` (the float32 image the detector
-        saw, :meth:`Reclassifier.describe`; model labels, ``label_classes[label - 1]`` is the class)
+        saw, :meth:`Reclassifier.describe`; model labels, ``label_classes[label - 1]`` is
+        the class)
         after reclassification. For a class with a reclassifier, boxes at or above its
         ``precise_above`` stay (``stage="vote"``, ``low_confidence=False``) and the others
         only when the reclassifier accepts them (``stage="reclassified"``,
@@ -205,8 +214,11 @@ class Cascade:
         return arrays
 
     @classmethod
-    def from_arrays(cls, arrays: dict[str, np.ndarray], config: dict | None = None) -> Cascade:
-        """Inverse of :meth:`to_arrays`. Raises ``ValueError`` naming the class whose
+    def from_arrays(
+        cls, arrays: dict[str, np.ndarray], config: dict | None = None, n_channels: int = 1
+    ) -> Cascade:
+        """Inverse of :meth:`to_arrays`, for a detector whose images have ``n_channels``
+        channels (not stored: the detector's). Raises ``ValueError`` naming the class whose
         arrays are missing or inconsistent (window, feature set, feature length)."""
         heads = {key.split("/", 1)[0] for key in arrays}
         if not all(head.isdigit() for head in heads):
@@ -232,13 +244,14 @@ class Cascade:
                 fitted = RUSSMOTEBoostClassifier.from_arrays(model)
             except ValueError as error:
                 raise ValueError(f"reclassifier {c}: {error}") from None
-            expected = feature_size(window, features)
+            expected = feature_size(window, features, n_channels)
             if fitted.n_features_in_ != expected:
                 raise ValueError(
                     f"reclassifier {c}: its model takes {fitted.n_features_in_} features, "
-                    f"{features} of a {window[0]} x {window[1]} window has {expected}"
+                    f"{features} of a {window[0]} x {window[1]} window of {n_channels} "
+                    f"channel(s) has {expected}"
                 )
-            reclassifiers[c] = Reclassifier(window, fitted, precise_above, features)
+            reclassifiers[c] = Reclassifier(window, fitted, precise_above, features, n_channels)
         return cls(reclassifiers, dict(config or {}))
 
     def metadata(self, classes: Sequence[str]) -> dict:
@@ -279,8 +292,7 @@ def class_windows(
     sizes = np.concatenate([np.zeros((0, 2))] + [b[:, [3, 2]] - b[:, [1, 0]] for b in mine])
     windows, y = [], []
     for index, (item, positives) in enumerate(zip(images, mine, strict=True)):
-        image = first_channel(item.image)
-        negatives = background_boxes(image.shape, positives, sizes, n_background, rng)
+        negatives = background_boxes(item.image.shape[:2], positives, sizes, n_background, rng)
         boxes = [positives, negatives]
         labels = [np.ones(len(positives)), np.zeros(len(negatives))]
         if extra is not None:
@@ -288,7 +300,7 @@ def class_windows(
             labels.append(np.asarray(extra[index][1], dtype=np.float64).reshape(-1))
         boxes = np.concatenate(boxes)
         if len(boxes):
-            windows.append(window_stack(image, boxes, window))
+            windows.append(window_stack(item.image, boxes, window))
             y.append(np.concatenate(labels))
     if not windows:
         raise ValueError(f"no examples of class {class_index}")
@@ -385,7 +397,9 @@ def fit_cascade(
         if model.n_rounds_ == 0:  # it would reject every box of the class
             skipped[name] = "no boosting round better than chance"
             continue
-        reclassifiers[c] = Reclassifier(window, model, threshold, features)
+        reclassifiers[c] = Reclassifier(
+            window, model, threshold, features, detector.dictionary.n_channels
+        )
     config["examples"] = examples
     config["skipped"] = skipped
     return Cascade(reclassifiers, config)

@@ -58,11 +58,12 @@ def hog_lbp(windows, orientations: int = 9, cell: int = 8, block=(3, 3)) -> np.n
     return out[0] if single else out
 
 
-def feature_size(shape, kind: str = "hog_lbp") -> int:
-    """Length of :func:`window_features` of one ``shape`` = (rows, cols) window."""
+def feature_size(shape, kind: str = "hog_lbp", n_channels: int = 1) -> int:
+    """Length of :func:`window_features` of one ``shape`` = (rows, cols) window of
+    ``n_channels`` channels."""
     rows, cols = (int(v) for v in shape)
     means = (rows // 8) * (cols // 8) if kind == "hog_lbp_means" else 0
-    return hog_lbp_size((rows, cols)) + means
+    return (hog_lbp_size((rows, cols)) + means) * int(n_channels)
 
 
 def cell_means(windows, cell: int = 8) -> np.ndarray:
@@ -77,9 +78,15 @@ def cell_means(windows, cell: int = 8) -> np.ndarray:
 
 def window_features(windows, kind: str = "hog_lbp") -> np.ndarray:
     """The reclassifier's features of ``windows`` ``(n, rows, cols)``: ``"hog_lbp"`` (the
-    paper's) or ``"hog_lbp_means"`` (with :func:`cell_means` appended, module doc)."""
+    paper's) or ``"hog_lbp_means"`` (with :func:`cell_means` appended, module doc). Of
+    ``(n, rows, cols, C)`` windows (a multi-channel detection image): each channel's
+    features, concatenated in channel order."""
     if kind not in FEATURE_SETS:
         raise ValueError(f"unknown feature set {kind!r}; expected one of {FEATURE_SETS}")
+    windows = np.asarray(windows)
+    if windows.ndim == 4:
+        channels = [np.ascontiguousarray(windows[..., c]) for c in range(windows.shape[3])]
+        return np.concatenate([window_features(w, kind) for w in channels], axis=1)
     features = hog_lbp(windows)
     if kind == "hog_lbp_means":
         features = np.concatenate([features, cell_means(windows)], axis=1)
@@ -112,9 +119,11 @@ def _area_resample_columns(crop: np.ndarray, start: float, stop: float, grid: np
 
 def window_stack(image, boxes, shape) -> np.ndarray:
     """Each of ``boxes`` cut from ``image`` and resampled to ``shape``: float32
-    ``(n, rows, cols)``.
+    ``(n, rows, cols)``, or ``(n, rows, cols, C)`` from an ``(H, W, C)`` image (each
+    channel resampled alone).
 
-    ``image``: (H, W) BA image (any real dtype; float32 radians in [0, pi] in scandet).
+    ``image``: (H, W) BA image (any real dtype; float32 radians in [0, pi] in scandet), or
+    a multi-channel detection image (BA and depth).
     ``boxes``: (n, 4) ``[x0, y0, x1, y1]`` pixel edges (x = column, y = row, x1 / y1
     exclusive; fractional allowed): pixel (r, c) covers ``[c, c + 1) x [r, r + 1)``.
     A box reaching past the image is clipped to it (the part inside is stretched to the
@@ -133,8 +142,11 @@ def window_stack(image, boxes, shape) -> np.ndarray:
     zooming, near-nearest-neighbour path along both). An integer box of the window's
     size returns the crop exactly; a box twice the window's size averages 2 x 2 pixels."""
     image = np.asarray(image)
+    if image.ndim == 3:
+        planes = [window_stack(image[..., c], boxes, shape) for c in range(image.shape[2])]
+        return np.stack(planes, axis=-1)
     if image.ndim != 2:
-        raise ValueError(f"expected an (H, W) image, got shape {image.shape}")
+        raise ValueError(f"expected an (H, W) or (H, W, C) image, got shape {image.shape}")
     boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
     rows, cols = (int(v) for v in shape)
     if rows < 1 or cols < 1:

@@ -3,6 +3,8 @@ boxes outside the band are never touched."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -24,7 +26,7 @@ from models.reclassify.cascade import (
     precise_score,
     window_shape,
 )
-from models.reclassify.features import hog_lbp, window_stack
+from models.reclassify.features import feature_size, hog_lbp, window_features, window_stack
 from models.sim.presets import generate
 
 CLASSES = ("chair", "monitor", "desk", "sofa")
@@ -129,22 +131,39 @@ def test_cascade_changes_nothing_outside_the_band(square_reclassifier):
     assert out == []
 
 
-def test_a_two_channel_image_is_judged_by_its_ba_channel(square_reclassifier):
+def test_a_two_channel_image_is_described_channel_by_channel(square_reclassifier):
+    """BA and depth as models.detection.images stacks them: the windows and features of
+    each channel are those of that channel alone, concatenated in channel order."""
     reclassifier, items = square_reclassifier
     item = items[0]
-    # BA and depth as models.detection.images stacks them; the depth channel is noise.
     depth = np.random.default_rng(4).random(item.image.shape).astype(np.float32) * 5
     both = np.stack([item.image, depth], axis=-1)
-    boxes = np.stack([item.boxes[0], [0.0, 0.0, 30.0, 30.0], [40.0, 20.0, 90.0, 50.0]])
-    np.testing.assert_array_equal(
-        reclassifier.describe(both, boxes), reclassifier.describe(item.image, boxes)
-    )
+    boxes = np.stack([item.boxes[0], [0.0, 0.0, 30.0, 30.0], [40.5, 20.25, 90.0, 50.0]])
+    windows = window_stack(both, boxes, (32, 32))
+    assert windows.shape == (3, 32, 32, 2)
+    np.testing.assert_array_equal(windows[..., 0], window_stack(item.image, boxes, (32, 32)))
+    np.testing.assert_array_equal(windows[..., 1], window_stack(depth, boxes, (32, 32)))
+    for kind in ("hog_lbp", "hog_lbp_means"):
+        features = window_features(windows, kind)
+        expected = [window_features(windows[..., c].copy(), kind) for c in (0, 1)]
+        np.testing.assert_array_equal(features, np.concatenate(expected, axis=1))
+        assert features.shape[1] == feature_size((32, 32), kind, n_channels=2)
+    # The training windows of a two-channel scan, from the same draws.
     rng_a, rng_b = np.random.default_rng(5), np.random.default_rng(5)
     two_channel_items = [_Item(np.stack([i.image, depth], axis=-1), i.boxes) for i in items]
     windows, y = class_windows(two_channel_items, 1, (32, 32), 20, rng_a)
     expected_windows, expected_y = class_windows(items, 1, (32, 32), 20, rng_b)
-    np.testing.assert_array_equal(windows, expected_windows)
+    np.testing.assert_array_equal(windows[..., 0], expected_windows)
     np.testing.assert_array_equal(y, expected_y)
+    # A one-channel reclassifier refuses a two-channel image, and the other way round.
+    with pytest.raises(ValueError, match="describes 1-channel images; got an image of shape"):
+        reclassifier.describe(both, boxes)
+    two = replace(reclassifier, n_channels=2)
+    with pytest.raises(ValueError, match="describes 2-channel images"):
+        two.describe(item.image, boxes)
+    arrays = Cascade({1: reclassifier}).to_arrays()
+    with pytest.raises(ValueError, match="window of 2 channel"):
+        Cascade.from_arrays(arrays, n_channels=2)
 
 
 def test_training_boxes_of_the_voting_stage_are_labelled_by_the_papers_rule():
