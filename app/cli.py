@@ -731,8 +731,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--reclassify-features",
         choices=["hog_lbp", "hog_lbp_means"],
         default=CASCADE_DEFAULTS["features"],
-        help="the paper's HOG-LBP, or with each cell's mean BA (default %(default)s, "
-        "docs/RECLASSIFICATION.md)",
+        help="the paper's HOG-LBP, or with each cell's mean BA (or depth) (default "
+        "%(default)s, docs/RECLASSIFICATION.md)",
     )
     train.add_argument(
         "--precision",

@@ -152,10 +152,13 @@ class Detector:
                 f"{self.image_kind} images have {n_channels(self.image_kind)} channel(s); the "
                 f"fragments are cut from {self.dictionary.n_channels}"
             )
-        if self.cascade is not None and any(
-            r.n_channels != self.dictionary.n_channels for r in self.cascade.reclassifiers.values()
-        ):
-            raise ValueError("the reclassifiers describe images of another channel count")
+        for c, reclassifier in (self.cascade.reclassifiers if self.cascade else {}).items():
+            if reclassifier.n_channels != self.dictionary.n_channels:
+                raise ValueError(
+                    f"the reclassifier of {self.classes[c - 1]} describes "
+                    f"{reclassifier.n_channels}-channel images; the fragments are cut from "
+                    f"{self.dictionary.n_channels}"
+                )
         n_labels = len(self.label_classes)
         if self.label_levels is None:
             self.label_levels = np.ones((n_labels, len(self.scales)), dtype=bool)

@@ -281,7 +281,8 @@ def class_windows(
     rng: np.random.Generator,
     extra: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The normalised windows of one class's examples, float32 ``(n, rows, cols)``, and
+    """The normalised windows of one class's examples, float32 ``(n, rows, cols)`` (``(n,
+    rows, cols, C)`` from ``(H, W, C)`` images), and
     their labels ``(n,)`` (1 = the class), from labelled images (objects with ``.image``,
     ``.boxes``, ``.labels``; see ``models.detection.training``): positives = the class's
     annotated boxes, negatives = ``n_background`` background boxes per image
@@ -332,7 +333,8 @@ def fit_cascade(
     3. Examples: :func:`class_windows`, plus (``detector_examples``) the in-band
        detections as positives (true) or negatives (false).
     4. RUS-SMOTEboost (``n_rounds``, ``majority_share``, ``base``) per class on
-       ``features`` (default: HOG-LBP and the cells' mean BA, our addition).
+       ``features`` (default: HOG-LBP and the cells' mean BA, our addition; of each
+       channel of a two-channel detector's image).
 
     ``classes``: class indices ``1..C`` to train (default all with training objects).
     ``voted``: the voting stage's detections on each image when already computed

@@ -23,6 +23,10 @@ beam, which tells a seat or a screen from a wall. On Table V-shaped dut3d exampl
 holdout, RUS-SMOTEboost, 30 rounds) it raised the AUC from 0.84 to 0.88 (chair), 0.87 to
 0.95 (monitor) and 0.90 to 0.94 (sofa); docs/RECLASSIFICATION.md. (A detector trained
 on depth images passes depth windows: its cell means are metres.)
+
+A detector on the two-channel ``bearing_angle+depth`` image (``models.detection.images``)
+passes ``(n, rows, cols, 2)`` windows: the vector is the BA window's followed by the depth
+window's, each laid out as above (twice the length).
 """
 
 from __future__ import annotations

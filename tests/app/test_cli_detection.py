@@ -248,7 +248,7 @@ def test_train_without_height_gate(small_args, dataset, tmp_path, capsys):
 def test_train_and_detect_on_ba_and_depth_together(small_args, dataset, tmp_path, capsys):
     path = tmp_path / "both.npz"
     argv = ["train", str(dataset), "--out", str(path), "--json", "--image", "bearing_angle+depth"]
-    assert main([*argv, *small_args]) == 0  # both stages: the reclassifier reads the BA channel
+    assert main([*argv, *small_args]) == 0  # both stages: the reclassifier reads both channels
     summary = json.loads(capsys.readouterr().out)
     assert summary["image_kind"] == "bearing_angle+depth" and summary["reclassification"]
     assert json.loads(path.with_suffix(".json").read_text())["format_version"] == 5

@@ -25,6 +25,8 @@ from models.detection.training import (
     truth_json,
 )
 from models.evaluation.detection_metrics import evaluate_detections
+from models.reclassify.cascade import fit_cascade
+from models.reclassify.features import feature_size
 from models.sim.presets import generate
 
 #: Override to check the end-to-end test's reliability on other datasets.
@@ -480,6 +482,25 @@ def test_two_channel_detector_uses_both_and_finds_objects(trained_on_both):
     channels = detector.dictionary.filter_index // len(SPATIAL_FILTERS)
     assert detector.dictionary.n_channels == 2 and set(channels.tolist()) == {0, 1}
     _finds_objects_better_than_random_boxes(detector, test)
+
+
+def test_two_channel_second_stage_describes_both_channels(dataset_dir, trained, trained_on_both):
+    detector, test = trained_on_both
+    both = load_dataset(dataset_dir, classes=CLASSES, image_kind="bearing_angle+depth")
+    cascade = fit_cascade(detector, both[:12], n_rounds=5, rng=0)
+    assert cascade.reclassifiers
+    for reclassifier in cascade.reclassifiers.values():
+        assert reclassifier.n_channels == 2
+        assert reclassifier.model.n_features_in_ == feature_size(
+            reclassifier.window, reclassifier.features, n_channels=2
+        )
+    two_stage = replace(detector, cascade=cascade)
+    item = test[0]
+    stages = {d.stage for d in two_stage.detect(item.image, item.depth, item.floor)}
+    assert stages <= {"vote", "reclassified"}
+    ba_cascade = fit_cascade(trained[0], trained[1][:3], n_rounds=5, rng=0)
+    with pytest.raises(ValueError, match="describes 1-channel images; the fragments are cut"):
+        replace(detector, cascade=ba_cascade)
 
 
 def test_two_channel_artifact_round_trips_as_version_5(trained_on_both, tmp_path):

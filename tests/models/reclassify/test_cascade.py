@@ -155,6 +155,15 @@ def test_a_two_channel_image_is_described_channel_by_channel(square_reclassifier
     expected_windows, expected_y = class_windows(items, 1, (32, 32), 20, rng_b)
     np.testing.assert_array_equal(windows[..., 0], expected_windows)
     np.testing.assert_array_equal(y, expected_y)
+    depth_items = [_Item(depth, i.boxes) for i in items]
+    depth_windows, _ = class_windows(depth_items, 1, (32, 32), 20, np.random.default_rng(5))
+    np.testing.assert_array_equal(windows[..., 1], depth_windows)
+    # A two-channel reclassifier judges by both channels' features.
+    model = RUSSMOTEBoostClassifier(n_rounds=5, random_state=0).fit(window_features(windows), y)
+    two_channel = replace(reclassifier, model=model, n_channels=2)
+    expected = window_features(window_stack(both, boxes, (32, 32)), reclassifier.features)
+    np.testing.assert_array_equal(two_channel.describe(both, boxes), expected)
+    assert two_channel.accepts(both, boxes).tolist() == (model.predict(expected) == 1).tolist()
     # A one-channel reclassifier refuses a two-channel image, and the other way round.
     with pytest.raises(ValueError, match="describes 1-channel images; got an image of shape"):
         reclassifier.describe(both, boxes)
