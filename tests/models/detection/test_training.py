@@ -42,9 +42,9 @@ def dataset_dir(tmp_path_factory):
     return folder
 
 
-@pytest.fixture(scope="module")
-def trained(dataset_dir):
-    dataset = load_dataset(dataset_dir, classes=CLASSES)
+def _trained_on(dataset_dir, image_kind: str = "bearing_angle"):
+    """(a small detector on ``image_kind`` images, its held-out test images)."""
+    dataset = load_dataset(dataset_dir, classes=CLASSES, image_kind=image_kind)
     train, test = dataset[:-N_TEST], dataset[-N_TEST:]
     detector = fit_detector(
         train,
@@ -55,8 +55,14 @@ def trained(dataset_dir):
         search="best_first",
         n_negatives=20,
         rng=np.random.default_rng(SEED),
+        image_kind=image_kind,
     )
     return detector, test
+
+
+@pytest.fixture(scope="module")
+def trained(dataset_dir):
+    return _trained_on(dataset_dir)
 
 
 def test_load_dataset_images_and_boxes(dataset_dir):
@@ -447,20 +453,7 @@ def test_depth_must_match_the_image(trained):
 
 @pytest.fixture(scope="module")
 def trained_on_both(dataset_dir):
-    dataset = load_dataset(dataset_dir, classes=CLASSES, image_kind="bearing_angle+depth")
-    train, test = dataset[:-N_TEST], dataset[-N_TEST:]
-    detector = fit_detector(
-        train,
-        CLASSES,
-        n_fragments=600,
-        n_rounds=60,
-        n_thresholds=64,
-        search="best_first",
-        n_negatives=20,
-        rng=np.random.default_rng(SEED),
-        image_kind="bearing_angle+depth",
-    )
-    return detector, test
+    return _trained_on(dataset_dir, "bearing_angle+depth")
 
 
 def test_two_channel_images_are_the_ba_and_depth_images(dataset_dir):
