@@ -54,6 +54,7 @@ import cv2
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
+from models.detection.images import image_channels
 from models.progress import Progress, tracked
 from models.scan.resample import PixelTransform, crop_and_scale
 
@@ -108,11 +109,6 @@ def _as_image(image: np.ndarray) -> np.ndarray:
     if image.ndim not in (2, 3):
         raise ValueError(f"expected an (H, W) or (H, W, C) image, got shape {image.shape}")
     return np.ascontiguousarray(image, dtype=np.float32)
-
-
-def image_channels(image: np.ndarray) -> int:
-    """1 for an ``(H, W)`` image, ``C`` for an ``(H, W, C)`` one."""
-    return 1 if np.ndim(image) == 2 else int(np.shape(image)[2])
 
 
 def _check_channels(image: np.ndarray, dictionary: FragmentDictionary) -> None:

@@ -34,6 +34,11 @@ def n_channels(kind: str) -> int:
     return len(_channels_of(kind))
 
 
+def image_channels(image: np.ndarray) -> int:
+    """1 for an ``(H, W)`` image, ``C`` for an ``(H, W, C)`` one."""
+    return 1 if np.ndim(image) == 2 else int(np.shape(image)[2])
+
+
 def detection_images(scan, kind: str = "bearing_angle") -> tuple[np.ndarray, np.ndarray]:
     """The float32 image a detector of ``kind`` sees, in image layout, holes filled
     (``render_scan_images``), NaN left (no return in a whole region) set to 0: ``(H, W)``

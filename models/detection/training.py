@@ -33,13 +33,12 @@ from models.detection.fragments import (
     OBJECT_WINDOW,
     centre_pixel,
     features_at,
-    image_channels,
     object_window,
     sample_fragments,
     training_examples,
 )
 from models.detection.height_gate import Floor, box_edge_heights, fit_height_gates, scan_floor
-from models.detection.images import detection_images, n_channels
+from models.detection.images import detection_images, image_channels, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix

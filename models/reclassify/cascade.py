@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from models.detection.hough import Detection
+from models.detection.images import image_channels
 from models.evaluation.boxes import iou_matrix
 from models.evaluation.detection_metrics import FP, IGNORED, TP, match_detections
 from models.progress import Progress, tracked
@@ -144,12 +145,10 @@ class Reclassifier:
         """The features ``(n, d)`` of ``boxes`` ``(n, 4)`` (pixel edges) in ``image``
         (the detector's float32 image: ``(rows, cols)`` BA radians or depth metres, or
         ``(rows, cols, C)`` of :attr:`n_channels` channels, BA and depth)."""
-        image = np.asarray(image)
-        channels = 1 if image.ndim == 2 else image.shape[2]
-        if channels != self.n_channels:
+        if image_channels(image) != self.n_channels:
             raise ValueError(
                 f"the reclassifier describes {self.n_channels}-channel images; got an image "
-                f"of shape {image.shape}"
+                f"of shape {np.shape(image)}"
             )
         return window_features(window_stack(image, boxes, self.window), self.features)
 
