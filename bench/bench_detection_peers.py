@@ -274,7 +274,8 @@ def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
         f"{peer.cell}-pixel cells, 2 x 2 blocks, L2-Hys), one window per class (height "
         f"{peer.window_height}, widths "
         + ", ".join(f"{n} {w}" for n, (_, w) in zip(classes, peer.windows_, strict=True))
-        + f"), `LinearSVC(C={peer.C})`, mirrored positives, {peer.n_random_negatives} random "
+        + f"), `LinearSVC(C={peer.C})`, mirrored positives (each box grown about its centre "
+        f"to the window's aspect, then scaled onto it), {peer.n_random_negatives} random "
         f"background windows per scan and class, one round of hard negatives (up to "
         f"{peer.n_hard_negatives} per scan and class), {len(peer.scales_)} pyramid scales "
         f"{peer.scales_[-1]:g}..{peer.scales_[0]:g}, per-class NMS at IoU 0.5, windows "

@@ -11,7 +11,8 @@ Per class ``c``:
   pixels, 2 x 2-cell blocks, L2-Hys) of the window, i.e. the window's block grid
   flattened in skimage's order, so it equals ``hog(window, feature_vector=True)``;
 * a :class:`sklearn.svm.LinearSVC` trained on positives (each training object's box,
-  stretched onto the window, and its horizontal mirror) against random background
+  grown about its centre to the window's aspect ratio and scaled onto the window, as
+  Dalal and Triggs cut theirs, and its horizontal mirror) against random background
   windows (IoU < ``background_iou`` with every object), then refitted once with the
   hard negatives: windows of the training images scoring above ``hard_score`` whose IoU
   with every object of the class is below ``background_iou``.
@@ -24,11 +25,12 @@ j + bw]`` with ``bh = window cells - 1``. Its score is the SVM decision value; w
 above ``threshold`` are mapped back to image pixels with the level's exact
 :class:`~models.scan.resample.PixelTransform`, and each class gets a greedy NMS.
 
-Pyramid scales: an object of box ``h x w`` fits its class's ``H x W`` window in the
-image resized by ``sqrt(H / h * W / w)``. The levels are a geometric series with ratio
-``scale_step`` from the ``low`` to the ``high`` quantile of the training objects'
-factors, clipped to :data:`models.detection.training.SCALE_RANGE` (the same clip our
-detector's :func:`~models.detection.training.pyramid_scales` applies).
+Pyramid scales: an object of box ``h x w`` fills its class's ``H x W`` window (the
+box grown to the window's aspect) in the image resized by ``min(H / h, W / w)``. The
+levels are a geometric series with ratio ``scale_step`` from the ``low`` to the
+``high`` quantile of the training objects' factors, clipped to
+:data:`models.detection.training.SCALE_RANGE` (the same clip our detector's
+:func:`~models.detection.training.pyramid_scales` applies).
 
 Positives are cut with a one-cell margin around the window and their HOG sliced the way
 the detector slices the level grid, so the gradients at the window border are computed
@@ -94,6 +96,19 @@ def score_grid(grid: np.ndarray, weights: np.ndarray, bias: float) -> np.ndarray
     return scores
 
 
+def aspect_box(box, window_hw: tuple[int, int]) -> tuple[float, float, float, float]:
+    """``box`` ``[x0, y0, x1, y1]`` grown about its centre, in width or in height, to the
+    window's aspect ratio: the region a positive is cut from. Stretching the box itself
+    onto the window would train on objects squeezed or widened unlike any window the
+    detector slides over an unstretched pyramid level."""
+    x0, y0, x1, y1 = (float(v) for v in box)
+    height, width = max(y1 - y0, 1.0), max(x1 - x0, 1.0)
+    aspect = window_hw[1] / window_hw[0]
+    height, width = max(height, width / aspect), max(width, height * aspect)
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    return cx - width / 2, cy - height / 2, cx + width / 2, cy + height / 2
+
+
 def _window_boxes(rows, cols, window_hw, cell) -> np.ndarray:
     """Level-pixel boxes ``[x0, y0, x1, y1]`` of the windows with top-left blocks
     ``(rows, cols)``."""
@@ -153,13 +168,16 @@ class HogSvmDetector:
         return self.window_height, width
 
     def _positive(self, image: np.ndarray, box, window_hw, flip: bool) -> np.ndarray:
-        """The descriptor of ``box`` stretched onto ``window_hw``, computed on a patch
-        with a one-cell margin (replicated beyond the image) and sliced like a level."""
+        """The descriptor of ``box`` (:func:`aspect_box`) scaled onto ``window_hw``,
+        computed on a patch with a one-cell margin (replicated beyond the image) and
+        sliced like a level."""
         height, width = window_hw
         margin = self.cell
-        x0, y0, x1, y1 = (float(v) for v in box)
-        sx, sy = width / max(x1 - x0, 1.0), height / max(y1 - y0, 1.0)
-        pad = int(np.ceil(max(margin / sx, margin / sy))) + 2
+        x0, y0, x1, y1 = aspect_box(box, window_hw)
+        sx, sy = width / (x1 - x0), height / (y1 - y0)
+        n_rows, n_cols = image.shape[:2]
+        beyond = max(-x0, -y0, x1 - n_cols, y1 - n_rows, 0.0)
+        pad = int(np.ceil(beyond + max(margin / sx, margin / sy))) + 2
         padded = cv2.copyMakeBorder(
             np.ascontiguousarray(image, dtype=np.float32), pad, pad, pad, pad,
             cv2.BORDER_REPLICATE,
@@ -215,7 +233,7 @@ class HogSvmDetector:
             )
         window_h = np.array([self.windows_[c - 1][0] for c in all_labels], dtype=np.float64)
         window_w = np.array([self.windows_[c - 1][1] for c in all_labels], dtype=np.float64)
-        factors = np.sqrt(window_h / heights * window_w / widths)
+        factors = np.minimum(window_h / heights, window_w / widths)
         low, high = np.clip(np.quantile(factors, self.scale_quantiles), *self.scale_range)
         n_levels = int(np.floor(np.log(high / low) / np.log(self.scale_step) + 1e-9)) + 1
         self.scales_ = tuple(

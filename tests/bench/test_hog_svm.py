@@ -9,6 +9,7 @@ from skimage.feature import hog
 
 from bench.peers.hog_svm import (
     HogSvmDetector,
+    aspect_box,
     hog_grid,
     score_grid,
     window_blocks,
@@ -68,6 +69,23 @@ def test_score_grid_is_the_dot_product_of_each_window(rng):
     for row, col in [(0, 0), (6, 8), (3, 2)]:
         expected = window_descriptor(grid, row, col, (3, 4)) @ weights.reshape(-1) - 0.25
         assert np.isclose(scores[row, col], expected)
+
+
+def test_aspect_box_grows_the_short_side_about_the_centre():
+    # 20 wide, 40 high into a 3:2 (width:height) window: 60 wide, centred on x = 20.
+    assert aspect_box([10, 20, 30, 60], (32, 48)) == (-10.0, 20.0, 50.0, 60.0)
+    # 90 wide, 30 high: 60 high, centred on y = 15.
+    assert aspect_box([0, 0, 90, 30], (32, 48)) == (0.0, -15.0, 90.0, 45.0)
+
+
+def test_a_positive_is_the_window_the_detector_slides_over_it(rng):
+    # A square object in a 3:2 window: its positive is the HOG of the level window that
+    # holds it unstretched, at scale 1 the window of the whole image's block grid.
+    image = rng.random((80, 96)).astype(np.float32)
+    detector = HogSvmDetector(("object",))
+    positive = detector._positive(image, [24, 16, 56, 48], (32, 48), flip=False)
+    expected = window_descriptor(hog_grid(image, CELL), 4, 4, window_blocks((32, 48), CELL))
+    np.testing.assert_allclose(positive, expected, rtol=1e-5, atol=1e-6)
 
 
 PATTERN_HW = (24, 36)
