@@ -137,6 +137,7 @@ def _serve(args: argparse.Namespace) -> int:
 def _simulate(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
+    from models.sim.laser_dataset import check_difficult
     from models.sim.presets import PRESETS, generate
 
     preset = PRESETS.get(args.preset)
@@ -149,6 +150,14 @@ def _simulate(args: argparse.Namespace) -> int:
         if args.preset != "fusion":
             raise BadInput("--frames-per-view applies to the fusion preset only")
         options["frames_per_view"] = args.frames_per_view
+    if args.difficult is not None:
+        if preset.sensor != "laser":
+            raise BadInput("--difficult applies to the laser presets only")
+        try:
+            check_difficult(args.difficult)
+        except ValueError as exc:
+            raise BadInput(f"--difficult: {exc}") from None
+        options["difficult"] = args.difficult
     total = preset.default_scenes if args.scenes is None else args.scenes
     with tqdm(total=total, unit="sample", disable=args.quiet or None, desc=args.preset) as bar:
         manifest = generate(
@@ -602,6 +611,15 @@ def build_parser() -> argparse.ArgumentParser:
         type=_positive(int),
         default=None,
         help="fusion: frames per object and view (default 4; the paper took 100)",
+    )
+    simulate.add_argument(
+        "--difficult",
+        type=float,
+        default=None,
+        metavar="SEEN",
+        help="laser: flag objects difficult (LabelMe flag) when less than SEEN of them is "
+        "visible or more than 1 - SEEN lies outside the field of view (e.g. 0.5; default "
+        "no flags)",
     )
     simulate.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     simulate.set_defaults(handler=_simulate)

@@ -5,6 +5,11 @@ DESIGN.md's dataset contract: ``shapes[]`` with ``label``, ``points``, ``shape_t
 is ``"view=K"``; ``imageHeight`` / ``imageWidth`` equal the scan's image size. Boxes are
 ``[x0, y0, x1, y1]`` pixel edges (x1, y1 exclusive): a rectangle's two corners give
 them directly, a polygon gives its bounding box.
+
+A shape's LabelMe ``flags`` may mark it ``{"difficult": true}`` (PASCAL VOC's flag, set
+with ``labelme --labelflags``): an object too occluded or truncated to be asked of a
+detector. Evaluation ignores it and training learns nothing from it
+(docs/FORMATS.md).
 """
 
 from __future__ import annotations
@@ -24,12 +29,14 @@ class AnnotationError(ValueError):
 
 @dataclass(frozen=True)
 class AnnotatedObject:
-    """One shape: its class, box (pixel edges, floats) and view (None when unknown)."""
+    """One shape: its class, box (pixel edges, floats), view (None when unknown) and
+    whether it is flagged ``difficult``."""
 
     label: str
     box: tuple[float, float, float, float]
     view: int | None
     shape_type: str
+    difficult: bool = False
 
 
 @dataclass(frozen=True)
@@ -55,6 +62,18 @@ def _shape_box(points, where: str) -> tuple[float, float, float, float]:
     if box[2] <= box[0] or box[3] <= box[1]:
         raise AnnotationError(f"{where}: the shape has no area ({box})")
     return box
+
+
+def _difficult(shape: dict, where: str) -> bool:
+    flags = shape.get("flags")
+    if flags is None:
+        return False
+    if not isinstance(flags, dict):
+        raise AnnotationError(f"{where}: flags must be an object of named booleans")
+    difficult = flags.get("difficult", False)
+    if not isinstance(difficult, bool):
+        raise AnnotationError(f"{where}: flags.difficult must be true or false")
+    return difficult
 
 
 def parse_annotation(document: dict, source: str = "annotation") -> Annotation:
@@ -84,7 +103,9 @@ def parse_annotation(document: dict, source: str = "annotation") -> Annotation:
         view = int(view_match.group(1)) if view_match else None
         if view is not None and view < 0:
             raise AnnotationError(f"{where}: view={view} is negative (views count from 0)")
-        objects.append(AnnotatedObject(shape["label"], box, view, shape_type))
+        objects.append(
+            AnnotatedObject(shape["label"], box, view, shape_type, _difficult(shape, where))
+        )
     return Annotation(height, width, tuple(objects))
 
 

@@ -75,21 +75,30 @@ class ScoreCalibration:
         return cls(arrays["slope"], arrays["intercept"], arrays["examples"])
 
 
-def judge(detections, truth_boxes: np.ndarray, truth_labels: np.ndarray, label_classes):
+def judge(
+    detections, truth_boxes: np.ndarray, truth_labels: np.ndarray, label_classes, difficult=None
+):
     """The paper's verdict on one scan's detections (``hough.Detection``, model labels):
     int8 status per detection, TP / FP / IGNORED, matched against the annotated boxes of
-    its class (``truth_labels`` are classes ``1..C``; objects under 10 x 10 px are ignore
-    regions, as the evaluation has them)."""
+    its class (``truth_labels`` are classes ``1..C``; objects under 10 x 10 px and those
+    flagged in the optional bool ``difficult`` are ignore regions, as the evaluation has
+    them)."""
     label_classes = np.asarray(label_classes, dtype=np.int64)
     truth_boxes = np.asarray(truth_boxes, dtype=np.float64).reshape(-1, 4)
     truth_labels = np.asarray(truth_labels, dtype=np.int64).reshape(-1)
+    if difficult is None:
+        difficult = np.zeros(len(truth_labels), dtype=bool)
+    difficult = np.asarray(difficult, dtype=bool).reshape(-1)
     classes = np.array([label_classes[d.label - 1] for d in detections], dtype=np.int64)
     status = np.full(len(detections), IGNORED, dtype=np.int8)
     for c in np.unique(classes):
         mine = np.flatnonzero(classes == c)
         boxes = np.array([detections[i].box for i in mine], dtype=np.float64).reshape(-1, 4)
         scores = np.array([detections[i].score for i in mine], dtype=np.float64)
-        status[mine] = match_detections(boxes, scores, truth_boxes[truth_labels == c]).status
+        of_class = truth_labels == c
+        status[mine] = match_detections(
+            boxes, scores, truth_boxes[of_class], difficult[of_class]
+        ).status
     return status
 
 
@@ -159,7 +168,7 @@ def calibrate_detector(
         labels.extend(d.label for d in found)
         levels.extend(detector.level_indices(found))
         scores.extend(d.score for d in found)
-        status.append(judge(found, item.boxes, item.labels, detector.label_classes))
+        status.append(judge(found, item.boxes, item.labels, detector.label_classes, item.difficult))
     return fit_score_calibration(
         np.array(labels, dtype=np.int64),
         np.array(levels, dtype=np.int64),

@@ -7,8 +7,9 @@ the crop was put, how much context it had, or whether an image with several obje
 gave one crop or several. We read it as follows (:func:`cropped_tests`):
 
 * one crop per test object of each class (objects under 10 x 10 px, which the matching
-  rule ignores anyway, get none) - the paper's Table III counts test *images* (353 of
-  the four classes), we count objects (1511 on the dut3d test split);
+  rule ignores anyway, and objects flagged ``difficult`` get none) - the paper's Table
+  III counts test *images* (353 of the four classes), we count objects (1511 on the
+  dut3d test split);
 * the scan is scaled by the object's fit factor ``min(28 / h, 56 / w)`` - exactly how
   training scales an object (:func:`~models.detection.fragments.scaled_for_object`) -
   and a ``size`` x ``size`` window is cut from it, centred on the object up to a seeded
@@ -20,9 +21,10 @@ gave one crop or several. We read it as follows (:func:`cropped_tests`):
 * the detector runs at that one scale; a single-scale crop needs no range gate;
 * truths, in scan pixels: the object the crop was cut for, and the other objects of
   its class that are at least half inside the crop and within ``scale_tolerance`` of
-  its scale (whole boxes, not clipped: detection boxes are not clipped either). Other
-  objects of the class in the crop are ``difficult`` - ignore regions: a single-scale
-  detector is not asked to find them and is not penalised for firing on them;
+  its scale (whole boxes, not clipped: detection boxes are not clipped either), unless
+  flagged difficult. Other objects of the class in the crop are ``difficult`` - ignore
+  regions: a single-scale detector is not asked to find them and is not penalised for
+  firing on them;
 * a crop contributes only to its class's precision-recall (the paper reports each
   class on its own test images, Table III): of its detections, those of that class.
 
@@ -107,9 +109,10 @@ def cropped_tests(
     for i, item in enumerate(images):
         boxes = np.asarray(item.boxes, dtype=np.float64).reshape(-1, 4)
         item_views = np.full(len(boxes), -1) if views is None else np.asarray(views[i])
-        candidates = np.flatnonzero(~is_small(boxes))
+        sized = ~is_small(boxes)
         factors = np.ones(len(boxes))
-        factors[candidates] = fit_factors(boxes[candidates])
+        factors[sized] = fit_factors(boxes[sized])
+        candidates = np.flatnonzero(sized & ~item.difficult)
         for j in candidates:
             scaled, to_scaled = scaled_for_object(item.image, boxes[j])
             centre = to_scaled.to_target(boxes[j])
@@ -127,7 +130,7 @@ def cropped_tests(
                 if k != j and inside <= 0:
                     continue
                 same_scale = abs(np.log(factors[k] / factors[j])) <= np.log(scale_tolerance)
-                regular = k == j or (same_scale and inside >= 0.5)
+                regular = k == j or (same_scale and inside >= 0.5 and not item.difficult[k])
                 truth.append(
                     {
                         "label": classes[int(item.labels[k]) - 1],

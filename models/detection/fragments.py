@@ -835,6 +835,7 @@ def training_examples(
     jitter: int = 0,
     part_negatives: int = 0,
     progress: Progress | None = None,
+    difficult_per_image=None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Training rows of Eq. (6) features, one positive and ``n_negatives`` negatives per
     object (paper 000: 70 objects -> 70 positives and 2100 negatives per class).
@@ -862,6 +863,10 @@ def training_examples(
     Background-only negatives never show the voting stage the parts of objects, which
     is where it fires most.
 
+    ``difficult_per_image`` (optional bool ``(n_objects,)`` per image) flags objects that
+    give no examples of their own; their boxes still count as objects, so no negative is
+    drawn on them except as another scale's part.
+
     ``progress`` (:data:`models.progress.Progress`) hears of each image.
 
     Returns ``X`` float32 ``(n_examples, n_selected)`` and ``y`` int64 ``(n_examples,)``.
@@ -870,8 +875,10 @@ def training_examples(
     n_selected = len(dictionary) if indices is None else len(np.asarray(indices).reshape(-1))
     rows_x: list[np.ndarray] = []
     rows_y: list[np.ndarray] = []
-    examples = zip(images, boxes_per_image, labels_per_image, strict=True)
-    for image, boxes, labels in tracked(examples, progress, "training examples"):
+    if difficult_per_image is None:
+        difficult_per_image = [None] * len(images)
+    examples = zip(images, boxes_per_image, labels_per_image, difficult_per_image, strict=True)
+    for image, boxes, labels, difficult in tracked(examples, progress, "training examples"):
         image = _as_image(image)
         boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 4)
         labels = np.asarray(labels, dtype=np.int64).reshape(-1)
@@ -879,7 +886,14 @@ def training_examples(
             raise ValueError(f"{len(boxes)} boxes but {len(labels)} labels")
         if len(labels) and labels.min() < 1:
             raise ValueError("object labels must be >= 1 (0 is the background)")
+        if difficult is None:
+            difficult = np.zeros(len(labels), dtype=bool)
+        difficult = np.asarray(difficult, dtype=bool).reshape(-1)
+        if len(difficult) != len(labels):
+            raise ValueError(f"{len(labels)} objects but {len(difficult)} difficult flags")
         for k, label in enumerate(labels):
+            if difficult[k]:
+                continue
             scaled, transform = scaled_for_object(image, boxes[k])
             scaled_boxes = transform.to_target(boxes)
             target = scaled_boxes[k]

@@ -92,6 +92,9 @@ class LabelledImage:
     depth : float32 ``(n_beam, n_rot)`` hole-filled range in metres (NaN: no return), for
         the range gate (:mod:`models.detection.range_gate`)
     floor_of : returns the scan's floor (:func:`load_image`'s fits it once, on first use)
+    difficult : bool ``(n,)``, the objects flagged ``difficult`` in the annotation (none
+        by default): ignore regions for evaluation, left out of training
+        (:meth:`without_difficult`)
     """
 
     name: str
@@ -102,6 +105,29 @@ class LabelledImage:
     skipped: dict[str, int] = field(default_factory=dict)
     depth: np.ndarray | None = field(default=None, repr=False)
     floor_of: Callable[[], Floor | None] | None = field(default=None, repr=False)
+    difficult: np.ndarray | None = None
+
+    def __post_init__(self):
+        n = len(self.labels)
+        flags = np.zeros(n, dtype=bool) if self.difficult is None else self.difficult
+        self.difficult = np.asarray(flags, dtype=bool).reshape(-1)
+        if len(self.difficult) != n:
+            raise ValueError(f"{self.name}: {n} objects but {len(self.difficult)} difficult flags")
+
+    def without_difficult(self) -> LabelledImage:
+        """This image with only the objects not flagged ``difficult``: what training
+        learns from (its examples still keep clear of the difficult ones,
+        :func:`~models.detection.fragments.training_examples`)."""
+        if not self.difficult.any():
+            return self
+        keep = ~self.difficult
+        return replace(
+            self,
+            boxes=self.boxes[keep],
+            labels=self.labels[keep],
+            views=self.views[keep],
+            difficult=self.difficult[keep],
+        )
 
     @property
     def floor(self) -> Floor | None:
@@ -141,7 +167,7 @@ def load_image(
             f"{json_path}: imageHeight x imageWidth {annotation.image_height}x"
             f"{annotation.image_width} differs from the scan image {n_rows}x{n_cols}"
         )
-    boxes, labels, views = [], [], []
+    boxes, labels, views, difficult = [], [], [], []
     skipped: Counter[str] = Counter()
     for index, obj in enumerate(annotation.objects):
         if obj.label not in classes:
@@ -156,6 +182,7 @@ def load_image(
         boxes.append(obj.box)
         labels.append(classes.index(obj.label) + 1)
         views.append(-1 if obj.view is None else int(obj.view))
+        difficult.append(obj.difficult)
     return LabelledImage(
         name=name,
         image=image,
@@ -165,6 +192,7 @@ def load_image(
         skipped=dict(skipped),
         depth=depth,
         floor_of=_FloorOfFile(folder / f"{name}.npz"),
+        difficult=np.asarray(difficult, dtype=bool),
     )
 
 
@@ -287,8 +315,11 @@ def truth_json(item: LabelledImage, classes: Sequence[str], views=None) -> list[
             "label": classes[int(label) - 1],
             "box": [float(v) for v in box],
             "view": None if view < 0 else int(view),
+            "difficult": bool(difficult),
         }
-        for box, label, view in zip(item.boxes, item.labels, views, strict=True)
+        for box, label, view, difficult in zip(
+            item.boxes, item.labels, views, item.difficult, strict=True
+        )
     ]
 
 
@@ -470,7 +501,9 @@ def fit_detector(
     """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
 
     0. Multiview (``n_views``): every (class, view group) pair becomes a label of its
-       own (:func:`view_labelled`); the rest treats labels as classes.
+       own (:func:`view_labelled`); the rest treats labels as classes. Objects flagged
+       ``difficult`` are left out of every step below (no fragments, examples, box
+       sizes, levels or gates), but no negative example or mined peak is taken on them.
     1. Every object's window, in the image scaled so it fits 28 x 56
        (:func:`~models.detection.fragments.object_window`), and ``n_fragments``
        fragments cut from these windows (``sample_fragments``), each voting through a
@@ -527,8 +560,11 @@ def fit_detector(
     }
     rng = np.random.default_rng(rng) if not isinstance(rng, np.random.Generator) else rng
     images, label_classes, label_views = view_labelled(images, len(classes), n_views, source_views)
+    # What the detector learns from: every object not flagged difficult. The difficult
+    # ones stay in ``images`` as places where no negative example is drawn.
+    trained = [item.without_difficult() for item in images]
     n_labels = len(label_classes)
-    windows, window_classes = object_windows(images)
+    windows, window_classes = object_windows(trained)
     if not windows:
         raise ValueError(f"no training objects of the classes {classes}")
     present = set(window_classes.tolist())
@@ -558,6 +594,7 @@ def fit_detector(
         jitter=jitter,
         part_negatives=part_negatives,
         progress=progress,
+        difficult_per_image=[item.difficult for item in images],
     )
 
     def boost(X, y) -> JointBoostClassifier:
@@ -570,13 +607,13 @@ def fit_detector(
         )
         return model.fit(X, y, progress=progress)
 
-    all_boxes = np.concatenate([item.boxes for item in images])
-    all_labels = np.concatenate([item.labels for item in images])
+    all_boxes = np.concatenate([item.boxes for item in trained])
+    all_labels = np.concatenate([item.labels for item in trained])
     scales = pyramid_scales(all_boxes, scale_quantiles, step=scale_step)
-    box_sizes = box_sizes_for(images, n_labels)
+    box_sizes = box_sizes_for(trained, n_labels)
     height_gates = None
     if use_height:
-        height_gates = _height_gates(images, label_classes, box_sizes, scales)
+        height_gates = _height_gates(trained, label_classes, box_sizes, scales)
     detector = Detector(
         dictionary=dictionary,
         model=boost(X, y),
@@ -586,7 +623,7 @@ def fit_detector(
         box_sizes=box_sizes,
         scales=scales,
         label_levels=active_levels(all_boxes, all_labels, n_labels, scales),
-        range_gates=_range_gates(images, n_labels) if use_range else None,
+        range_gates=_range_gates(trained, n_labels) if use_range else None,
         height_gates=height_gates,
         n_views=n_views,
         source_views=source_views,

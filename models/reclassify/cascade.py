@@ -283,16 +283,20 @@ def class_windows(
     """The normalised windows of one class's examples, float32 ``(n, rows, cols)`` (``(n,
     rows, cols, C)`` from ``(H, W, C)`` images), and
     their labels ``(n,)`` (1 = the class), from labelled images (objects with ``.image``,
-    ``.boxes``, ``.labels``; see ``models.detection.training``): positives = the class's
-    annotated boxes, negatives = ``n_background`` background boxes per image
-    (:func:`background_boxes`, sizes of the class's boxes). ``extra`` gives per image
-    more ``(boxes (k, 4), y (k,))`` (e.g. the voting stage's detections)."""
-    mine = [item.boxes[item.labels == class_index] for item in images]
+    ``.boxes``, ``.labels`` and optionally ``.difficult``; see
+    ``models.detection.training``): positives = the class's annotated boxes not flagged
+    difficult, negatives = ``n_background`` background boxes per image
+    (:func:`background_boxes`, sizes of the positives, clear of every box of the class).
+    ``extra`` gives per image more ``(boxes (k, 4), y (k,))`` (e.g. the voting stage's
+    detections)."""
+    of_class = [item.labels == class_index for item in images]
+    mine = [item.boxes[c & ~_difficult(item)] for item, c in zip(images, of_class, strict=True)]
     # (height, width) of the class's boxes, for the background windows.
     sizes = np.concatenate([np.zeros((0, 2))] + [b[:, [3, 2]] - b[:, [1, 0]] for b in mine])
     windows, y = [], []
     for index, (item, positives) in enumerate(zip(images, mine, strict=True)):
-        negatives = background_boxes(item.image.shape[:2], positives, sizes, n_background, rng)
+        avoid = item.boxes[of_class[index]]
+        negatives = background_boxes(item.image.shape[:2], avoid, sizes, n_background, rng)
         boxes = [positives, negatives]
         labels = [np.ones(len(positives)), np.zeros(len(negatives))]
         if extra is not None:
@@ -305,6 +309,12 @@ def class_windows(
     if not windows:
         raise ValueError(f"no examples of class {class_index}")
     return np.concatenate(windows), np.concatenate(y).astype(np.int64)
+
+
+def _difficult(item) -> np.ndarray:
+    """The ``difficult`` flags of a labelled image's objects (none flagged without)."""
+    flags = getattr(item, "difficult", None)
+    return np.zeros(len(item.labels), dtype=bool) if flags is None else flags
 
 
 def fit_cascade(
@@ -365,12 +375,13 @@ def fit_cascade(
     reclassifiers, examples, skipped = {}, {}, {}
     for c in tracked(classes, progress, "reclassifiers"):
         truths = [item.boxes[item.labels == c] for item in images]
-        if not sum(len(t) for t in truths):
+        difficult = [_difficult(item)[item.labels == c] for item in images]
+        if not sum(int((~d).sum()) for d in difficult):
             continue
         name = detector.classes[c - 1]
         judged = [
-            _judged_detections(detections, labels == c, truth)
-            for (detections, labels), truth in zip(per_image, truths, strict=True)
+            _judged_detections(detections, labels == c, truth, hard)
+            for (detections, labels), truth, hard in zip(per_image, truths, difficult, strict=True)
         ]
         # The band from the paper's matching rule; detections on ignored truths do not count.
         counted = np.concatenate([v.status != IGNORED for v in judged])
@@ -382,7 +393,9 @@ def fit_cascade(
         extra = None
         if detector_examples:
             extra = [v.examples(threshold) for v in judged]
-        window = window_shape(np.concatenate(truths))
+        window = window_shape(
+            np.concatenate([t[~d] for t, d in zip(truths, difficult, strict=True)])
+        )
         windows, y = class_windows(images, c, window, n_background, rng, extra)
         X = window_features(windows, features)
         examples[name] = {"positives": int(np.sum(y == 1)), "negatives": int(np.sum(y == 0))}
@@ -431,11 +444,13 @@ class _JudgedDetections:
         return self.boxes[keep], positive[keep].astype(np.float64)
 
 
-def _judged_detections(detections, mine: np.ndarray, truth: np.ndarray) -> _JudgedDetections:
+def _judged_detections(
+    detections, mine: np.ndarray, truth: np.ndarray, difficult: np.ndarray | None = None
+) -> _JudgedDetections:
     chosen = [d for d, is_mine in zip(detections, mine, strict=True) if is_mine]
     boxes = np.array([d.box for d in chosen], dtype=np.float64).reshape(-1, 4)
     scores = np.array([d.score for d in chosen], dtype=np.float64)
-    status = match_detections(boxes, scores, truth).status
+    status = match_detections(boxes, scores, truth, difficult).status
     best = np.zeros(len(boxes))
     if len(boxes) and len(truth):
         best = iou_matrix(boxes, truth).max(axis=1)

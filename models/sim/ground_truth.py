@@ -57,8 +57,9 @@ def labelme_document(
 ) -> dict:
     """A LabelMe 5 annotation of rectangles.
 
-    ``shapes``: dicts with ``label``, ``box`` ([x0, y0, x1, y1] pixel edges) and an
-    optional ``view``; LabelMe stores a rectangle as its two corner points.
+    ``shapes``: dicts with ``label``, ``box`` ([x0, y0, x1, y1] pixel edges), an
+    optional ``view`` and an optional ``difficult`` (written as the shape's LabelMe
+    flag when true); LabelMe stores a rectangle as its two corner points.
     """
     return {
         "version": LABELME_VERSION,
@@ -73,7 +74,7 @@ def labelme_document(
                 "group_id": None,
                 "description": "" if shape.get("view") is None else f"view={shape['view']}",
                 "shape_type": "rectangle",
-                "flags": {},
+                "flags": {"difficult": True} if shape.get("difficult") else {},
             }
             for shape in shapes
         ],

@@ -5,7 +5,9 @@ A sample is a room, a robot pose in it, the scan the rotating laser takes there,
 - ``NAME.npz``: the scan (DESIGN.md's contract);
 - ``NAME.json``: LabelMe 5 rectangles on the BA image (visible extent, class,
   ``view=K`` of ``N_VIEWS``) for every target object with at least
-  ``MIN_VISIBLE_PIXELS`` pixels;
+  ``MIN_VISIBLE_PIXELS`` pixels; with ``difficult`` (a fraction, default none), those
+  less visible or more truncated than it allows are flagged ``difficult``
+  (:func:`is_difficult`);
 - ``truth/NAME.json``: per target, its box, view, 3-D oriented box in the sensor frame,
   visible fraction and truncation, and the sensor pose;
 - ``truth/NAME.npz``: per-pixel ``instance`` (int16, -1 = nothing) and ``class``
@@ -100,8 +102,27 @@ def _box_in_sensor_frame(box: dict, pose: LaserPose) -> dict:
     }
 
 
-def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
-    """Turn a laser capture of ``scene`` into the sample's files."""
+def is_difficult(visible_fraction: float, truncation: float, seen: float | None) -> bool:
+    """Whether an object is flagged ``difficult`` when at least ``seen`` of it must be
+    in view: less than ``seen`` of it visible (occlusion), or more than ``1 - seen`` of
+    its surface outside the field of view. Never without ``seen``."""
+    if seen is None:
+        return False
+    return visible_fraction < seen or truncation > 1 - seen
+
+
+def check_difficult(seen: float | None) -> None:
+    """Refuse a ``difficult`` fraction outside (0, 1]."""
+    if seen is not None and not 0 < seen <= 1:
+        raise ValueError(f"the share of an object that must be seen is in (0, 1], got {seen}")
+
+
+def annotate_capture(
+    scene: Scene, capture, name: str, rng, difficult: float | None = None
+) -> Sample:
+    """Turn a laser capture of ``scene`` into the sample's files; ``difficult``: see
+    :func:`is_difficult`."""
+    check_difficult(difficult)
     scan, pose = capture.scan, capture.pose
     instance_image = scan.to_image(capture.instance).astype(np.int16)
     labels = scene.instance_labels()
@@ -117,7 +138,12 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
         obj = scene.objects[instance]
         alone = int(RayCaster(scene, only={instance}).cast(origins, directions).hit.sum())
         view = view_index(obj.yaw, obj.position[:2], pose.position[:2], N_VIEWS)
-        shapes.append({"label": obj.label, "box": box, "view": view})
+        visible_fraction = round(visible / max(alone, visible), 4)
+        truncation = round(_truncation(scene, instance, pose, scan, rng), 4)
+        shape = {"label": obj.label, "box": box, "view": view}
+        if is_difficult(visible_fraction, truncation, difficult):
+            shape["difficult"] = True
+        shapes.append(shape)
         counts[obj.label] += 1
         truth.append(
             {
@@ -128,8 +154,8 @@ def annotate_capture(scene: Scene, capture, name: str, rng) -> Sample:
                 "view": view,
                 "n_views": N_VIEWS,
                 "pixels": visible,
-                "visible_fraction": round(visible / max(alone, visible), 4),
-                "truncation": round(_truncation(scene, instance, pose, scan, rng), 4),
+                "visible_fraction": visible_fraction,
+                "truncation": truncation,
                 "box3d_sensor": _box_in_sensor_frame(obj.oriented_box(), pose),
             }
         )
@@ -197,10 +223,13 @@ def furnished_room_and_pose(
     raise RuntimeError(f"no room with free floor for the robot in {tries} tries")
 
 
-def dut3d_sample(seed: int, index: int, config: LaserConfig | None = None) -> Sample:
+def dut3d_sample(
+    seed: int, index: int, config: LaserConfig | None = None, difficult: float | None = None
+) -> Sample:
     """One scan of the ``dut3d`` preset: a random furnished room, the robot looking
-    roughly towards one of its targets (as a robot exploring a room does)."""
+    roughly towards one of its targets (as a robot exploring a room does); ``difficult``:
+    see :func:`is_difficult`."""
     rng = sample_rng(seed, index)
     scene, pose = furnished_room_and_pose(rng, look_at_target=True)
     capture = simulate_laser(scene, pose, config or LaserConfig(), rng)
-    return annotate_capture(scene, capture, f"scan{index:04d}", rng)
+    return annotate_capture(scene, capture, f"scan{index:04d}", rng, difficult)

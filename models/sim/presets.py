@@ -43,9 +43,12 @@ TABLE_IV_IMAGES = {"chair": 140, "monitor": 60, "desk": 92, "sofa": 60}
 TRAINING_IMAGES_PER_CLASS = 20
 
 
-def multiview_sample(seed: int, index: int, config: LaserConfig | None = None) -> Sample:
+def multiview_sample(
+    seed: int, index: int, config: LaserConfig | None = None, difficult: float | None = None
+) -> Sample:
     """Sample ``index`` of ``dut3d-multiview``: a chair at view ``index // 10`` (of 12),
-    free-standing 1.5-4 m in front of the robot in a furnished room."""
+    free-standing 1.5-4 m in front of the robot in a furnished room; ``difficult``: see
+    :func:`~models.sim.laser_dataset.is_difficult`."""
     rng = sample_rng(seed, index, stream=1)
     view = (index // 10) % N_VIEWS
     for _ in range(50):
@@ -61,7 +64,8 @@ def multiview_sample(seed: int, index: int, config: LaserConfig | None = None) -
         chair.yaw = float(bearing + np.pi + np.deg2rad(view * 360 / N_VIEWS) + jitter)
         if place_if_free(scene, chair, rng):
             capture = simulate_laser(scene, pose, config or LaserConfig(), rng)
-            return annotate_capture(scene, capture, f"chair_v{view:02d}_{index % 10:02d}", rng)
+            name = f"chair_v{view:02d}_{index % 10:02d}"
+            return annotate_capture(scene, capture, name, rng, difficult)
     raise RuntimeError(f"could not place the chair of multiview sample {index}")
 
 

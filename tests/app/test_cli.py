@@ -195,6 +195,14 @@ def test_simulate_then_render(tmp_path, capsys):
     [
         (["simulate", "rgbd", "--preset", "dut3d"], "is for the laser"),
         (["simulate", "laser", "--preset", "nope"], "unknown preset"),
+        (
+            ["simulate", "laser", "--preset", "dut3d", "--difficult", "0"],
+            "--difficult: the share of an object that must be seen is in (0, 1], got 0.0",
+        ),
+        (
+            ["simulate", "rgbd", "--preset", "fusion", "--difficult", "0.5"],
+            "--difficult applies to the laser presets only",
+        ),
     ],
 )
 def test_simulate_refuses_bad_presets(tmp_path, capsys, args, message):

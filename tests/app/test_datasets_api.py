@@ -104,6 +104,13 @@ def _shape_outside(annotation):
             },
             "points must be finite numbers",
         ),
+        (
+            lambda scan, a: {
+                "scan_id": scan,
+                "annotation": _shape_changed(a, flags={"difficult": "yes"}),
+            },
+            "flags.difficult must be true or false",
+        ),
     ],
 )
 def test_bad_items_are_refused_and_nothing_is_kept(client, one_scan, change, message):

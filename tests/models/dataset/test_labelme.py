@@ -68,3 +68,28 @@ def test_polygon_gives_its_bounding_box_and_points_may_be_reversed():
 def test_bad_documents_say_where(doc, message):
     with pytest.raises(AnnotationError, match=message):
         parse_annotation(doc, "a.json")
+
+
+def _with_flags(*flags):
+    shape = {"label": "chair", "points": [[0, 0], [4, 4]], "shape_type": "rectangle"}
+    shapes = [shape if f is ... else {**shape, "flags": f} for f in flags]
+    return {"imageHeight": 5, "imageWidth": 5, "shapes": shapes}
+
+
+def test_a_shape_flagged_difficult_is_difficult():
+    document = _with_flags({"difficult": True}, {"difficult": False}, {}, None, ..., {"x": True})
+    flags = [obj.difficult for obj in parse_annotation(document).objects]
+    assert flags == [True, False, False, False, False, False]
+
+
+@pytest.mark.parametrize(
+    ("flags", "message"),
+    [
+        (["difficult"], r"shapes\[0\]: flags must be an object"),
+        ({"difficult": "yes"}, r"shapes\[0\]: flags.difficult must be true or false"),
+        ({"difficult": 1}, "flags.difficult must be true or false"),
+    ],
+)
+def test_bad_flags_say_where(flags, message):
+    with pytest.raises(AnnotationError, match=message):
+        parse_annotation(_with_flags(flags), "a.json")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from models.dataset.labelme import read_annotation
-from models.sim.laser_dataset import N_VIEWS
+from models.sim.laser_dataset import N_VIEWS, is_difficult
 from models.sim.presets import TABLE_III_IMAGES, TABLE_IV_IMAGES, generate, multiview_sample
 
 REDUCED = os.environ.get("SCANDET_CI_REDUCED") == "1"
@@ -42,6 +42,43 @@ def test_annotations_match_the_truth_masks(tmp_path):
             assert shape.label == obj["label"] and shape.view == obj["view"]
             assert 0 < obj["visible_fraction"] <= 1 and 0 <= obj["truncation"] <= 1
             assert obj["pixels"] == rows.size
+
+
+@pytest.mark.parametrize(
+    ("visible", "truncation", "seen", "difficult"),
+    [
+        (0.49, 0.0, 0.5, True),  # half hidden behind something
+        (0.5, 0.5, 0.5, False),  # exactly the share allowed, both ways
+        (1.0, 0.51, 0.5, True),  # half outside the field of view
+        (0.7, 0.25, 0.8, True),
+        (0.1, 0.9, None, False),  # no flags asked for
+    ],
+)
+def test_what_is_difficult(visible, truncation, seen, difficult):
+    assert is_difficult(visible, truncation, seen) is difficult
+
+
+def test_difficult_objects_are_flagged_as_the_truth_says_and_nothing_else_changes(tmp_path):
+    generate("dut3d", tmp_path / "plain", seed=4, n_scenes=6, workers=1)
+    generate("dut3d", tmp_path / "flagged", seed=4, n_scenes=6, workers=1, difficult=0.6)
+    plain, flagged = files_of(tmp_path / "plain"), files_of(tmp_path / "flagged")
+    assert plain.keys() == flagged.keys()
+    annotations = [n for n in plain if n.startswith("scan") and n.endswith(".json")]
+    for name in set(plain) - set(annotations) - {"dataset.json"}:
+        assert plain[name] == flagged[name], name  # scans, truth, splits
+    n_flagged = 0
+    for name in annotations:
+        truth = json.loads(plain[f"truth/{name}"])["objects"]
+        a, b = json.loads(plain[name]), json.loads(flagged[name])
+        assert {**a, "shapes": None} == {**b, "shapes": None}
+        for obj, shape, marked in zip(truth, a["shapes"], b["shapes"], strict=True):
+            hard = obj["visible_fraction"] < 0.6 or obj["truncation"] > 0.4
+            assert marked == {**shape, "flags": {"difficult": True} if hard else {}}
+            n_flagged += hard
+    assert n_flagged > 0, "no object of these scans is difficult: pick another seed"
+    assert json.loads(flagged["dataset.json"])["options"] == {"difficult": 0.6}
+    with pytest.raises(ValueError, match=r"in \(0, 1\], got 1.5"):
+        generate("dut3d", tmp_path / "bad", seed=4, n_scenes=1, workers=1, difficult=1.5)
 
 
 @pytest.mark.slow
