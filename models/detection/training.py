@@ -454,19 +454,21 @@ def view_labelled(
     Single view (``n_views`` None): labels are the classes. Multiview: object of class
     ``c`` in view group ``g`` (:func:`~models.detection.detector.view_group`) gets label
     ``(c - 1) * n_views + g + 1``; an object without a view annotation is an error (it
-    could be given no label).
+    could be given no label), unless it is flagged difficult: training leaves it out, so
+    it gets its class's first view label.
     """
     if n_views is None:
         labels = np.arange(1, n_classes + 1, dtype=np.int64)
         return list(images), labels, np.full(n_classes, -1, dtype=np.int64)
     relabelled = []
     for item in images:
-        if np.any(item.views < 0):
+        unknown = (item.views < 0) & ~item.difficult
+        if np.any(unknown):
             raise ValueError(
-                f"{item.name}: {int(np.sum(item.views < 0))} objects have no view=K "
+                f"{item.name}: {int(np.sum(unknown))} objects have no view=K "
                 f"annotation; a {n_views}-view detector needs every object's view"
             )
-        groups = view_group(item.views, source_views, n_views)
+        groups = np.maximum(view_group(item.views, source_views, n_views), 0)
         relabelled.append(replace(item, labels=(item.labels - 1) * n_views + groups + 1))
     label_classes = np.repeat(np.arange(1, n_classes + 1, dtype=np.int64), n_views)
     label_views = np.tile(np.arange(n_views, dtype=np.int64), n_classes)

@@ -20,6 +20,7 @@ from models.detection.training import (
     fit_detector,
     load_dataset,
     truth_json,
+    view_labelled,
 )
 from models.reclassify import cascade
 from models.reclassify.cascade import background_boxes
@@ -133,6 +134,17 @@ def test_training_learns_from_a_difficult_object_what_it_learns_without_it(flagg
     np.testing.assert_array_equal(with_flag.label_levels, without.label_levels)
     np.testing.assert_array_equal(with_flag.range_gates, without.range_gates)
     np.testing.assert_array_equal(with_flag.height_gates, without.height_gates)
+
+
+def test_a_multiview_detector_needs_no_view_of_a_difficult_object(flagged):
+    folder, _, name, index = flagged
+    item = load_dataset(folder, [name], CLASSES)[0]
+    item.views[index] = -1
+    (relabelled,), _, _ = view_labelled([item], len(CLASSES), 4, 12)
+    assert relabelled.labels[index] == (item.labels[index] - 1) * 4 + 1
+    item.difficult[index] = False
+    with pytest.raises(ValueError, match=f"{name}: 1 objects have no view=K"):
+        view_labelled([item], len(CLASSES), 4, 12)
 
 
 def test_evaluation_does_not_count_a_difficult_object(dataset_dir, flagged):
