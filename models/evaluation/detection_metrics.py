@@ -216,6 +216,7 @@ def _curve_entry(results: list[ImageMatch], method: str) -> dict:
         "recall": recall.tolist(),
         "thresholds": thresholds.tolist(),
         "n_truth": int(n_truth),
+        "n_ignored_truth": int(sum(r.n_ignored_truth for r in results)),
         "n_tp": int((status == TP).sum()),
         "n_fp": int((status == FP).sum()),
         "n_ignored": int((status == IGNORED).sum()),
@@ -239,7 +240,8 @@ def evaluate_detections(
 
         {"map": mean AP over classes with truth (None if none),
          "classes": {label: {"ap", "precision", "recall", "thresholds", "n_truth",
-                             "n_tp", "n_fp", "n_ignored",
+                             "n_ignored_truth" (small or difficult), "n_tp", "n_fp",
+                             "n_ignored",
                              "views": {"0": {same keys except "views"}, ...}}},
          "iou_threshold", "min_size", "method"}
 

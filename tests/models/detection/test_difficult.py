@@ -160,6 +160,7 @@ def test_evaluation_does_not_count_a_difficult_object(dataset_dir, flagged):
     marked = evaluate_on(detector, load_dataset(flagged_dir, [name], CLASSES), threshold=-np.inf)
     marked = marked["classes"]["chair"]
     assert marked["n_truth"] == plain["n_truth"] - 1
+    assert marked["n_ignored_truth"] == plain["n_ignored_truth"] + 1
     # The same detections, each now TP, FP or ignored; some lay on the flagged chair.
     total = ("n_tp", "n_fp", "n_ignored")
     assert sum(marked[k] for k in total) == sum(plain[k] for k in total)

@@ -103,6 +103,7 @@ def test_report_of_hand_worked_scenario_is_json():
     assert chair["ap"] == pytest.approx(0.55)
     assert report["map"] == pytest.approx(0.55)
     assert (chair["n_truth"], chair["n_tp"], chair["n_fp"], chair["n_ignored"]) == (4, 3, 3, 2)
+    assert chair["n_ignored_truth"] == 1  # image 3's small chair
     assert chair["views"] == {}
     assert json.loads(json.dumps(report)) == report
 
