@@ -619,7 +619,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="SEEN",
         help="laser: flag objects difficult (LabelMe flag) when less than SEEN of them is "
         "visible or more than 1 - SEEN lies outside the field of view (e.g. 0.5; default "
-        "no flags)",
+        "and 0: no flags)",
     )
     simulate.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     simulate.set_defaults(handler=_simulate)

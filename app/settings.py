@@ -95,6 +95,14 @@ class Settings(BaseSettings):
     bootstrap_seed: NonNegativeInt = Field(
         default=0, description="Seed of the simulated dataset and of the default's training."
     )
+    bootstrap_difficult: float = Field(
+        default=0.5,
+        ge=0,
+        le=1,
+        description="The simulated dataset flags an object difficult (not trained on) when "
+        "less than this share of it is in view, as `scandet simulate --difficult`; 0 flags "
+        "none. Training without them lifts whole-scan mAP (docs/DETECTION.md).",
+    )
     bootstrap_training: dict[str, Any] = Field(
         default_factory=dict,
         description="Training options of the default detector (JSON object), overriding "

@@ -178,9 +178,15 @@ def _train_and_store(
 
 
 def train_default_detector(
-    dataset_root: str, detector_dir: str, n_scenes: int, seed: int, options: dict
+    dataset_root: str,
+    detector_dir: str,
+    n_scenes: int,
+    seed: int,
+    options: dict,
+    difficult: float | None = None,
 ) -> dict:
-    """Simulate the ``dut3d`` preset (``n_scenes`` scans, ``seed``) under
+    """Simulate the ``dut3d`` preset (``n_scenes`` scans, ``seed``, objects flagged
+    ``difficult`` as :func:`~models.sim.laser_dataset.is_difficult` says) under
     ``dataset_root`` unless it is there already, train a detector on its train split
     and store it in ``detector_dir``. ``options``: as for :func:`train_on_items`. Returns
     the training summary of :func:`~workers.detectors.train_detector`, whose ``model`` is
@@ -188,7 +194,13 @@ def train_default_detector(
     progress = task_progress()
     # One process: a Dask worker is a daemon process and cannot start a process pool.
     dataset = ensure_preset(
-        BOOTSTRAP_PRESET, seed, n_scenes, workers=1, root=Path(dataset_root), progress=progress
+        BOOTSTRAP_PRESET,
+        seed,
+        n_scenes,
+        workers=1,
+        root=Path(dataset_root),
+        progress=progress,
+        difficult=difficult,
     )
     return _train_and_store(dataset, detector_dir, seed, options, progress)
 

@@ -263,6 +263,7 @@ def start_service_jobs(
             "preset": BOOTSTRAP_PRESET,
             "scenes": settings.bootstrap_scenes,
             "seed": settings.bootstrap_seed,
+            "difficult": settings.bootstrap_difficult,
             "training": settings.bootstrap_training,
         }
         job = JobRow(
@@ -276,6 +277,7 @@ def start_service_jobs(
         settings.bootstrap_scenes,
         settings.bootstrap_seed,
         settings.bootstrap_training,
+        settings.bootstrap_difficult,
     )
     dispatcher.start_job(job.id, train_default_detector, args, registering(DEFAULT_DETECTOR))
     return job

@@ -105,16 +105,16 @@ def _box_in_sensor_frame(box: dict, pose: LaserPose) -> dict:
 def is_difficult(visible_fraction: float, truncation: float, seen: float | None) -> bool:
     """Whether an object is flagged ``difficult`` when at least ``seen`` of it must be
     in view: less than ``seen`` of it visible (occlusion), or more than ``1 - seen`` of
-    its surface outside the field of view. Never without ``seen``."""
+    its surface outside the field of view. Never without ``seen`` (or with 0)."""
     if seen is None:
         return False
     return visible_fraction < seen or truncation > 1 - seen
 
 
 def check_difficult(seen: float | None) -> None:
-    """Refuse a ``difficult`` fraction outside (0, 1]."""
-    if seen is not None and not 0 < seen <= 1:
-        raise ValueError(f"the share of an object that must be seen is in (0, 1], got {seen}")
+    """Refuse a ``difficult`` fraction outside [0, 1]."""
+    if seen is not None and not 0 <= seen <= 1:
+        raise ValueError(f"the share of an object that must be seen is in [0, 1], got {seen}")
 
 
 def annotate_capture(

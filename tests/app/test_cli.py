@@ -196,8 +196,8 @@ def test_simulate_then_render(tmp_path, capsys):
         (["simulate", "rgbd", "--preset", "dut3d"], "is for the laser"),
         (["simulate", "laser", "--preset", "nope"], "unknown preset"),
         (
-            ["simulate", "laser", "--preset", "dut3d", "--difficult", "0"],
-            "--difficult: the share of an object that must be seen is in (0, 1], got 0.0",
+            ["simulate", "laser", "--preset", "dut3d", "--difficult", "-0.1"],
+            "--difficult: the share of an object that must be seen is in [0, 1], got -0.1",
         ),
         (
             ["simulate", "rgbd", "--preset", "fusion", "--difficult", "0.5"],

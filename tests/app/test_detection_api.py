@@ -333,6 +333,7 @@ def test_first_start_trains_the_default_detector(
     (job,) = client.get("/v1/jobs").json()["data"]
     assert job["kind"] == "bootstrap-default-detector" and job["status"] == "running"
     assert job["params"]["training"] == small_training
+    assert job["params"]["difficult"] == 0.5
     early = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
     )
@@ -351,6 +352,9 @@ def test_first_start_trains_the_default_detector(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
     )
     assert response.status_code == 201 and response.json()["detector"] == "default:1"
+    # Trained on a dataset of its own whose objects less than half in view are flagged.
+    folder = client.app.state.settings.data_dir / "datasets" / "dut3d-seed0-n12-difficult0.5"
+    assert json.loads((folder / "dataset.json").read_text())["options"] == {"difficult": 0.5}
 
 
 def test_a_job_cut_off_by_a_stop_is_marked_failed_at_the_next_start(make_settings, pool):

@@ -46,6 +46,7 @@ def test_explicit_relative_blob_dir_is_resolved(monkeypatch, tmp_path):
         ("SCANDET_DATA_DIR", "", "must not be empty"),
         ("SCANDET_DATABASE_URL", "not a url", "not a valid SQLAlchemy URL"),
         ("SCANDET_DATABASE_URL", "sqlite://", "not an in-memory database"),
+        ("SCANDET_BOOTSTRAP_DIFFICULT", "1.5", "less than or equal to 1"),
     ],
 )
 def test_bad_environment_value_is_a_clear_error(monkeypatch, variable, value, expected):

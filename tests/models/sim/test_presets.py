@@ -52,6 +52,7 @@ def test_annotations_match_the_truth_masks(tmp_path):
         (1.0, 0.51, 0.5, True),  # half outside the field of view
         (0.7, 0.25, 0.8, True),
         (0.1, 0.9, None, False),  # no flags asked for
+        (0.0, 1.0, 0.0, False),  # nothing need be seen
     ],
 )
 def test_what_is_difficult(visible, truncation, seen, difficult):
@@ -77,7 +78,7 @@ def test_difficult_objects_are_flagged_as_the_truth_says_and_nothing_else_change
             n_flagged += hard
     assert n_flagged > 0, "no object of these scans is difficult: pick another seed"
     assert json.loads(flagged["dataset.json"])["options"] == {"difficult": 0.6}
-    with pytest.raises(ValueError, match=r"in \(0, 1\], got 1.5"):
+    with pytest.raises(ValueError, match=r"in \[0, 1\], got 1.5"):
         generate("dut3d", tmp_path / "bad", seed=4, n_scenes=1, workers=1, difficult=1.5)
 
 
