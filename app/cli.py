@@ -157,7 +157,8 @@ def _simulate(args: argparse.Namespace) -> int:
             check_difficult(args.difficult)
         except ValueError as exc:
             raise BadInput(f"--difficult: {exc}") from None
-        options["difficult"] = args.difficult
+        if args.difficult:  # 0 flags nothing: the default dataset, bytes and all
+            options["difficult"] = args.difficult
     total = preset.default_scenes if args.scenes is None else args.scenes
     with tqdm(total=total, unit="sample", disable=args.quiet or None, desc=args.preset) as bar:
         manifest = generate(

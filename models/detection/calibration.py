@@ -86,9 +86,6 @@ def judge(
     label_classes = np.asarray(label_classes, dtype=np.int64)
     truth_boxes = np.asarray(truth_boxes, dtype=np.float64).reshape(-1, 4)
     truth_labels = np.asarray(truth_labels, dtype=np.int64).reshape(-1)
-    if difficult is None:
-        difficult = np.zeros(len(truth_labels), dtype=bool)
-    difficult = np.asarray(difficult, dtype=bool).reshape(-1)
     classes = np.array([label_classes[d.label - 1] for d in detections], dtype=np.int64)
     status = np.full(len(detections), IGNORED, dtype=np.int8)
     for c in np.unique(classes):
@@ -96,9 +93,8 @@ def judge(
         boxes = np.array([detections[i].box for i in mine], dtype=np.float64).reshape(-1, 4)
         scores = np.array([detections[i].score for i in mine], dtype=np.float64)
         of_class = truth_labels == c
-        status[mine] = match_detections(
-            boxes, scores, truth_boxes[of_class], difficult[of_class]
-        ).status
+        flags = None if difficult is None else np.asarray(difficult, dtype=bool)[of_class]
+        status[mine] = match_detections(boxes, scores, truth_boxes[of_class], flags).status
     return status
 
 

@@ -505,7 +505,8 @@ def fit_detector(
     0. Multiview (``n_views``): every (class, view group) pair becomes a label of its
        own (:func:`view_labelled`); the rest treats labels as classes. Objects flagged
        ``difficult`` are left out of every step below (no fragments, examples, box
-       sizes, levels or gates), but no negative example or mined peak is taken on them.
+       sizes, levels or gates); no background negative or mined peak of their own label
+       is taken on them.
     1. Every object's window, in the image scaled so it fits 28 x 56
        (:func:`~models.detection.fragments.object_window`), and ``n_fragments``
        fragments cut from these windows (``sample_fragments``), each voting through a

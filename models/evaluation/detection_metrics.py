@@ -240,7 +240,8 @@ def evaluate_detections(
 
         {"map": mean AP over classes with truth (None if none),
          "classes": {label: {"ap", "precision", "recall", "thresholds", "n_truth",
-                             "n_ignored_truth" (small or difficult), "n_tp", "n_fp",
+                             "n_ignored_truth" (small or difficult; per view,
+                             those annotated with the view), "n_tp", "n_fp",
                              "n_ignored",
                              "views": {"0": {same keys except "views"}, ...}}},
          "iou_threshold", "min_size", "method"}
@@ -270,13 +271,16 @@ def evaluate_detections(
         entry = _curve_entry(results, method)
         entry["views"] = {}
         for v in views:
-            v_results = []
+            v_results, n_ignored_truth = [], 0
             for im in images:
                 d_boxes, d_scores, _ = _split(im.get("detections", []), label, view=v)
                 t_all, _, diff_all = _split(im.get("truth", []), label)
                 t_view = [_view(t) for t in im.get("truth", []) if t.get("label") == label]
                 ignore_region = is_small(t_all, min_size) | diff_all
-                keep = np.asarray([tv == v for tv in t_view], dtype=bool) | ignore_region
+                in_view = np.asarray([tv == v for tv in t_view], dtype=bool)
+                keep = in_view | ignore_region
+                # Every view's ignore regions are this view's too; count only its own.
+                n_ignored_truth += int(np.sum(ignore_region & in_view))
                 v_results.append(
                     match_detections(
                         d_boxes,
@@ -288,6 +292,7 @@ def evaluate_detections(
                     )
                 )
             entry["views"][str(v)] = _curve_entry(v_results, method)
+            entry["views"][str(v)]["n_ignored_truth"] = n_ignored_truth
         report["classes"][label] = entry
     aps = [e["ap"] for e in report["classes"].values() if e["ap"] is not None]
     report["map"] = float(np.mean(aps)) if aps else None

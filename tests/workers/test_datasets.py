@@ -33,3 +33,17 @@ def test_incomplete_folder_is_regenerated(tmp_path, monkeypatch):
 def test_unknown_preset_is_named():
     with pytest.raises(ValueError, match="unknown preset 'nope'"):
         datasets.ensure_preset("nope")
+
+
+def test_a_flagged_dataset_has_a_folder_of_its_own(tmp_path, monkeypatch):
+    monkeypatch.setenv("SCANDET_CACHE_DIR", str(tmp_path))
+    plain = datasets.ensure_preset("dut3d", seed=3, n_scenes=2, workers=1)
+    flagged = datasets.ensure_preset("dut3d", seed=3, n_scenes=2, workers=1, difficult=0.5)
+    assert flagged.name == "dut3d-seed3-n2-difficult0.5" and plain.name == "dut3d-seed3-n2"
+    assert json.loads((flagged / "dataset.json").read_text())["options"] == {"difficult": 0.5}
+    # 0 flags nothing: the plain folder, not a copy of it.
+    assert datasets.ensure_preset("dut3d", seed=3, n_scenes=2, workers=1, difficult=0) == plain
+    with pytest.raises(ValueError, match="laser presets, not 'fusion'"):
+        datasets.ensure_preset("fusion", n_scenes=1, difficult=0.5)
+    with pytest.raises(ValueError, match=r"in \[0, 1\], got 2"):
+        datasets.ensure_preset("dut3d", n_scenes=1, difficult=2)

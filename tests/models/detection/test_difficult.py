@@ -147,6 +147,50 @@ def test_a_multiview_detector_needs_no_view_of_a_difficult_object(flagged):
         view_labelled([item], len(CLASSES), 4, 12)
 
 
+def test_every_stage_of_training_is_told_which_objects_are_difficult(flagged, monkeypatch):
+    """The wiring the count checks above cannot see: the examples keep clear of the
+    difficult boxes, the calibration and the second stage judge detections on them as
+    ignored."""
+    from models.detection import calibration, training
+    from models.detection.calibration import calibrate_detector
+    from models.reclassify.cascade import fit_cascade
+
+    folder, _, name, index = flagged
+    images = load_dataset(folder, classes=CLASSES)
+    seen = {}
+
+    def spy(key, function):
+        def wrapped(*args, **kwargs):
+            seen.setdefault(key, []).append((args, kwargs))
+            return function(*args, **kwargs)
+
+        return wrapped
+
+    monkeypatch.setattr(training, "training_examples", spy("examples", training_examples))
+    detector = fit_detector(
+        images, CLASSES, n_fragments=150, n_rounds=12, n_thresholds=32, search="best_first",
+        rng=0,
+    )  # fmt: skip
+    ((args, kwargs),) = seen["examples"]
+    assert [len(b) for b in args[1]] == [len(item.labels) for item in images]  # every box
+    flags = kwargs["difficult_per_image"]
+    assert [list(f) for f in flags] == [list(item.difficult) for item in images]
+
+    monkeypatch.setattr(calibration, "judge", spy("judge", calibration.judge))
+    voted = detector.voting_detections(images)
+    calibrate_detector(detector, images, voted)
+    judged = {id(args[1]): args[4] for args, _ in seen["judge"]}
+    item = next(item for item in images if item.name == name)
+    np.testing.assert_array_equal(judged[id(item.boxes)], item.difficult)
+
+    monkeypatch.setattr(cascade, "_judged_detections", spy("cascade", cascade._judged_detections))
+    fit_cascade(detector, images, classes=[1], n_rounds=3, rng=0, voted=voted)
+    chair_flags = [args[3] for args, _ in seen["cascade"]]
+    i = [item.name for item in images].index(name)
+    np.testing.assert_array_equal(chair_flags[i], item.difficult[item.labels == 1])
+    assert chair_flags[i].sum() == 1 and item.labels[index] == 1
+
+
 def test_evaluation_does_not_count_a_difficult_object(dataset_dir, flagged):
     flagged_dir, _, name, _ = flagged
     original = load_dataset(dataset_dir, classes=CLASSES)
@@ -170,7 +214,8 @@ def test_evaluation_does_not_count_a_difficult_object(dataset_dir, flagged):
 
 def _two_chairs(difficult) -> LabelledImage:
     image = np.random.default_rng(3).random((200, 300)).astype(np.float32)
-    boxes = np.array([[100.0, 60.0, 140.0, 120.0], [145.0, 60.0, 185.0, 120.0]])
+    # 40 x 60 and 44 x 64: one scale for the cropped protocol, two sizes.
+    boxes = np.array([[100.0, 60.0, 140.0, 120.0], [145.0, 58.0, 189.0, 122.0]])
     return LabelledImage(
         "two", image, boxes, np.array([1, 1]), np.array([-1, -1]), difficult=difficult
     )
@@ -198,10 +243,11 @@ def test_a_detection_on_a_difficult_object_is_neither_true_nor_false():
 def test_the_second_stage_takes_no_positive_or_background_window_on_a_difficult_object(
     monkeypatch,
 ):
-    avoided = []
+    avoided, drawn = [], []
 
     def recording(image_shape, object_boxes, sizes, n, rng):
         avoided.append(np.asarray(object_boxes))
+        drawn.append(np.asarray(sizes))
         return background_boxes(image_shape, object_boxes, sizes, n, rng)
 
     monkeypatch.setattr(cascade, "background_boxes", recording)
@@ -210,6 +256,7 @@ def test_the_second_stage_takes_no_positive_or_background_window_on_a_difficult_
     assert int(np.sum(y == 1)) == 1 and len(windows) > 1
     # Background windows keep clear of both chairs, and their sizes are the positive's.
     np.testing.assert_array_equal(avoided[-1], chairs.boxes)
+    np.testing.assert_array_equal(drawn[-1], [[60.0, 40.0]])
     # Objects without flags (SimpleNamespace has no .difficult) are all positives.
     plain = SimpleNamespace(image=chairs.image, boxes=chairs.boxes, labels=chairs.labels)
     _, y_plain = cascade.class_windows([plain], 1, (16, 12), 20, np.random.default_rng(0))

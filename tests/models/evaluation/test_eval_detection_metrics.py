@@ -200,6 +200,20 @@ def test_per_view_requires_predicted_and_true_view():
     assert set(evaluate_detections(images, ["chair"])["classes"]["chair"]["views"]) == {"0", "1"}
 
 
+def test_each_view_counts_its_own_ignored_truths():
+    # One chair per view: view 1's difficult, view 2's small (under 10 px).
+    truth = [
+        _truth([0, 0, 20, 20], view=0),
+        {**_truth([40, 0, 60, 20], view=1), "difficult": True},
+        _truth([80, 0, 85, 5], view=2),
+    ]
+    chair = evaluate_detections([{"detections": [], "truth": truth}], ["chair"], n_views=3)
+    chair = chair["classes"]["chair"]
+    assert chair["n_ignored_truth"] == 2
+    assert [chair["views"][v]["n_ignored_truth"] for v in "012"] == [0, 1, 1]
+    assert [chair["views"][v]["n_truth"] for v in "012"] == [1, 0, 0]
+
+
 def test_ties_enter_together_and_empty_inputs():
     m1 = match_detections([[0, 0, 20, 20]], [0.5], [[0, 0, 20, 20]])
     m2 = match_detections([[50, 50, 70, 70]], [0.5], np.zeros((0, 4)))
