@@ -10,7 +10,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from models.detection.calibration import IGNORED, TP, judge
+from models.detection import calibration, training
+from models.detection.calibration import IGNORED, TP, calibrate_detector, judge
 from models.detection.cropped import cropped_tests
 from models.detection.fragments import sample_fragments, training_examples
 from models.detection.hough import Detection
@@ -23,7 +24,7 @@ from models.detection.training import (
     view_labelled,
 )
 from models.reclassify import cascade
-from models.reclassify.cascade import background_boxes
+from models.reclassify.cascade import background_boxes, fit_cascade
 from models.sim.presets import generate
 
 CLASSES = ("chair", "monitor", "desk", "sofa")
@@ -151,10 +152,6 @@ def test_every_stage_of_training_is_told_which_objects_are_difficult(flagged, mo
     """The wiring the count checks above cannot see: the examples keep clear of the
     difficult boxes, the calibration and the second stage judge detections on them as
     ignored."""
-    from models.detection import calibration, training
-    from models.detection.calibration import calibrate_detector
-    from models.reclassify.cascade import fit_cascade
-
     folder, _, name, index = flagged
     images = load_dataset(folder, classes=CLASSES)
     seen = {}
