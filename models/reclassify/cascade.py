@@ -376,7 +376,10 @@ def fit_cascade(
     for c in tracked(classes, progress, "reclassifiers"):
         truths = [item.boxes[item.labels == c] for item in images]
         difficult = [_difficult(item)[item.labels == c] for item in images]
-        if not sum(int((~d).sum()) for d in difficult):
+        positives = np.concatenate(
+            [np.zeros((0, 4))] + [t[~d] for t, d in zip(truths, difficult, strict=True)]
+        )
+        if not len(positives):
             continue
         name = detector.classes[c - 1]
         judged = [
@@ -393,9 +396,7 @@ def fit_cascade(
         extra = None
         if detector_examples:
             extra = [v.examples(threshold) for v in judged]
-        window = window_shape(
-            np.concatenate([t[~d] for t, d in zip(truths, difficult, strict=True)])
-        )
+        window = window_shape(positives)
         windows, y = class_windows(images, c, window, n_background, rng, extra)
         X = window_features(windows, features)
         examples[name] = {"positives": int(np.sum(y == 1)), "negatives": int(np.sum(y == 0))}

@@ -28,6 +28,7 @@ from models.sim.laser_dataset import (
     N_VIEWS,
     Sample,
     annotate_capture,
+    check_difficult,
     dut3d_sample,
     furnished_room_and_pose,
     sample_rng,
@@ -154,6 +155,10 @@ def generate(
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
     spec = PRESETS[preset]
+    if "difficult" in options:  # checked here, before any folder or process exists
+        if spec.sensor != "laser":
+            raise ValueError(f"difficult flags apply to the laser presets, not {preset!r}")
+        check_difficult(options["difficult"])
     count = spec.default_scenes if n_scenes is None else n_scenes
     if count < 1:
         raise ValueError(f"--scenes must be at least 1, got {count}")

@@ -15,7 +15,6 @@ import shutil
 from pathlib import Path
 
 from models.progress import Progress, counter
-from models.sim.laser_dataset import check_difficult
 from models.sim.presets import PRESETS, generate
 
 
@@ -54,9 +53,6 @@ def ensure_preset(
     of each sample generated."""
     if preset not in PRESETS:
         raise ValueError(f"unknown preset {preset!r}; expected one of {sorted(PRESETS)}")
-    check_difficult(difficult)
-    if difficult and PRESETS[preset].sensor != "laser":
-        raise ValueError(f"difficult flags apply to the laser presets, not {preset!r}")
     count = PRESETS[preset].default_scenes if n_scenes is None else int(n_scenes)
     root = cache_dir() / "datasets" if root is None else Path(root)
     options = {"difficult": difficult} if difficult else {}
