@@ -2129,6 +2129,13 @@ components:
           type: number
           title: Threshold
           description: Peak threshold on the voting score.
+        max_detections:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Max Detections
+          description: At most this many detections (the voting stage's best); null
+            for results stored by earlier versions of the service.
         gates:
           items:
             type: string

@@ -125,6 +125,11 @@ class DetectionRunSettings(BaseModel):
     """What a detection ran with: the detector's defaults and the request's options."""
 
     threshold: float = Field(description="Peak threshold on the voting score.")
+    max_detections: int | None = Field(
+        default=None,
+        description="At most this many detections (the voting stage's best); null for "
+        "results stored by earlier versions of the service.",
+    )
     gates: list[str] = Field(description="The gates applied (range, height).")
     reclassify: bool = Field(description="Whether the second stage ran.")
     calibrated: bool = Field(description="Whether scores are calibrated log-odds.")

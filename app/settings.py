@@ -22,6 +22,12 @@ from workers.tasks import check_training_options
 MIB = 1 << 20
 GIB = 1 << 30
 
+#: What the service's ``default`` detector is trained with unless
+#: ``SCANDET_BOOTSTRAP_TRAINING`` says otherwise: BA and depth as two channels, the most
+#: accurate detector at the paper's settings, trained in about the time of BA alone
+#: (docs/DETECTION.md); ``scandet train`` keeps the paper's BA images.
+BOOTSTRAP_TRAINING_DEFAULTS: dict[str, Any] = {"image_kind": "bearing_angle+depth"}
+
 
 def _default_database_url(data: dict) -> str:
     """SQLite file ``<data_dir>/scandet.db``."""
@@ -105,8 +111,9 @@ class Settings(BaseSettings):
     )
     bootstrap_training: dict[str, Any] = Field(
         default_factory=dict,
-        description="Training options of the default detector (JSON object), overriding "
-        'the paper\'s defaults, e.g. {"n_rounds": 150, "reclassify": {"n_rounds": 300}}.',
+        description="Training options of the default detector (JSON object), over "
+        'BOOTSTRAP_TRAINING_DEFAULTS and the paper\'s defaults, e.g. {"n_rounds": 150, '
+        '"reclassify": {"n_rounds": 300}} or {"image_kind": "bearing_angle"}.',
     )
 
     @field_validator("data_dir", "blob_dir", "detector_dir", mode="before")
@@ -134,6 +141,7 @@ class Settings(BaseSettings):
     @classmethod
     def _check_training_options(cls, value: dict[str, Any]) -> dict[str, Any]:
         # Checked here, not minutes into the first start's training.
+        value = {**BOOTSTRAP_TRAINING_DEFAULTS, **value}
         check_training_options(value)
         return value
 

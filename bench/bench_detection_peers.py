@@ -164,7 +164,10 @@ def compare_detectors(train, test, classes, settings, seed) -> dict:
         return ours.detections_json(ours.detect(item.image, item.depth, threshold=0.0))
 
     def image_only(item):
-        return ours.detections_json(ours.detect(item.image, threshold=0.0))
+        # Every peak above 0, as when this row was first measured: without the gate a
+        # scan has about 1000, around the detector's max_detections.
+        detections = ours.detect(item.image, threshold=0.0, max_detections=None)
+        return ours.detections_json(detections)
 
     ours_report, ours_times = evaluate(with_range, test, classes)
     print(f"(b) ours mAP {ours_report['map']:.3f}, {np.median(ours_times):.2f} s/scan")

@@ -172,7 +172,7 @@ def evaluate_cropped(
     if "scales" in overrides:
         raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")
     source = detector.source_views if source_views is None else source_views
-    overrides = {"threshold": -np.inf, **overrides, "scales": (1.0,)}
+    overrides = {"threshold": -np.inf, "max_detections": None, **overrides, "scales": (1.0,)}
     rng = np.random.default_rng(rng)  # a Generator passes through unchanged
     evaluated, crops = [], Counter()
     for item in tracked(images, progress, "detecting"):

@@ -79,13 +79,17 @@ def _version_of(arrays) -> int:
 @dataclass
 class DetectionSettings:
     """Defaults of :meth:`Detector.detect`: peak ``threshold``, per-class ``nms_iou``,
-    peak ``min_distance`` (px) and the ``low_confidence`` band ``(low, high)`` (or None)
-    whose detections are flagged for the reclassifier."""
+    peak ``min_distance`` (px), the ``low_confidence`` band ``(low, high)`` (or None)
+    whose detections are flagged for the reclassifier, and ``max_detections``, how many
+    of the voting stage's best detections go on (None: all). On dut3d a gated scan has
+    20-130 above threshold 0 and up to ~700 above -5, about 1000 above 0 with both
+    gates skipped; the cap bounds the work at lower thresholds."""
 
     threshold: float = 0.0
     nms_iou: float = 0.5
     min_distance: int = 3
     low_confidence: tuple[float, float] | None = None
+    max_detections: int | None = 1000
 
 
 @dataclass(eq=False)
@@ -268,10 +272,11 @@ class Detector:
 
     def run_settings(self, reclassify: bool = True, calibrated: bool = True, **overrides) -> dict:
         """What :meth:`detect` with these arguments runs with: the peak ``threshold``
-        (float), and whether it ``reclassify``-es and its scores are ``calibrated``
-        (:meth:`reclassifies`, :meth:`calibrates`). Reports record it."""
+        (float), ``max_detections``, and whether it ``reclassify``-es and its scores are
+        ``calibrated`` (:meth:`reclassifies`, :meth:`calibrates`). Reports record it."""
         return {
             "threshold": float(overrides.get("threshold", self.settings.threshold)),
+            "max_detections": overrides.get("max_detections", self.settings.max_detections),
             "reclassify": self.reclassifies(reclassify),
             "calibrated": self.calibrates(calibrated, overrides),
         }

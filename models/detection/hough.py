@@ -261,6 +261,7 @@ def detect(
     groups=None,
     active=None,
     keep=None,
+    max_detections: int | None = None,
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
@@ -285,6 +286,8 @@ def detect(
     min_distance : peaks are maxima of a ``(2 * min_distance + 1)`` square
     low_confidence : ``(low, high)``: detections with ``low <= score < high`` get
         ``low_confidence=True``; None flags nothing
+    max_detections : at most this many detections, the best (None: all); it bounds the
+        NMS's work at a low ``threshold``, where a scan has tens of thousands of peaks
 
     At each level :func:`level_candidates`: the score maps, per class the local maxima
     and a box of ``box_sizes[c]`` on each, mapped back with ``PixelTransform.to_source``.
@@ -301,6 +304,8 @@ def detect(
         )
     if min_distance < 0:
         raise ValueError(f"min_distance must be >= 0, got {min_distance}")
+    if max_detections is not None and max_detections < 1:
+        raise ValueError(f"max_detections must be >= 1 or None, got {max_detections}")
     if low_confidence is not None:
         low, high = (float(v) for v in low_confidence)
         if low > high:
@@ -342,7 +347,9 @@ def detect(
     detections: list[Detection] = []
     for group in np.unique(all_groups):
         members = np.flatnonzero(all_groups == group)
-        for i in members[nms(all_boxes[members], all_scores[members], nms_iou)]:
+        # A group's best max_detections hold the best max_detections of all groups.
+        kept = nms(all_boxes[members], all_scores[members], nms_iou, max_detections)
+        for i in members[kept]:
             score = float(all_scores[i])
             flagged = low_confidence is not None and low <= score < high
             detections.append(
@@ -351,4 +358,4 @@ def detect(
                 )
             )
     detections.sort(key=lambda d: -d.score)
-    return detections
+    return detections[:max_detections]

@@ -48,6 +48,7 @@ import numpy as np
 import scipy.sparse as sp
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_array, check_is_fitted
+from threadpoolctl import threadpool_limits
 
 from models.progress import Progress, tracked
 
@@ -316,10 +317,14 @@ class JointBoostClassifier(BaseEstimator):
                 "use search='best_first' (or another heuristic) instead"
             )
 
+    # The feature blocks already run on a thread pool; BLAS threads on top of it made a
+    # fit 30 % slower on 2 cores (the same stumps either way).
+    @threadpool_limits.wrap(limits=1, user_api="blas")
     def fit(self, X, Y, progress: Progress | None = None):
         """Boost ``n_rounds`` shared stumps. ``X`` (n_samples, n_features) floats, ``Y``
         (n_samples,) integer labels in 0..C (0 = background); ``progress``
-        (:data:`models.progress.Progress`) hears of each round. Returns ``self``."""
+        (:data:`models.progress.Progress`) hears of each round. Returns ``self``. BLAS
+        runs on one thread meanwhile."""
         X = check_array(X, dtype=np.float64)
         Y = np.asarray(Y)
         if Y.ndim != 1 or Y.shape[0] != X.shape[0]:

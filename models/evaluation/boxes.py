@@ -62,26 +62,35 @@ def iou_matrix(boxes_a, boxes_b) -> np.ndarray:
     return iou(a[:, None, :], b[None, :, :])
 
 
-def nms(boxes, scores, iou_threshold: float = 0.5) -> np.ndarray:
+def nms(boxes, scores, iou_threshold: float = 0.5, max_kept: int | None = None) -> np.ndarray:
     """Greedy non-maximum suppression.
 
     Boxes are visited by decreasing score (ties keep input order); a box is kept unless
     its IoU with an already kept box is greater than ``iou_threshold``. Returns the kept
-    indices (into ``boxes``) in visiting order, as an ``intp`` array.
+    indices (into ``boxes``) in visiting order, as an ``intp`` array; with ``max_kept``
+    only the first ``max_kept`` of them (the search stops there, so its cost is
+    ``O(max_kept * n)`` instead of ``O(kept * n)``).
     """
     b = _as_boxes(boxes).reshape(-1, 4)
     s = np.asarray(scores, dtype=np.float64).reshape(-1)
     if s.shape[0] != b.shape[0]:
         raise ValueError(f"{b.shape[0]} boxes but {s.shape[0]} scores")
+    if max_kept is not None and max_kept < 0:
+        raise ValueError(f"max_kept must be >= 0, got {max_kept}")
+    x0, y0, x1, y1 = (np.ascontiguousarray(b[:, k]) for k in range(4))
+    area = box_area(b)
+    # The boxes still in the running, best first: each kept box removes those it
+    # suppresses, so later boxes are compared with fewer (``iou`` inlined for speed).
     order = np.argsort(-s, kind="stable")
-    suppressed = np.zeros(b.shape[0], dtype=bool)
     kept: list[int] = []
-    for pos, i in enumerate(order):
-        if suppressed[i]:
-            continue
+    while order.size and (max_kept is None or len(kept) < max_kept):
+        i, rest = order[0], order[1:]
         kept.append(int(i))
-        rest = order[pos + 1 :]
-        if rest.size:
-            overlaps = iou(b[i][None, :], b[rest])
-            suppressed[rest[overlaps > iou_threshold]] = True
+        iw = np.minimum(x1[rest], x1[i]) - np.maximum(x0[rest], x0[i])
+        ih = np.minimum(y1[rest], y1[i]) - np.maximum(y0[rest], y0[i])
+        inter = np.clip(iw, 0.0, None) * np.clip(ih, 0.0, None)
+        union = area[rest] + area[i] - inter
+        overlap = np.zeros_like(inter)
+        np.divide(inter, union, out=overlap, where=union > 0)
+        order = rest[~(overlap > iou_threshold)]
     return np.asarray(kept, dtype=np.intp)

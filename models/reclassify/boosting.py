@@ -62,6 +62,7 @@ from sklearn.svm import LinearSVC
 from sklearn.tree import DecisionTreeClassifier
 from sklearn.utils.multiclass import check_classification_targets, unique_labels
 from sklearn.utils.validation import check_is_fitted, validate_data
+from threadpoolctl import threadpool_limits
 
 #: eps below this counts as a perfect round (see the module docstring).
 EPS_FLOOR = 1e-10
@@ -311,9 +312,14 @@ class RUSSMOTEBoostClassifier(ClassifierMixin, BaseEstimator):
         if int(self.k_neighbors) < 1:
             raise ValueError(f"k_neighbors must be >= 1, got {self.k_neighbors}")
 
+    # Every round fits a small problem (a few hundred rows); BLAS threads cost far more
+    # than they save there: OpenBLAS on 2 cores made an L-BFGS iteration on 480-1000
+    # rows x 1000 features 35x slower (9 ms against 0.25 ms).
+    @threadpool_limits.wrap(limits=1, user_api="blas")
     def fit(self, X, y):
         """Boost on ``X`` ``(n_samples, n_features)`` and binary labels ``y``
-        ``(n_samples,)`` (any two values; the rarer is the minority, +1). Returns self."""
+        ``(n_samples,)`` (any two values; the rarer is the minority, +1). Returns self.
+        BLAS runs on one thread meanwhile."""
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
         self.classes_ = unique_labels(y)

@@ -20,6 +20,7 @@ from sklearn.neural_network import MLPClassifier
 from sklearn.preprocessing import StandardScaler
 from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
+from threadpoolctl import threadpool_limits
 
 #: The arrays of :meth:`RejectingMLPClassifier.to_arrays`, classes first.
 _ARRAYS = (
@@ -63,8 +64,12 @@ class RejectingMLPClassifier(ClassifierMixin, BaseEstimator):
         self.max_iter = max_iter
         self.random_state = random_state
 
+    # BLAS threads slow these small L-BFGS fits down (2.5-8x on 2 cores, as in
+    # models.reclassify.boosting).
+    @threadpool_limits.wrap(limits=1, user_api="blas")
     def fit(self, X, y):
-        """``X`` (n_samples, n_features), ``y`` (n_samples,) labels, two classes or more."""
+        """``X`` (n_samples, n_features), ``y`` (n_samples,) labels, two classes or more.
+        BLAS runs on one thread meanwhile."""
         X, y = validate_data(self, X, y)
         check_classification_targets(y)
         self.classes_ = np.unique(y)

@@ -71,6 +71,7 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
         assert set(result["timings_ms"]) == {"image", "detect", "segment"}
         assert result["settings"] == {
             "threshold": 0.5,
+            "max_detections": 1000,
             "gates": ["range", "height"],
             "reclassify": True,
             "calibrated": False,  # trained without --calibrate
@@ -110,6 +111,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     assert report["protocol"] == {
         "name": "full",
         "threshold": 0.0,
+        "max_detections": 1000,
         "reclassify": True,
         "calibrated": False,
     }
@@ -123,11 +125,11 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
     assert detector.gates == ("range", "height")
     item = load_image(dataset, "scan0010")
     argv = ["detect", str(model), str(dataset / "scan0010.npz"), "--json", "--no-segment"]
-    argv += ["--no-reclassify", "--threshold", "-1"]
+    argv += ["--no-reclassify", "--threshold", "0.5"]
     expected = {
-        (): detector.detect(item.image, item.depth, item.floor, reclassify=False, threshold=-1),
-        ("height",): detector.detect(item.image, item.depth, None, reclassify=False, threshold=-1),
-        ("height", "range"): detector.detect(item.image, reclassify=False, threshold=-1),
+        (): detector.detect(item.image, item.depth, item.floor, reclassify=False, threshold=0.5),
+        ("height",): detector.detect(item.image, item.depth, None, reclassify=False, threshold=0.5),
+        ("height", "range"): detector.detect(item.image, reclassify=False, threshold=0.5),
     }
     for skipped, detections in expected.items():
         assert main([*argv, *[a for name in skipped for a in ("--skip-gate", name)]]) == 0
@@ -136,8 +138,10 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
             (d["label"], d["score"]) for d in detector.detections_json(detections)
         ]
         assert result["settings"]["gates"] == [g for g in detector.gates if g not in skipped]
-        assert not result["settings"]["reclassify"] and result["settings"]["threshold"] == -1
+        assert not result["settings"]["reclassify"] and result["settings"]["threshold"] == 0.5
+    # Fewer than max_detections, which would cap them all alike.
     assert len(expected[()]) < len(expected[("height",)]) < len(expected[("height", "range")])
+    assert len(expected[("height", "range")]) < detector.settings.max_detections
     for skipped, applied in (([], ["range", "height"]), (["height"], ["range"])):
         out = tmp_path / f"report-{len(skipped)}"
         argv = ["evaluate", str(model), str(dataset), "--out", str(out), "--quiet"]

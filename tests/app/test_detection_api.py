@@ -69,6 +69,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     default = client.post(url, params={"detector": "small"}).json()
     assert default["settings"] == {
         "threshold": 0.0,
+        "max_detections": 1000,
         "gates": ["range", "height"],
         "reclassify": True,
         "calibrated": False,
@@ -332,7 +333,7 @@ def test_first_start_trains_the_default_detector(
     )
     (job,) = client.get("/v1/jobs").json()["data"]
     assert job["kind"] == "bootstrap-default-detector" and job["status"] == "running"
-    assert job["params"]["training"] == small_training
+    assert job["params"]["training"] == {"image_kind": "bearing_angle+depth", **small_training}
     assert job["params"]["difficult"] == 0.5
     early = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
@@ -347,6 +348,7 @@ def test_first_start_trains_the_default_detector(
     (detector,) = client.get("/v1/detectors").json()["data"]
     assert detector["reference"] == "default:1" and detector["job_id"] == job["id"]
     assert detector["metadata"]["n_rounds"] == small_training["n_rounds"]
+    assert detector["metadata"]["image_kind"] == "bearing_angle+depth"
     assert detector["npz_sha256"] == job["result"]["npz_sha256"]
     response = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET

@@ -75,15 +75,23 @@ def test_unknown_default_training_options_are_refused_at_once(make_settings):
         ValidationError, match=r"unknown training options \['bogus', 'reclassify.x'\]"
     ):
         make_settings(bootstrap_training={"bogus": 1, "n_rounds": 5, "reclassify": {"x": 1}})
-    assert make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training == {"n_rounds": 5}
     with pytest.raises(ValidationError, match="image_kind must be one of .* got 'rgb'"):
         make_settings(bootstrap_training={"image_kind": "rgb"})
+
+
+def test_default_training_options_go_over_the_services_defaults(make_settings):
     both = {"image_kind": "bearing_angle+depth"}
-    assert make_settings(bootstrap_training=both).bootstrap_training == both
+    assert make_settings().bootstrap_training == both
+    assert make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training == {
+        **both,
+        "n_rounds": 5,
+    }
+    ba = {"image_kind": "bearing_angle"}
+    assert make_settings(bootstrap_training=ba).bootstrap_training == ba
 
 
 def test_an_empty_scheduler_address_means_the_local_pool(monkeypatch):
     monkeypatch.setenv("SCANDET_DASK_SCHEDULER", " ")
     assert Settings().dask_scheduler is None
     monkeypatch.setenv("SCANDET_BOOTSTRAP_TRAINING", '{"n_rounds": 40}')
-    assert Settings().bootstrap_training == {"n_rounds": 40}
+    assert Settings().bootstrap_training == {"image_kind": "bearing_angle+depth", "n_rounds": 40}

@@ -197,8 +197,9 @@ def test_evaluation_does_not_count_a_difficult_object(dataset_dir, flagged):
     )  # fmt: skip
     # The scan with the flagged chair, every peak a detection.
     scan = [item for item in original if item.name == name]
-    plain = evaluate_on(detector, scan, threshold=-np.inf)["classes"]["chair"]
-    marked = evaluate_on(detector, load_dataset(flagged_dir, [name], CLASSES), threshold=-np.inf)
+    every_peak = {"threshold": -np.inf, "max_detections": None}
+    plain = evaluate_on(detector, scan, **every_peak)["classes"]["chair"]
+    marked = evaluate_on(detector, load_dataset(flagged_dir, [name], CLASSES), **every_peak)
     marked = marked["classes"]["chair"]
     assert marked["n_truth"] == plain["n_truth"] - 1
     assert marked["n_ignored_truth"] == plain["n_ignored_truth"] + 1

@@ -295,6 +295,22 @@ def test_nms_removes_duplicates(trained):
     assert [d.score for d in merged] == sorted((d.score for d in merged), reverse=True)
 
 
+def test_max_detections_keeps_the_best(trained):
+    textures, dictionary, model = trained
+    rng = np.random.default_rng(8)
+    image, _, _ = _scene(rng, textures, ((1, 50, 90), (2, 12, 20)))
+    kwargs = dict(scales=(1.0, 0.8), threshold=-np.inf)
+    everything = detect(image, dictionary, model, BOX_SIZES, **kwargs)
+    assert len(everything) > 10 and len({d.label for d in everything[:6]}) == 2
+    for cap in (1, 6, len(everything), len(everything) + 1):
+        capped = detect(image, dictionary, model, BOX_SIZES, max_detections=cap, **kwargs)
+        assert [(d.label, d.score, d.box.tolist()) for d in capped] == [
+            (d.label, d.score, d.box.tolist()) for d in everything[:cap]
+        ]
+    with pytest.raises(ValueError, match="max_detections"):
+        detect(image, dictionary, model, BOX_SIZES, max_detections=0, **kwargs)
+
+
 def test_detect_validates_box_sizes(trained):
     _, dictionary, model = trained
     with pytest.raises(ValueError, match="box_sizes"):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -87,6 +88,31 @@ def test_nms_matches_brute_force(rng, threshold):
         kept = nms(boxes, scores, threshold)
         assert kept.dtype == np.intp
         assert kept.tolist() == _nms_brute_force(boxes.tolist(), scores.tolist(), threshold)
+
+
+def test_nms_max_kept_is_the_head_of_the_full_result(rng):
+    boxes = _random_boxes(rng, 200)
+    scores = np.round(rng.random(200), 2)
+    full = nms(boxes, scores, 0.3)
+    for max_kept in (0, 1, 7, len(full), len(full) + 5):
+        assert nms(boxes, scores, 0.3, max_kept=max_kept).tolist() == full[:max_kept].tolist()
+    with pytest.raises(ValueError, match="max_kept"):
+        nms(boxes, scores, 0.3, max_kept=-1)
+
+
+def test_nms_matches_opencv(rng):
+    # OpenCV's NMSBoxes takes (x, y, w, h) and float32 scores >= its score threshold;
+    # scores given as their ranks keep the order exact (ties broken by input order).
+    boxes = rng.uniform(0, 300, (3000, 2))
+    boxes = np.hstack([boxes, boxes + rng.uniform(5, 40, (3000, 2))])
+    scores = rng.standard_normal(3000)
+    ranks = np.empty(3000, dtype=np.float32)
+    ranks[np.argsort(-scores, kind="stable")] = np.arange(3000, 0, -1)
+    for threshold in (0.1, 0.5, 0.8):
+        reference = cv2.dnn.NMSBoxes(
+            np.hstack([boxes[:, :2], boxes[:, 2:] - boxes[:, :2]]), ranks, 0.0, threshold
+        )
+        assert nms(boxes, scores, threshold).tolist() == np.ravel(reference).tolist()
 
 
 def test_nms_hand_example():
