@@ -2134,8 +2134,8 @@ components:
           - type: integer
           - type: 'null'
           title: Max Detections
-          description: At most this many detections (the voting stage's best); null
-            for results stored by earlier versions of the service.
+          description: 'At most this many detections (the voting stage''s best); null:
+            no cap, as in results stored before the field existed.'
         gates:
           items:
             type: string

@@ -127,8 +127,8 @@ class DetectionRunSettings(BaseModel):
     threshold: float = Field(description="Peak threshold on the voting score.")
     max_detections: int | None = Field(
         default=None,
-        description="At most this many detections (the voting stage's best); null for "
-        "results stored by earlier versions of the service.",
+        description="At most this many detections (the voting stage's best); null: no "
+        "cap, as in results stored before the field existed.",
     )
     gates: list[str] = Field(description="The gates applied (range, height).")
     reclassify: bool = Field(description="Whether the second stage ran.")

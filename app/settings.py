@@ -22,11 +22,11 @@ from workers.tasks import check_training_options
 MIB = 1 << 20
 GIB = 1 << 30
 
-#: What the service's ``default`` detector is trained with unless
-#: ``SCANDET_BOOTSTRAP_TRAINING`` says otherwise: BA and depth as two channels, the most
-#: accurate detector at the paper's settings, trained in about the time of BA alone
-#: (docs/DETECTION.md); ``scandet train`` keeps the paper's BA images.
-BOOTSTRAP_TRAINING_DEFAULTS: dict[str, Any] = {"image_kind": "bearing_angle+depth"}
+#: What the service trains its detectors with (the ``default`` one and those of
+#: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
+#: depth as two channels, the most accurate detector at the paper's settings, trained in
+#: about the time of BA alone (docs/DETECTION.md); ``scandet train`` keeps the paper's BA.
+SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {"image_kind": "bearing_angle+depth"}
 
 
 def _default_database_url(data: dict) -> str:
@@ -107,12 +107,13 @@ class Settings(BaseSettings):
         le=1,
         description="The simulated dataset flags an object difficult (not trained on) when "
         "less than this share of it is in view, as `scandet simulate --difficult`; 0 flags "
-        "none. Training without them lifts whole-scan mAP (docs/DETECTION.md).",
+        "none. Training without them lifts a BA detector's whole-scan mAP; the two-channel "
+        "default gains nothing measurable (docs/DETECTION.md).",
     )
     bootstrap_training: dict[str, Any] = Field(
         default_factory=dict,
         description="Training options of the default detector (JSON object), over "
-        'BOOTSTRAP_TRAINING_DEFAULTS and the paper\'s defaults, e.g. {"n_rounds": 150, '
+        'SERVICE_TRAINING_DEFAULTS and the paper\'s defaults, e.g. {"n_rounds": 150, '
         '"reclassify": {"n_rounds": 300}} or {"image_kind": "bearing_angle"}.',
     )
 
@@ -141,7 +142,7 @@ class Settings(BaseSettings):
     @classmethod
     def _check_training_options(cls, value: dict[str, Any]) -> dict[str, Any]:
         # Checked here, not minutes into the first start's training.
-        value = {**BOOTSTRAP_TRAINING_DEFAULTS, **value}
+        value = {**SERVICE_TRAINING_DEFAULTS, **value}
         check_training_options(value)
         return value
 

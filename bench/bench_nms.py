@@ -32,12 +32,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from report import machine, median_ms, update_section  # noqa: E402
 
+from models.detection.detector import DetectionSettings  # noqa: E402
 from models.evaluation.boxes import nms  # noqa: E402
 
 IMAGE_SIDE = 722
 IOU = 0.5
-#: Detector's ``max_detections`` default.
-MAX_KEPT = 1000
+MAX_KEPT = DetectionSettings().max_detections
 
 
 def scattered(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
@@ -68,12 +68,12 @@ def opencv_nms(boxes: np.ndarray, scores: np.ndarray) -> np.ndarray:
 def run(repeats: int) -> str:
     rng = np.random.default_rng(0)
     cases = [
-        ("scattered", 1000, scattered(1000, rng)),
-        ("scattered", 10000, scattered(10000, rng)),
-        ("peaks", None, peaks(4, rng)),
+        ("scattered", scattered(1000, rng)),
+        ("scattered", scattered(10000, rng)),
+        ("peaks", peaks(4, rng)),
     ]
     lines = []
-    for name, _, (boxes, scores) in cases:
+    for name, (boxes, scores) in cases:
         ours = nms(boxes, scores, IOU)
         same = np.array_equal(ours, opencv_nms(boxes, scores))
         capped = nms(boxes, scores, IOU, MAX_KEPT)

@@ -81,15 +81,21 @@ class DetectionSettings:
     """Defaults of :meth:`Detector.detect`: peak ``threshold``, per-class ``nms_iou``,
     peak ``min_distance`` (px), the ``low_confidence`` band ``(low, high)`` (or None)
     whose detections are flagged for the reclassifier, and ``max_detections``, how many
-    of the voting stage's best detections go on (None: all). On dut3d a gated scan has
-    20-130 above threshold 0 and up to ~700 above -5, about 1000 above 0 with both
-    gates skipped; the cap bounds the work at lower thresholds."""
+    of the voting stage's best detections (by voting score, before the second stage and
+    calibration) go on (None: all). On dut3d a gated scan has 20-130 above threshold 0
+    and up to ~700 above -5, and 700-1100 above 0 with both gates skipped; the cap only
+    bounds the work at much lower thresholds."""
 
     threshold: float = 0.0
     nms_iou: float = 0.5
     min_distance: int = 3
     low_confidence: tuple[float, float] | None = None
-    max_detections: int | None = 1000
+    max_detections: int | None = 3000
+
+    def __post_init__(self) -> None:
+        cap = self.max_detections
+        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
+            raise ValueError(f"max_detections must be an integer >= 1 or None, got {cap!r}")
 
 
 @dataclass(eq=False)

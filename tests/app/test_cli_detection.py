@@ -71,7 +71,7 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
         assert set(result["timings_ms"]) == {"image", "detect", "segment"}
         assert result["settings"] == {
             "threshold": 0.5,
-            "max_detections": 1000,
+            "max_detections": 3000,
             "gates": ["range", "height"],
             "reclassify": True,
             "calibrated": False,  # trained without --calibrate
@@ -111,7 +111,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     assert report["protocol"] == {
         "name": "full",
         "threshold": 0.0,
-        "max_detections": 1000,
+        "max_detections": 3000,
         "reclassify": True,
         "calibrated": False,
     }

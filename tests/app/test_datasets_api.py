@@ -150,7 +150,8 @@ def test_training_on_a_dataset_equals_the_command_line(
     wait_for_job, client, dataset, model, small_training
 ):
     fill_dataset(client, dataset)
-    body = {"detector": "mine", "options": small_training}
+    # scandet train's image (model); the service's own default is BA + depth.
+    body = {"detector": "mine", "options": {**small_training, "image_kind": "bearing_angle"}}
     response = client.post("/v1/datasets/rooms/trainings", json=body)
     assert response.status_code == 202, response.text
     job = wait_for_job(client, response.json()["id"])
@@ -268,6 +269,7 @@ def test_a_cancelled_training_ends_failed_and_registers_nothing(
     job = client.post(
         "/v1/datasets/rooms/trainings", json={"detector": "mine", "options": small_training}
     ).json()
+    assert job["params"]["options"] == {"image_kind": "bearing_angle+depth", **small_training}
     cancelled = client.post(f"/v1/jobs/{job['id']}/cancel")
     assert cancelled.status_code == 200, cancelled.text
     assert cancelled.json()["status"] == "failed"

@@ -69,7 +69,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     default = client.post(url, params={"detector": "small"}).json()
     assert default["settings"] == {
         "threshold": 0.0,
-        "max_detections": 1000,
+        "max_detections": 3000,
         "gates": ["range", "height"],
         "reclassify": True,
         "calibrated": False,

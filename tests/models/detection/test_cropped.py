@@ -124,7 +124,7 @@ class _Oracle:
         views = None if n_views is None else [view_group(item.views, 12, n_views)]
         self.tests = iter(cropped_tests([item], CLASSES, rng=0, views=views))
         self.shift, self.n_views = shift, n_views
-        self.thresholds, self.views = [], []
+        self.thresholds, self.caps, self.views = [], [], []
 
     def run_settings(self, reclassify=True, calibrated=True, **overrides) -> dict:
         # One stage, never calibrated.
@@ -134,6 +134,7 @@ class _Oracle:
     def detect(self, image, depth, reclassify=True, **overrides):
         assert overrides["scales"] == (1.0,) and depth is None
         self.thresholds.append(overrides["threshold"])
+        self.caps.append(overrides.get("max_detections", "the detector's"))
         test = next(self.tests)
         np.testing.assert_array_equal(image, test.image)
         found, self.views = [], []
@@ -172,6 +173,7 @@ def test_evaluate_cropped_scores_every_peak_unless_told():
     oracle = _Oracle(item, 0.0)
     report = evaluate_cropped(oracle, [item])
     assert oracle.thresholds == [-np.inf] * 4 and report["protocol"]["threshold"] == -np.inf
+    assert oracle.caps == [None] * 4  # not cut at the detector's max_detections
     oracle = _Oracle(item, 0.0)
     evaluate_cropped(oracle, [item], threshold=0.5)
     assert oracle.thresholds == [0.5] * 4

@@ -7,6 +7,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from models.detection.detector import DetectionSettings
 from models.detection.fragments import (
     FragmentDictionary,
     centre_pixel,
@@ -309,6 +310,14 @@ def test_max_detections_keeps_the_best(trained):
         ]
     with pytest.raises(ValueError, match="max_detections"):
         detect(image, dictionary, model, BOX_SIZES, max_detections=0, **kwargs)
+
+
+@pytest.mark.parametrize("cap", [0, -1, 2.5, "1000", True])
+def test_detection_settings_refuse_a_bad_cap(cap):
+    # A detector file with one would load and then fail on every scan.
+    with pytest.raises(ValueError, match="max_detections must be an integer >= 1 or None"):
+        DetectionSettings(max_detections=cap)
+    assert DetectionSettings(max_detections=None).max_detections is None
 
 
 def test_detect_validates_box_sizes(trained):
