@@ -164,8 +164,8 @@ def compare_detectors(train, test, classes, settings, seed) -> dict:
         return ours.detections_json(ours.detect(item.image, item.depth, threshold=0.0))
 
     def image_only(item):
-        # Every peak above 0, as when this row was first measured: without the gate a
-        # scan has about 1000, around the detector's max_detections.
+        # Every peak above 0 (about 1000 a scan without the gate), uncapped as when this
+        # row was first measured.
         detections = ours.detect(item.image, threshold=0.0, max_detections=None)
         return ours.detections_json(detections)
 
