@@ -30,6 +30,17 @@ def two_threads():
         yield
 
 
+def recording(base: type, seen: list) -> type:
+    """``base`` whose ``fit`` first appends the BLAS thread counts to ``seen``."""
+
+    class Recording(base):
+        def fit(self, *args, **kwargs):
+            seen.append(blas_threads())
+            return super().fit(*args, **kwargs)
+
+    return Recording
+
+
 @pytest.fixture
 def problem():
     rng = np.random.default_rng(0)
@@ -51,13 +62,8 @@ def test_jointboost_fit(two_threads, problem):
 def test_rus_smoteboost_fit(two_threads, problem, monkeypatch):
     X, y = problem
     seen = []
-
-    class Recording(LogisticRegression):
-        def fit(self, *args, **kwargs):
-            seen.append(blas_threads())
-            return super().fit(*args, **kwargs)
-
-    monkeypatch.setattr(boosting, "base_learner", lambda name, random_state=None: Recording())
+    base = recording(LogisticRegression, seen)
+    monkeypatch.setattr(boosting, "base_learner", lambda name, random_state=None: base())
     RUSSMOTEBoostClassifier(n_rounds=4, random_state=0).fit(X, y)
     assert len(seen) == 4 and all(threads == {1} for threads in seen)
     assert blas_threads() == {2}
@@ -66,13 +72,7 @@ def test_rus_smoteboost_fit(two_threads, problem, monkeypatch):
 def test_rejecting_mlp_fit(two_threads, problem, monkeypatch):
     X, y = problem
     seen = []
-
-    class Recording(StandardScaler):
-        def fit(self, *args, **kwargs):
-            seen.append(blas_threads())
-            return super().fit(*args, **kwargs)
-
-    monkeypatch.setattr(fusion, "StandardScaler", Recording)
+    monkeypatch.setattr(fusion, "StandardScaler", recording(StandardScaler, seen))
     RejectingMLPClassifier(random_state=0).fit(X, y)
     assert seen == [{1}]
     assert blas_threads() == {2}
