@@ -283,14 +283,14 @@ def class_windows(
     """The normalised windows of one class's examples, float32 ``(n, rows, cols)`` (``(n,
     rows, cols, C)`` from ``(H, W, C)`` images), and
     their labels ``(n,)`` (1 = the class), from labelled images (objects with ``.image``,
-    ``.boxes``, ``.labels`` and optionally ``.difficult``; see
+    ``.boxes``, ``.labels`` and ``.difficult``; see
     ``models.detection.training``): positives = the class's annotated boxes not flagged
     difficult, negatives = ``n_background`` background boxes per image
     (:func:`background_boxes`, sizes of the positives, clear of every box of the class).
     ``extra`` gives per image more ``(boxes (k, 4), y (k,))`` (e.g. the voting stage's
     detections)."""
     of_class = [item.labels == class_index for item in images]
-    mine = [item.boxes[c & ~_difficult(item)] for item, c in zip(images, of_class, strict=True)]
+    mine = [item.boxes[c & ~item.difficult] for item, c in zip(images, of_class, strict=True)]
     # (height, width) of the class's boxes, for the background windows.
     sizes = np.concatenate([np.zeros((0, 2))] + [b[:, [3, 2]] - b[:, [1, 0]] for b in mine])
     windows, y = [], []
@@ -309,12 +309,6 @@ def class_windows(
     if not windows:
         raise ValueError(f"no examples of class {class_index}")
     return np.concatenate(windows), np.concatenate(y).astype(np.int64)
-
-
-def _difficult(item) -> np.ndarray:
-    """The ``difficult`` flags of a labelled image's objects (none flagged without)."""
-    flags = getattr(item, "difficult", None)
-    return np.zeros(len(item.labels), dtype=bool) if flags is None else flags
 
 
 def fit_cascade(
@@ -375,7 +369,7 @@ def fit_cascade(
     reclassifiers, examples, skipped = {}, {}, {}
     for c in tracked(classes, progress, "reclassifiers"):
         truths = [item.boxes[item.labels == c] for item in images]
-        difficult = [_difficult(item)[item.labels == c] for item in images]
+        difficult = [item.difficult[item.labels == c] for item in images]
         positives = np.concatenate(
             [np.zeros((0, 4))] + [t[~d] for t, d in zip(truths, difficult, strict=True)]
         )

@@ -255,7 +255,12 @@ def test_the_second_stage_takes_no_positive_or_background_window_on_a_difficult_
     # Background windows keep clear of both chairs, and their sizes are the positive's.
     np.testing.assert_array_equal(avoided[-1], chairs.boxes)
     np.testing.assert_array_equal(drawn[-1], [[60.0, 40.0]])
-    # Objects without flags (SimpleNamespace has no .difficult) are all positives.
-    plain = SimpleNamespace(image=chairs.image, boxes=chairs.boxes, labels=chairs.labels)
+    # Unflagged, both chairs are positives.
+    plain = SimpleNamespace(
+        image=chairs.image,
+        boxes=chairs.boxes,
+        labels=chairs.labels,
+        difficult=np.zeros(len(chairs.labels), dtype=bool),
+    )
     _, y_plain = cascade.class_windows([plain], 1, (16, 12), 20, np.random.default_rng(0))
     assert int(np.sum(y_plain == 1)) == 2

@@ -86,6 +86,7 @@ def _bright_square_images(rng, n=12, shape=(80, 120)):
 class _Item:
     def __init__(self, image, boxes):
         self.image, self.boxes, self.labels = image, boxes, np.ones(len(boxes), dtype=np.int64)
+        self.difficult = np.zeros(len(boxes), dtype=bool)
 
 
 @pytest.fixture(scope="module")
