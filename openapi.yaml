@@ -383,6 +383,17 @@ paths:
           description: A gate of the detector not to apply (repeatable).
           title: Skip Gate
         description: A gate of the detector not to apply (repeatable).
+      - name: keep_rejected
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: Keep the boxes the second stage rejects (stage rejected), scored
+            below every kept box.
+          default: false
+          title: Keep Rejected
+        description: Keep the boxes the second stage rejects (stage rejected), scored
+          below every kept box.
       responses:
         '201':
           description: Successful Response
@@ -526,6 +537,17 @@ paths:
           description: A gate of the detector not to apply (repeatable).
           title: Skip Gate
         description: A gate of the detector not to apply (repeatable).
+      - name: keep_rejected
+        in: query
+        required: false
+        schema:
+          type: boolean
+          description: Keep the boxes the second stage rejects (stage rejected), scored
+            below every kept box.
+          default: false
+          title: Keep Rejected
+        description: Keep the boxes the second stage rejects (stage rejected), scored
+          below every kept box.
       responses:
         '201':
           description: Successful Response
@@ -2035,7 +2057,11 @@ components:
           enum:
           - vote
           - reclassified
+          - rejected
           title: Stage
+          description: 'vote: kept by the voting stage; reclassified: accepted by
+            the second stage; rejected: rejected by it and kept (keep_rejected), scored
+            below every kept box.'
         low_confidence:
           type: boolean
           title: Low Confidence
@@ -2150,6 +2176,12 @@ components:
           type: boolean
           title: Calibrated
           description: Whether scores are calibrated log-odds.
+        keep_rejected:
+          type: boolean
+          title: Keep Rejected
+          description: Whether the boxes the second stage rejected were kept, ranked
+            last (false in results stored before the field existed).
+          default: false
       type: object
       required:
       - threshold
@@ -2393,6 +2425,13 @@ components:
           type: array
           title: Skip Gates
           description: Gates of the detector not to apply (full).
+        keep_rejected:
+          type: boolean
+          title: Keep Rejected
+          description: Keep the boxes the second stage rejects, scored below every
+            kept box (needs a threshold for cropped, which otherwise scores every
+            peak).
+          default: false
       type: object
       required:
       - detector

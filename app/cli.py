@@ -325,10 +325,28 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
-def _add_skip_gates(parser: argparse.ArgumentParser) -> None:
-    """``--skip-gate range|height`` (repeatable): run a trained detector without it."""
+def _add_detection_options(parser: argparse.ArgumentParser) -> None:
+    """``detect`` / ``evaluate``'s run options: ``--threshold``, ``--no-reclassify``,
+    ``--uncalibrated``, ``--keep-rejected`` and ``--skip-gate range|height``
+    (repeatable: run a trained detector without it)."""
     from models.detection.detector import GATES
 
+    parser.add_argument("--threshold", type=_finite, default=None, help="override the model's")
+    parser.add_argument(
+        "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
+    )
+    parser.add_argument(
+        "--uncalibrated",
+        dest="calibrated",
+        action="store_false",
+        help="rank by the voting score even if the model is calibrated (train --calibrate)",
+    )
+    parser.add_argument(
+        "--keep-rejected",
+        action="store_true",
+        help="keep the boxes the second stage rejects, as stage 'rejected', scored below "
+        "every kept box (docs/RECLASSIFICATION.md)",
+    )
     parser.add_argument(
         "--skip-gate",
         dest="skip_gates",
@@ -340,8 +358,8 @@ def _add_skip_gates(parser: argparse.ArgumentParser) -> None:
 
 
 def _detection_options(args: argparse.Namespace):
-    """``detect`` / ``evaluate``'s ``--threshold``, ``--no-reclassify``,
-    ``--uncalibrated`` and ``--skip-gate`` as :class:`~workers.detectors.DetectionOptions`."""
+    """``detect`` / ``evaluate``'s run options (:func:`_add_detection_options`) as
+    :class:`~workers.detectors.DetectionOptions`."""
     from workers.detectors import DetectionOptions
 
     return DetectionOptions(
@@ -349,6 +367,7 @@ def _detection_options(args: argparse.Namespace):
         reclassify=args.reclassify,
         calibrated=args.calibrated,
         skip_gates=tuple(args.skip_gates),
+        keep_rejected=args.keep_rejected,
     )
 
 
@@ -775,17 +794,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect = verbs.add_parser("detect", help="run a detector on scans")
     detect.add_argument("model", help="MODEL.npz written by scandet train")
     detect.add_argument("scans", nargs="+", metavar="SCAN", help=".npz, .3d, .ply or .pcd")
-    detect.add_argument("--threshold", type=_finite, default=None, help="override the model's")
     detect.add_argument("--json", action="store_true", help="one JSON result per scan per line")
-    detect.add_argument(
-        "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
-    )
-    detect.add_argument(
-        "--uncalibrated",
-        dest="calibrated",
-        action="store_false",
-        help="rank by the voting score even if the model is calibrated (train --calibrate)",
-    )
     detect.add_argument(
         "--no-segment",
         dest="segment",
@@ -795,7 +804,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument(
         "--top", type=_positive(int), default=20, help="detections listed per scan (not --json)"
     )
-    _add_skip_gates(detect)
+    _add_detection_options(detect)
     detect.set_defaults(handler=_detect)
 
     evaluate = verbs.add_parser(
@@ -807,23 +816,13 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--split", default=None, help="SPLIT.txt of names (default test if present; all)"
     )
-    evaluate.add_argument("--threshold", type=_finite, default=None, help="override the model's")
     evaluate.add_argument(
         "--protocol",
         choices=("full", "cropped"),
         default="full",
         help="full: whole scans, multiscale; cropped: the paper's per-object crops at one scale",
     )
-    evaluate.add_argument(
-        "--no-reclassify", dest="reclassify", action="store_false", help="voting stage only"
-    )
-    evaluate.add_argument(
-        "--uncalibrated",
-        dest="calibrated",
-        action="store_false",
-        help="rank by the voting score even if the model is calibrated (train --calibrate)",
-    )
-    _add_skip_gates(evaluate)
+    _add_detection_options(evaluate)
     evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")
     evaluate.set_defaults(handler=_evaluate)
 

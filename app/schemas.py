@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN, model_kind
 from app.tables import (
@@ -18,7 +18,7 @@ from app.tables import (
     ScanRow,
 )
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES
-from workers.detectors import THRESHOLD_LIMIT, DetectionOptions
+from workers.detectors import THRESHOLD_LIMIT, DetectionOptions, check_protocol
 
 
 class AngleSpan(BaseModel):
@@ -113,7 +113,10 @@ class DetectedObject(BaseModel):
     score: float = Field(description="What detections are ranked by (calibrated or voting).")
     vote_score: float = Field(description="The Hough voting score F(x, c).")
     box: list[float] = Field(description="[x0, y0, x1, y1] in full-image pixels (x = column).")
-    stage: Literal["vote", "reclassified"]
+    stage: Literal["vote", "reclassified", "rejected"] = Field(
+        description="vote: kept by the voting stage; reclassified: accepted by the second "
+        "stage; rejected: rejected by it and kept (keep_rejected), scored below every kept box."
+    )
     low_confidence: bool = Field(description="Inside the band sent to the reclassifier.")
     points: int = Field(description="3-D points segmented as the object.")
     mask: RLEMask
@@ -133,6 +136,11 @@ class DetectionRunSettings(BaseModel):
     gates: list[str] = Field(description="The gates applied (range, height).")
     reclassify: bool = Field(description="Whether the second stage ran.")
     calibrated: bool = Field(description="Whether scores are calibrated log-odds.")
+    keep_rejected: bool = Field(
+        default=False,
+        description="Whether the boxes the second stage rejected were kept, ranked last "
+        "(false in results stored before the field existed).",
+    )
 
 
 class DetectionPublic(BaseModel):
@@ -372,12 +380,26 @@ class EvaluationCreate(BaseModel):
     skip_gates: list[Literal[GATES]] = Field(
         default_factory=list, description="Gates of the detector not to apply (full)."
     )
+    keep_rejected: bool = Field(
+        default=False,
+        description="Keep the boxes the second stage rejects, scored below every kept box "
+        "(needs a threshold for cropped, which otherwise scores every peak).",
+    )
 
     def options(self) -> DetectionOptions:
         """The run's options, as ``scandet evaluate``'s flags give them."""
         return DetectionOptions(
-            self.threshold, self.reclassify, self.calibrated, tuple(self.skip_gates)
+            self.threshold,
+            self.reclassify,
+            self.calibrated,
+            tuple(self.skip_gates),
+            self.keep_rejected,
         )
+
+    @model_validator(mode="after")
+    def _runnable(self) -> EvaluationCreate:
+        check_protocol(self.protocol, self.options())
+        return self
 
 
 class EvaluationPublic(BaseModel):

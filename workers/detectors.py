@@ -152,13 +152,16 @@ class DetectionOptions:
     """What one detection run may change of a trained detector (``scandet detect``'s
     flags, ``POST /v1/detect``'s query): the peak ``threshold`` on the voting score
     (None: the detector's), whether the second stage runs (``reclassify``) and scores
-    are calibrated (``calibrated``) where the detector has them, and the gates
-    (:data:`~models.detection.detector.GATES`) not to apply (``skip_gates``)."""
+    are calibrated (``calibrated``) where the detector has them, the gates
+    (:data:`~models.detection.detector.GATES`) not to apply (``skip_gates``), and
+    whether the boxes the second stage rejects are kept, ranked last
+    (``keep_rejected``)."""
 
     threshold: float | None = None
     reclassify: bool = True
     calibrated: bool = True
     skip_gates: tuple[str, ...] = ()
+    keep_rejected: bool = False
 
     def __post_init__(self) -> None:
         if self.threshold is not None and not abs(self.threshold) <= THRESHOLD_LIMIT:
@@ -174,7 +177,11 @@ class DetectionOptions:
     def detect_kwargs(self) -> dict:
         """These options as :meth:`Detector.detect` keywords (the gates are skipped with
         :meth:`Detector.without_gates`)."""
-        kwargs = {"reclassify": self.reclassify, "calibrated": self.calibrated}
+        kwargs = {
+            "reclassify": self.reclassify,
+            "calibrated": self.calibrated,
+            "keep_rejected": self.keep_rejected,
+        }
         if self.threshold is not None:
             kwargs["threshold"] = self.threshold
         return kwargs
@@ -255,6 +262,19 @@ def detect_scan(
 PROTOCOLS = ("full", "cropped")
 
 
+def check_protocol(protocol: str, options: DetectionOptions) -> None:
+    """Raise ``ValueError`` naming what is wrong when ``protocol`` is not one of
+    :data:`PROTOCOLS` or cannot run with ``options``: ``keep_rejected`` ranks rejected
+    boxes below the threshold, and the cropped protocol has none unless given."""
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
+    if protocol == "cropped" and options.keep_rejected and options.threshold is None:
+        raise ValueError(
+            "keep_rejected with the cropped protocol needs a threshold: the protocol scores "
+            "every peak, and rejected boxes are ranked below the threshold"
+        )
+
+
 def evaluate_detector(
     model: Path,
     dataset: Path,
@@ -273,8 +293,7 @@ def evaluate_detector(
     (:func:`~models.detection.cropped.evaluate_cropped`). ``options`` change the
     detector's run as in :func:`detect_scan`; the report's ``gates`` lists those applied.
     Returns the report."""
-    if protocol not in PROTOCOLS:
-        raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
+    check_protocol(protocol, options)
     model, dataset, out_dir = Path(model), Path(dataset), Path(out_dir)
     detector, name = load_named(model)
     detector = detector.without_gates(options.skip_gates)

@@ -67,6 +67,11 @@ class ScoreCalibration:
             + self.intercept[labels, levels]
         )
 
+    def lowest_log_odds(self, score: float) -> float:
+        """The lowest log-odds any label at any level gives the voting ``score``: with
+        positive slopes, no detection scored at or above ``score`` gets less."""
+        return float(np.min(self.slope[:, None] * float(score) + self.intercept))
+
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"slope": self.slope, "intercept": self.intercept, "examples": self.examples}
 

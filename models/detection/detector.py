@@ -28,7 +28,7 @@ from models.detection.fragments import FragmentDictionary
 from models.detection.images import IMAGE_KINDS, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.progress import Progress, tracked
-from models.reclassify.cascade import Cascade
+from models.reclassify.cascade import Cascade, rank_rejected_last
 
 #: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
 DEFAULT_SOURCE_VIEWS = 12
@@ -231,6 +231,7 @@ class Detector:
         floor: height_gate.Floor | None = None,
         reclassify: bool = True,
         calibrated: bool = True,
+        keep_rejected: bool = False,
         **overrides,
     ) -> list[hough.Detection]:
         """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
@@ -242,9 +243,11 @@ class Detector:
         ``settings.low_confidence`` for the classes it covers). Last, with a
         :attr:`calibration` and ``calibrated`` (and the trained ``scales``), every score
         becomes its calibrated log-odds (the voting score moves to ``vote_score``) and
-        the detections are re-ranked by it.
-        ``Detection.label`` is the model label: see :meth:`detections_json` for class
-        and view."""
+        the detections are re-ranked by it. With ``keep_rejected`` the boxes the second
+        stage rejects stay, as ``stage="rejected"``, scored below every kept box
+        (:func:`~models.reclassify.cascade.rank_rejected_last`; it needs a finite
+        threshold). ``Detection.label`` is the model label: see :meth:`detections_json`
+        for class and view."""
         shape = np.shape(image)[:2]
         if depth is not None and np.shape(depth) != shape:
             raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
@@ -259,11 +262,22 @@ class Detector:
         # Other scales than the trained ones: every label at every level.
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
+        threshold = float(options["threshold"])
+        keep_rejected = keep_rejected and self.reclassifies(reclassify)
+        if keep_rejected and not np.isfinite(threshold):
+            raise ValueError(
+                f"keep_rejected ranks rejected boxes below the peak threshold, so it needs "
+                f"a finite threshold; got {threshold}"
+            )
         detections = hough.detect(image, self.dictionary, self.model, self.box_sizes, **options)
         if self.reclassifies(reclassify):
-            detections = self.cascade.apply(image, detections, self.label_classes)
-        if self.calibrates(calibrated, overrides):
+            detections = self.cascade.apply(image, detections, self.label_classes, keep_rejected)
+        calibrates = self.calibrates(calibrated, overrides)
+        if calibrates:
             detections = self._calibrated(detections)
+        if keep_rejected:
+            floor = self.calibration.lowest_log_odds(threshold) if calibrates else threshold
+            detections = rank_rejected_last(detections, floor)
         return detections
 
     def reclassifies(self, reclassify: bool = True) -> bool:
@@ -276,15 +290,23 @@ class Detector:
         with a calibration, and at the trained pyramid levels."""
         return calibrated and self.calibration is not None and "scales" not in overrides
 
-    def run_settings(self, reclassify: bool = True, calibrated: bool = True, **overrides) -> dict:
+    def run_settings(
+        self,
+        reclassify: bool = True,
+        calibrated: bool = True,
+        keep_rejected: bool = False,
+        **overrides,
+    ) -> dict:
         """What :meth:`detect` with these arguments runs with: the peak ``threshold``
-        (float), ``max_detections``, and whether it ``reclassify``-es and its scores are
-        ``calibrated`` (:meth:`reclassifies`, :meth:`calibrates`). Reports record it."""
+        (float), ``max_detections``, and whether it ``reclassify``-es, its scores are
+        ``calibrated`` (:meth:`reclassifies`, :meth:`calibrates`) and it keeps the boxes
+        the second stage rejects (``keep_rejected``). Reports record it."""
         return {
             "threshold": float(overrides.get("threshold", self.settings.threshold)),
             "max_detections": overrides.get("max_detections", self.settings.max_detections),
             "reclassify": self.reclassifies(reclassify),
             "calibrated": self.calibrates(calibrated, overrides),
+            "keep_rejected": bool(keep_rejected) and self.reclassifies(reclassify),
         }
 
     def voting_detections(
@@ -323,7 +345,7 @@ class Detector:
         """The detection JSON items (DESIGN.md): ``label`` (class name), ``view`` (group
         or None), ``score`` (what detections are ranked by: the calibrated log-odds of a
         calibrated detector, else the voting score), ``vote_score`` (the voting score
-        ``F(x, c)``), ``box``, ``stage`` ("vote" or "reclassified"),
+        ``F(x, c)``), ``box``, ``stage`` ("vote", "reclassified" or "rejected"),
         ``low_confidence``."""
         out = []
         for d in detections:

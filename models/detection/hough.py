@@ -125,7 +125,8 @@ class Detection:
     scale : the pyramid scale it was found at (input pixels times ``scale``)
     low_confidence : the score lies in :func:`detect`'s ``low_confidence`` band (to be
         passed to the reclassifier)
-    stage : ``"vote"``, or ``"reclassified"`` once a reclassifier has accepted it
+    stage : ``"vote"``, or ``"reclassified"`` once a reclassifier has accepted it,
+        ``"rejected"`` once it has rejected it and the box is kept
         (:mod:`models.reclassify.cascade`)
     vote_score : ``F(x, label)`` once ``score`` has been replaced by a calibrated
         log-odds (:mod:`models.detection.calibration`); None while ``score`` is it

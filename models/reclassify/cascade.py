@@ -6,6 +6,9 @@ RUS-SMOTEboost on HOG-LBP features of a normalised window at the class's average
 ratio (32 x 32 for chair, 28 x 56 for sofa). Only false positives are removed: a box the
 reclassifier accepts keeps its voting score (so the ranking among kept boxes, and the
 PR curve's shape, stay the voting stage's) and is marked ``stage="reclassified"``.
+With ``keep_rejected`` the boxes it rejects stay too, marked ``stage="rejected"``, and
+:func:`rank_rejected_last` moves their scores below every kept box: the second stage
+then re-ranks instead of filtering (docs/RECLASSIFICATION.md, "Rejected boxes").
 
 The band. A box of class ``c`` with voting score ``s`` is
 
@@ -168,7 +171,11 @@ class Cascade:
     config: dict = field(default_factory=dict)
 
     def apply(
-        self, image: np.ndarray, detections: Sequence[Detection], label_classes
+        self,
+        image: np.ndarray,
+        detections: Sequence[Detection],
+        label_classes,
+        keep_rejected: bool = False,
     ) -> list[Detection]:
         """The voting stage's ``detections`` on ``image`` (the float32 image the detector
         saw, :meth:`Reclassifier.describe`; model labels, ``label_classes[label - 1]`` is
@@ -176,8 +183,9 @@ class Cascade:
         after reclassification. For a class with a reclassifier, boxes at or above its
         ``precise_above`` stay (``stage="vote"``, ``low_confidence=False``) and the others
         only when the reclassifier accepts them (``stage="reclassified"``,
-        ``low_confidence=True``). Boxes of other classes are returned unchanged. Order is
-        preserved."""
+        ``low_confidence=True``) or, with ``keep_rejected``, as ``stage="rejected"``
+        (scores unchanged: :func:`rank_rejected_last` moves them). Boxes of other
+        classes are returned unchanged. Order is preserved."""
         label_classes = np.asarray(label_classes, dtype=np.int64)
         classes = np.array([label_classes[d.label - 1] for d in detections], dtype=np.int64)
         covered = np.isin(classes, list(self.reclassifiers))
@@ -197,6 +205,8 @@ class Cascade:
             elif keep:
                 stage = "reclassified" if flagged else "vote"
                 out.append(replace(d, low_confidence=bool(flagged), stage=stage))
+            elif keep_rejected:
+                out.append(replace(d, low_confidence=True, stage="rejected"))
         return out
 
     # -- files ---------------------------------------------------------------------------
@@ -267,6 +277,28 @@ class Cascade:
                 for c, r in sorted(self.reclassifiers.items())
             },
         }
+
+
+def rank_rejected_last(detections: Sequence[Detection], floor: float) -> list[Detection]:
+    """``detections`` best first, the ``stage="rejected"`` ones below all others: a
+    rejected box's score ``s`` becomes ``floor - exp(floor - s)``, which lies in
+    ``[floor - 1, floor)`` for ``s >= floor`` and keeps the rejected boxes' order.
+    ``floor`` is the lowest score a kept box can have (the peak threshold, or its
+    calibrated log-odds); the voting score moves to ``vote_score``. A ranking pooled over
+    scans (average precision) then puts every box the reclassifier accepts before every
+    box it rejects, and a threshold at ``floor`` gives the filtered list."""
+    if not np.isfinite(floor):
+        raise ValueError(f"ranking rejected boxes last needs a finite floor, got {floor}")
+    out = []
+    for d in detections:
+        if d.stage == "rejected":
+            vote = d.score if d.vote_score is None else d.vote_score
+            # Clipped so a score far below the floor gives a large negative, not -inf.
+            score = floor - float(np.exp(min(floor - d.score, 700.0)))
+            d = replace(d, score=score, vote_score=vote)
+        out.append(d)
+    out.sort(key=lambda d: -d.score)
+    return out
 
 
 # -- training ----------------------------------------------------------------------------

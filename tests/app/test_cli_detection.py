@@ -75,6 +75,7 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
             "gates": ["range", "height"],
             "reclassify": True,
             "calibrated": False,  # trained without --calibrate
+            "keep_rejected": False,
         }
         for d in result["detections"]:
             assert d["label"] in ("chair", "monitor", "desk", "sofa")
@@ -97,6 +98,16 @@ def test_detect_without_the_second_stage_keeps_every_vote(dataset, model, capsys
     # The cascade removes boxes and never adds or moves one.
     assert len(final) <= len(votes)
     assert {(d["label"], d["score"]) for d in final} <= {(d["label"], d["score"]) for d in votes}
+    # --keep-rejected: the same list, then the removed boxes, below the threshold.
+    assert main(["detect", str(model), scan, "--json", "--no-segment", "--keep-rejected"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["settings"]["keep_rejected"] is True
+    kept, rejected = result["detections"][: len(final)], result["detections"][len(final) :]
+    assert kept == final and rejected
+    assert all(d["stage"] == "rejected" and d["score"] < 0.0 for d in rejected)
+    assert sorted((d["label"], d["vote_score"]) for d in final + rejected) == sorted(
+        (d["label"], d["score"]) for d in votes
+    )
 
 
 def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
@@ -114,6 +125,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
         "max_detections": 3000,
         "reclassify": True,
         "calibrated": False,
+        "keep_rejected": False,
     }
     assert report["gates"] == ["range", "height"] and report["scans_without_floor"] == []
 
@@ -214,10 +226,18 @@ def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
             "mask_radius must be a whole number >= 0",
         ),
         (["detect", "{tmp}/none.npz", "{dataset}/scan0000.npz"], "cannot read detector"),
+        (
+            ["evaluate", "{model}", "{dataset}", "--out", "{tmp}/r", "--protocol", "cropped"]
+            + ["--keep-rejected"],
+            "keep_rejected with the cropped protocol needs a threshold",
+        ),
     ],
 )
-def test_bad_input_exits_2_naming_the_problem(small_args, dataset, tmp_path, capsys, argv, message):
-    argv = [a.format(missing=tmp_path / "nope", tmp=tmp_path, dataset=dataset) for a in argv]
+def test_bad_input_exits_2_naming_the_problem(
+    small_args, dataset, model, tmp_path, capsys, argv, message
+):
+    names = {"missing": tmp_path / "nope", "tmp": tmp_path, "dataset": dataset, "model": model}
+    argv = [a.format(**names) for a in argv]
     assert main([*argv, *small_args] if argv[0] == "train" else argv) == 2
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1

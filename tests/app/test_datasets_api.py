@@ -214,6 +214,7 @@ def test_an_evaluation_runs_with_the_requests_options(
         "reclassify": False,
         "calibrated": True,
         "skip_gates": ["height"],
+        "keep_rejected": False,
     }
     report = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()["report"]
     options = DetectionOptions(threshold=-1.0, reclassify=False, skip_gates=("height",))
@@ -253,6 +254,11 @@ def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
     for text, field in [
         ('{"detector": "small", "dataset": "rooms", "threshold": NaN}', "threshold"),
         ('{"detector": "small", "dataset": "rooms", "skip_gates": ["floor"]}', "skip_gates"),
+        (
+            '{"detector": "small", "dataset": "rooms", "protocol": "cropped", '
+            '"keep_rejected": true}',
+            "keep_rejected with the cropped protocol needs a threshold",
+        ),
     ]:
         response = client.post(
             "/v1/evaluations", content=text, headers={"Content-Type": "application/json"}

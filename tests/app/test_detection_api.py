@@ -73,6 +73,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
         "gates": ["range", "height"],
         "reclassify": True,
         "calibrated": False,
+        "keep_rejected": False,
     }
     votes_params = {"detector": "small", "reclassify": "false"}
     votes = client.post(url, params=votes_params).json()
@@ -89,9 +90,14 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     options = DetectionOptions(calibrated=False, skip_gates=("range", "height"))
     assert ungated["detections"] == detect_files(model, [scan], options=options)[0]["detections"]
     assert ungated["settings"]["gates"] == []
+    kept = client.post(url, params={"detector": "small", "keep_rejected": "true"}).json()
+    assert kept["settings"]["keep_rejected"] is True
+    n = len(default["detections"])
+    assert kept["detections"][:n] == default["detections"]
+    assert {d["stage"] for d in kept["detections"][n:]} == {"rejected"}
     listed = client.get(url).json()["data"]
     assert [r["settings"] for r in listed] == [
-        r["settings"] for r in (default, votes, high, ungated)
+        r["settings"] for r in (default, votes, high, ungated, kept)
     ]
 
 

@@ -63,10 +63,19 @@ def detection_options(
         list[Literal[GATES]] | None,
         Query(description="A gate of the detector not to apply (repeatable)."),
     ] = None,
+    keep_rejected: Annotated[
+        bool,
+        Query(
+            description="Keep the boxes the second stage rejects (stage rejected), scored "
+            "below every kept box."
+        ),
+    ] = False,
 ) -> DetectionOptions:
     """The per-request :class:`~workers.detectors.DetectionOptions`, as ``scandet
     detect``'s flags; the result's ``settings`` says what ran."""
-    return DetectionOptions(threshold, reclassify, calibrated, tuple(skip_gate or ()))
+    return DetectionOptions(
+        threshold, reclassify, calibrated, tuple(skip_gate or ()), keep_rejected
+    )
 
 
 OptionsDep = Annotated[DetectionOptions, Depends(detection_options)]

@@ -99,3 +99,17 @@ def test_judge_follows_the_papers_rule_per_class():
     ]
     status = judge(detections, truth_boxes, truth_labels, label_classes)
     assert status.tolist() == [TP, FP, FP, TP, IGNORED, IGNORED]
+
+
+def test_lowest_log_odds_is_the_least_any_label_and_level_gives():
+    calibration = ScoreCalibration(
+        slope=[1.0, 2.0], intercept=[[0.0, -1.0], [0.5, 3.0]], examples=[[1, 1], [1, 1]]
+    )
+    # At F = 1: 1 + 0, 1 - 1, 2 + 0.5, 2 + 3; the least is label 1 at level 1.
+    assert calibration.lowest_log_odds(1.0) == 0.0
+    assert calibration.lowest_log_odds(-2.0) == -3.5  # label 2 at level 0: -4 + 0.5
+    labels, levels = np.meshgrid([1, 2], [0, 1], indexing="ij")
+    for score in (1.0, 1.5, 7.0):  # no detection at or above the score gets less
+        assert calibration.log_odds(labels.ravel(), levels.ravel(), [score] * 4).min() >= (
+            calibration.lowest_log_odds(1.0)
+        )

@@ -11,9 +11,9 @@ import pytest
 from models.detection.artifact import read_artifact, write_artifact
 from models.detection.detector import Detector
 from models.detection.hough import Detection
-from models.detection.training import fit_detector, load_dataset
+from models.detection.training import fit_detector, load_dataset, truth_json
 from models.evaluation.boxes import iou_matrix
-from models.evaluation.detection_metrics import FP, IGNORED, TP
+from models.evaluation.detection_metrics import FP, IGNORED, TP, evaluate_detections
 from models.reclassify.boosting import RUSSMOTEBoostClassifier
 from models.reclassify.cascade import (
     BACKGROUND_MAX_IOU,
@@ -24,6 +24,7 @@ from models.reclassify.cascade import (
     class_windows,
     fit_cascade,
     precise_score,
+    rank_rejected_last,
     window_shape,
 )
 from models.reclassify.features import feature_size, hog_lbp, window_features, window_stack
@@ -332,3 +333,71 @@ def test_a_detector_file_without_a_second_stage_loads_voting_only(
     item = test[1]
     votes = two_stage.detect(item.image, item.depth, reclassify=False)
     assert [d.score for d in loaded.detect(item.image, item.depth)] == [d.score for d in votes]
+
+
+def test_rank_rejected_last_hand_worked():
+    box = np.array([0.0, 0.0, 20.0, 20.0])
+    detections = [
+        Detection(1, 4.0, box, 1.0, stage="vote"),
+        Detection(1, 5.0, box, 1.0, True, "rejected"),
+        Detection(2, 0.5, box, 1.0, True, "reclassified"),
+        Detection(2, 0.0, box, 1.0, True, "rejected"),
+        Detection(1, 2.0, box, 1.0, True, "rejected", vote_score=9.0),  # calibrated
+    ]
+    ranked = rank_rejected_last(detections, floor=0.0)
+    # Kept boxes first, by score; then the rejected, in their order, at -exp(-s).
+    assert [(d.stage, d.score) for d in ranked] == [
+        ("vote", 4.0),
+        ("reclassified", 0.5),
+        ("rejected", -np.exp(-5.0)),
+        ("rejected", -np.exp(-2.0)),
+        ("rejected", -1.0),
+    ]
+    assert [d.vote_score for d in ranked] == [None, None, 5.0, 9.0, 0.0]
+    # A score far below the floor stays finite.
+    far = rank_rejected_last([Detection(1, -1e4, box, 1.0, True, "rejected")], floor=0.0)
+    assert np.isfinite(far[0].score) and far[0].score < -1e300
+    with pytest.raises(ValueError, match="finite floor"):
+        rank_rejected_last(detections, floor=-np.inf)
+
+
+def test_kept_rejected_boxes_rank_below_every_kept_box(two_stage, small_dataset):
+    """``keep_rejected``: the filtered list, then the boxes it removed in voting order,
+    all below the threshold; on the held-out scans no class's AP is lower for it, since
+    every added box ranks after every kept one."""
+    _, test = small_dataset
+    threshold = two_stage.settings.threshold
+    per_scan = {False: [], True: []}
+    for item in test:
+        votes = two_stage.detect(item.image, item.depth, reclassify=False)
+        final = two_stage.detect(item.image, item.depth)
+        kept = two_stage.detect(item.image, item.depth, keep_rejected=True)
+        n = len(final)
+        assert [(d.label, d.score, d.stage) for d in kept[:n]] == [
+            (d.label, d.score, d.stage) for d in final
+        ]
+        rejected = kept[n:]
+        assert all(d.stage == "rejected" and d.low_confidence for d in rejected)
+        assert all(threshold - 1 <= d.score < threshold for d in rejected)
+        kept_keys = {(d.label, tuple(d.box)) for d in final}
+        assert [(d.label, d.vote_score) for d in rejected] == [
+            (d.label, d.score) for d in votes if (d.label, tuple(d.box)) not in kept_keys
+        ]
+        truth = truth_json(item, two_stage.classes)
+        per_scan[False].append({"detections": two_stage.detections_json(final), "truth": truth})
+        per_scan[True].append({"detections": two_stage.detections_json(kept), "truth": truth})
+    assert any(d["stage"] == "rejected" for e in per_scan[True] for d in e["detections"])
+    dropped, ranked = (evaluate_detections(per_scan[k], two_stage.classes) for k in per_scan)
+    for name, entry in dropped["classes"].items():
+        if entry["ap"] is not None:
+            assert ranked["classes"][name]["ap"] >= entry["ap"] - 1e-12, name
+    # Without the second stage there is nothing to keep; it needs a finite threshold.
+    item = test[0]
+    plain = two_stage.detect(item.image, item.depth, reclassify=False, keep_rejected=True)
+    assert [(d.label, d.score) for d in plain] == [
+        (d.label, d.score) for d in two_stage.detect(item.image, item.depth, reclassify=False)
+    ]
+    assert two_stage.run_settings(reclassify=False, keep_rejected=True)["keep_rejected"] is False
+    assert two_stage.run_settings(keep_rejected=True)["keep_rejected"] is True
+    with pytest.raises(ValueError, match="needs a finite threshold"):
+        two_stage.detect(item.image, item.depth, keep_rejected=True, threshold=-np.inf)
