@@ -5,7 +5,7 @@ from __future__ import annotations
 from datetime import datetime
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator
 
 from app.services.detectors import NAME_PATTERN, REFERENCE_PATTERN, model_kind
 from app.tables import (
@@ -396,10 +396,17 @@ class EvaluationCreate(BaseModel):
             self.keep_rejected,
         )
 
-    @model_validator(mode="after")
-    def _runnable(self) -> EvaluationCreate:
-        check_protocol(self.protocol, self.options())
-        return self
+    @field_validator("keep_rejected")
+    @classmethod
+    def _runnable(cls, keep_rejected: bool, info: ValidationInfo) -> bool:
+        """Refuse what the protocol cannot run, naming the field (fields above it are
+        validated first)."""
+        given = info.data
+        options = DetectionOptions(
+            given.get("threshold"), given.get("reclassify", True), keep_rejected=keep_rejected
+        )
+        check_protocol(given.get("protocol", "full"), options)
+        return keep_rejected
 
 
 class EvaluationPublic(BaseModel):

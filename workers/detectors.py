@@ -222,8 +222,9 @@ def detect_scan(
     """One detection result (DESIGN.md) for ``scan``: ``image_size`` [width, height],
     ``detections``, ``detector`` (``name``), ``settings`` (what ran: ``threshold``, the
     ``gates`` applied (:meth:`Detector.applied_gates`: not the height gate where no
-    floor was found), ``reclassify`` and ``calibrated``, true only where the detector has
-    that stage and ``options`` kept it) and ``timings_ms`` (``image``, ``detect``,
+    floor was found), ``max_detections``, ``reclassify``, ``calibrated`` and
+    ``keep_rejected``, true only where the detector has that stage and ``options`` kept
+    it) and ``timings_ms`` (``image``, ``detect``,
     ``segment``). With ``segment`` every detection also gets its object's points
     (:func:`~models.reclassify.foreground.segment_box`): ``points``, ``mask`` (COCO RLE),
     ``centroid`` and ``box3d`` in the sensor frame (metres)."""
@@ -268,7 +269,8 @@ def check_protocol(protocol: str, options: DetectionOptions) -> None:
     boxes below the threshold, and the cropped protocol has none unless given."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
-    if protocol == "cropped" and options.keep_rejected and options.threshold is None:
+    keeps = options.keep_rejected and options.reclassify
+    if protocol == "cropped" and keeps and options.threshold is None:
         raise ValueError(
             "keep_rejected with the cropped protocol needs a threshold: the protocol scores "
             "every peak, and rejected boxes are ranked below the threshold"

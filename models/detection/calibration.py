@@ -67,10 +67,14 @@ class ScoreCalibration:
             + self.intercept[labels, levels]
         )
 
-    def lowest_log_odds(self, score: float) -> float:
-        """The lowest log-odds any label at any level gives the voting ``score``: with
-        positive slopes, no detection scored at or above ``score`` gets less."""
-        return float(np.min(self.slope[:, None] * float(score) + self.intercept))
+    def log_odds_range(self, lowest: float, highest) -> tuple[float, float]:
+        """The least and the greatest log-odds of a detection whose voting score lies in
+        ``[lowest, highest[k]]`` (``highest``: a number or one per label ``(L,)``), over
+        every label ``k`` and level: with positive slopes the interval's ends give them."""
+        highest = np.broadcast_to(np.asarray(highest, dtype=np.float64), self.slope.shape)
+        least = self.slope[:, None] * float(lowest) + self.intercept
+        greatest = (self.slope * highest)[:, None] + self.intercept
+        return float(least.min()), float(greatest.max())
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         return {"slope": self.slope, "intercept": self.intercept, "examples": self.examples}

@@ -166,8 +166,8 @@ def evaluate_cropped(
     of each scan.
 
     Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
-    jitter, scale tolerance, threshold, whether the second stage ran, ``calibrated``
-    (never), crops per class) and ``detections_per_crop``.
+    jitter, scale tolerance, :meth:`Detector.run_settings` - ``calibrated`` never - and
+    crops per class) and ``detections_per_crop``.
     """
     if "scales" in overrides:
         raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")

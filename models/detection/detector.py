@@ -244,8 +244,8 @@ class Detector:
         :attr:`calibration` and ``calibrated`` (and the trained ``scales``), every score
         becomes its calibrated log-odds (the voting score moves to ``vote_score``) and
         the detections are re-ranked by it. With ``keep_rejected`` the boxes the second
-        stage rejects stay, as ``stage="rejected"``, scored below every kept box
-        (:func:`~models.reclassify.cascade.rank_rejected_last`; it needs a finite
+        stage rejects stay, as ``stage="rejected"``, scored at least 1 below every kept
+        box (:func:`~models.reclassify.cascade.rank_rejected_last`; it needs a finite
         threshold). ``Detection.label`` is the model label: see :meth:`detections_json`
         for class and view."""
         shape = np.shape(image)[:2]
@@ -263,7 +263,7 @@ class Detector:
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)
         threshold = float(options["threshold"])
-        keep_rejected = keep_rejected and self.reclassifies(reclassify)
+        keep_rejected = self.keeps_rejected(reclassify, keep_rejected)
         if keep_rejected and not np.isfinite(threshold):
             raise ValueError(
                 f"keep_rejected ranks rejected boxes below the peak threshold, so it needs "
@@ -276,9 +276,19 @@ class Detector:
         if calibrates:
             detections = self._calibrated(detections)
         if keep_rejected:
-            floor = self.calibration.lowest_log_odds(threshold) if calibrates else threshold
-            detections = rank_rejected_last(detections, floor)
+            # Every voting score lies between the threshold and the most the stumps give.
+            highest = self.model.max_decision_  # (L,), one per model label
+            if calibrates:
+                bounds = self.calibration.log_odds_range(threshold, highest)
+            else:
+                bounds = (threshold, float(highest.max()))
+            detections = rank_rejected_last(detections, *bounds)
         return detections
+
+    def keeps_rejected(self, reclassify: bool = True, keep_rejected: bool = False) -> bool:
+        """Whether :meth:`detect` with these arguments keeps the boxes the second stage
+        rejects: only when it runs (:meth:`reclassifies`)."""
+        return bool(keep_rejected) and self.reclassifies(reclassify)
 
     def reclassifies(self, reclassify: bool = True) -> bool:
         """Whether :meth:`detect` with ``reclassify`` runs the second stage: only with a
@@ -306,7 +316,7 @@ class Detector:
             "max_detections": overrides.get("max_detections", self.settings.max_detections),
             "reclassify": self.reclassifies(reclassify),
             "calibrated": self.calibrates(calibrated, overrides),
-            "keep_rejected": bool(keep_rejected) and self.reclassifies(reclassify),
+            "keep_rejected": self.keeps_rejected(reclassify, keep_rejected),
         }
 
     def voting_detections(

@@ -439,6 +439,15 @@ class JointBoostClassifier(BaseEstimator):
         ]
 
     @property
+    def max_decision_(self) -> np.ndarray:
+        """``(C,)``: the highest ``F(x, c)`` any ``x`` can get - per round the larger of
+        its stump's two values for the classes sharing it, ``k^c`` for the others."""
+        check_is_fitted(self, "features_")
+        subsets = np.asarray(self.subsets_, dtype=bool).reshape(-1, self.n_classes_)
+        larger = np.maximum(self.a_, self.b_)[:, None]
+        return np.where(subsets, larger, np.reshape(self.k_, subsets.shape)).sum(axis=0)
+
+    @property
     def selected_features_(self) -> np.ndarray:
         """The distinct feature indices used, in the order they were first picked."""
         check_is_fitted(self, "features_")

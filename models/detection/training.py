@@ -422,8 +422,9 @@ def evaluate_on(
     ``overrides`` replace the detection settings) and compare with its annotations by
     the paper's rule (``evaluate_detections``; truth views grouped like the detector's);
     ``progress`` (:data:`models.progress.Progress`) hears of each image. Returns the
-    report, with ``protocol`` (name "full", the peak threshold in voting units, whether
-    the second stage ran and the scores were ``calibrated``), ``detections_per_image``
+    report, with ``protocol`` (name "full" and :meth:`Detector.run_settings`: the peak
+    threshold in voting units, ``max_detections``, whether the second stage ran, the
+    scores were ``calibrated`` and rejected boxes kept), ``detections_per_image``
     and ``detect_ms_median`` added."""
     evaluated, seconds = [], []
     for item in tracked(images, progress, "detecting"):

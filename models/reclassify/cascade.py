@@ -279,23 +279,28 @@ class Cascade:
         }
 
 
-def rank_rejected_last(detections: Sequence[Detection], floor: float) -> list[Detection]:
-    """``detections`` best first, the ``stage="rejected"`` ones below all others: a
-    rejected box's score ``s`` becomes ``floor - exp(floor - s)``, which lies in
-    ``[floor - 1, floor)`` for ``s >= floor`` and keeps the rejected boxes' order.
-    ``floor`` is the lowest score a kept box can have (the peak threshold, or its
-    calibrated log-odds); the voting score moves to ``vote_score``. A ranking pooled over
-    scans (average precision) then puts every box the reclassifier accepts before every
-    box it rejects, and a threshold at ``floor`` gives the filtered list."""
-    if not np.isfinite(floor):
-        raise ValueError(f"ranking rejected boxes last needs a finite floor, got {floor}")
+def rank_rejected_last(
+    detections: Sequence[Detection], floor: float, ceiling: float
+) -> list[Detection]:
+    """``detections`` best first, the ``stage="rejected"`` ones below all others.
+    ``floor`` and ``ceiling`` bound every detection's score (the peak threshold and the
+    highest score the detector can give, or their calibrated log-odds); a rejected box's
+    score drops by ``ceiling - floor + 1``, so it lies at or below ``floor - 1``, under
+    every kept box, and the rejected boxes keep their order and spacing. The voting score
+    moves to ``vote_score``. A ranking pooled over scans (average precision) then puts
+    every box the reclassifier accepts before every box it rejects, and a threshold at
+    ``floor`` gives the filtered list."""
+    if not (np.isfinite(floor) and np.isfinite(ceiling)):
+        raise ValueError(
+            f"ranking rejected boxes last needs a finite floor and ceiling, got "
+            f"{floor} and {ceiling}"
+        )
+    drop = max(ceiling - floor, 0.0) + 1.0
     out = []
     for d in detections:
         if d.stage == "rejected":
             vote = d.score if d.vote_score is None else d.vote_score
-            # Clipped so a score far below the floor gives a large negative, not -inf.
-            score = floor - float(np.exp(min(floor - d.score, 700.0)))
-            d = replace(d, score=score, vote_score=vote)
+            d = replace(d, score=d.score - drop, vote_score=vote)
         out.append(d)
     out.sort(key=lambda d: -d.score)
     return out

@@ -104,7 +104,7 @@ def test_detect_without_the_second_stage_keeps_every_vote(dataset, model, capsys
     assert result["settings"]["keep_rejected"] is True
     kept, rejected = result["detections"][: len(final)], result["detections"][len(final) :]
     assert kept == final and rejected
-    assert all(d["stage"] == "rejected" and d["score"] < 0.0 for d in rejected)
+    assert all(d["stage"] == "rejected" and d["score"] <= -1.0 for d in rejected)
     assert sorted((d["label"], d["vote_score"]) for d in final + rejected) == sorted(
         (d["label"], d["score"]) for d in votes
     )

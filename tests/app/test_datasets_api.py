@@ -10,7 +10,9 @@ import time
 import cv2
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
+from app.schemas import EvaluationCreate
 from models.detection.artifact import sidecar_path
 from workers.detectors import DetectionOptions, evaluate_detector
 
@@ -353,3 +355,16 @@ def test_a_dataset_counts_its_own_views(client, one_scan):
     assert "has view=5; dataset four counts 4 views (0..3)" in response.json()["detail"]
     body["annotation"] = _shape_changed(annotation, description="view=3")
     assert client.put("/v1/datasets/four/items/a", json=body).status_code == 201
+
+
+def test_keep_rejected_needs_a_threshold_only_where_it_ranks_below_one():
+    """Cropped scores every peak unless given a threshold; without the second stage
+    nothing is rejected, so nothing needs one. The refusal names the field."""
+    cropped = {"detector": "small", "dataset": "rooms", "protocol": "cropped"}
+    EvaluationCreate(**cropped, keep_rejected=True, threshold=-5.0)
+    EvaluationCreate(**cropped, keep_rejected=True, reclassify=False)
+    EvaluationCreate(detector="small", dataset="rooms", keep_rejected=True)  # full
+    with pytest.raises(ValidationError) as refused:
+        EvaluationCreate(**cropped, keep_rejected=True)
+    (error,) = refused.value.errors()
+    assert error["loc"] == ("keep_rejected",) and "needs a threshold" in error["msg"]

@@ -101,15 +101,16 @@ def test_judge_follows_the_papers_rule_per_class():
     assert status.tolist() == [TP, FP, FP, TP, IGNORED, IGNORED]
 
 
-def test_lowest_log_odds_is_the_least_any_label_and_level_gives():
+def test_log_odds_range_is_reached_at_the_ends_of_the_voting_range():
     calibration = ScoreCalibration(
         slope=[1.0, 2.0], intercept=[[0.0, -1.0], [0.5, 3.0]], examples=[[1, 1], [1, 1]]
     )
-    # At F = 1: 1 + 0, 1 - 1, 2 + 0.5, 2 + 3; the least is label 1 at level 1.
-    assert calibration.lowest_log_odds(1.0) == 0.0
-    assert calibration.lowest_log_odds(-2.0) == -3.5  # label 2 at level 0: -4 + 0.5
+    # At F = 1: 1 + 0, 1 - 1, 2 + 0.5, 2 + 3; the least is label 1 at level 1, 0.
+    # At F = 4 (label 1) and 2 (label 2): 4, 3, 4.5, 7; the greatest is label 2 at level 1.
+    assert calibration.log_odds_range(1.0, [4.0, 2.0]) == (0.0, 7.0)
+    assert calibration.log_odds_range(-2.0, 3.0) == (-3.5, 9.0)  # -4 + 0.5; 6 + 3
     labels, levels = np.meshgrid([1, 2], [0, 1], indexing="ij")
-    for score in (1.0, 1.5, 7.0):  # no detection at or above the score gets less
-        assert calibration.log_odds(labels.ravel(), levels.ravel(), [score] * 4).min() >= (
-            calibration.lowest_log_odds(1.0)
-        )
+    low, high = calibration.log_odds_range(1.0, 3.0)
+    for score in (1.0, 1.5, 3.0):  # every score in the range maps inside it
+        odds = calibration.log_odds(labels.ravel(), levels.ravel(), [score] * 4)
+        assert low <= odds.min() and odds.max() <= high

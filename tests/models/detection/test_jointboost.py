@@ -259,3 +259,20 @@ def test_parameter_checks_and_sklearn_clone(rng):
         model.decision_function(X[:, :1])
     assert clone(model).get_params() == model.get_params()
     assert not hasattr(clone(model), "features_")
+
+
+def test_max_decision_is_the_highest_score_any_input_gets(rng):
+    """Brute force: with every round on a feature of its own (a fitted model's stumps,
+    moved to features 0..R-1), each feature just above or below its threshold covers
+    every combination of stump outcomes."""
+    X, Y = _problem(rng, n=200, n_features=6, n_classes=3)
+    fitted = JointBoostClassifier(n_rounds=6, n_thresholds=30, search="exhaustive").fit(X, Y)
+    assert np.all(fitted.decision_function(X) <= fitted.max_decision_ + 1e-12)
+    arrays = fitted.to_arrays()
+    arrays["features"] = np.arange(6)
+    model = JointBoostClassifier.from_arrays(arrays)
+    corners = np.zeros((2**6, 6))
+    for i in range(len(corners)):
+        for r in range(6):
+            corners[i, r] = model.thresholds_[r] + (1.0 if (i >> r) & 1 else -1.0)
+    np.testing.assert_allclose(model.max_decision_, model.decision_function(corners).max(axis=0))

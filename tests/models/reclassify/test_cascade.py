@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from models.detection.artifact import read_artifact, write_artifact
+from models.detection.calibration import calibrate_detector
 from models.detection.detector import Detector
 from models.detection.hough import Detection
 from models.detection.training import fit_detector, load_dataset, truth_json
@@ -344,21 +345,25 @@ def test_rank_rejected_last_hand_worked():
         Detection(2, 0.0, box, 1.0, True, "rejected"),
         Detection(1, 2.0, box, 1.0, True, "rejected", vote_score=9.0),  # calibrated
     ]
-    ranked = rank_rejected_last(detections, floor=0.0)
-    # Kept boxes first, by score; then the rejected, in their order, at -exp(-s).
+    # Scores in [0, 6]: the rejected drop by 6 - 0 + 1, in their order, gaps kept.
+    ranked = rank_rejected_last(detections, floor=0.0, ceiling=6.0)
     assert [(d.stage, d.score) for d in ranked] == [
         ("vote", 4.0),
         ("reclassified", 0.5),
-        ("rejected", -np.exp(-5.0)),
-        ("rejected", -np.exp(-2.0)),
-        ("rejected", -1.0),
+        ("rejected", -2.0),
+        ("rejected", -5.0),
+        ("rejected", -7.0),
     ]
     assert [d.vote_score for d in ranked] == [None, None, 5.0, 9.0, 0.0]
-    # A score far below the floor stays finite.
-    far = rank_rejected_last([Detection(1, -1e4, box, 1.0, True, "rejected")], floor=0.0)
-    assert np.isfinite(far[0].score) and far[0].score < -1e300
-    with pytest.raises(ValueError, match="finite floor"):
-        rank_rejected_last(detections, floor=-np.inf)
+    # Gaps survive far from 0 (a squash into [floor - 1, floor) would tie them).
+    far = [Detection(1, -50.0 + s, box, 1.0, True, "rejected") for s in (90.0, 60.0, 30.0)]
+    assert [d.score for d in rank_rejected_last(far, floor=-50.0, ceiling=40.0)] == [
+        -51.0,
+        -81.0,
+        -111.0,
+    ]
+    with pytest.raises(ValueError, match="finite floor and ceiling"):
+        rank_rejected_last(detections, floor=-np.inf, ceiling=6.0)
 
 
 def test_kept_rejected_boxes_rank_below_every_kept_box(two_stage, small_dataset):
@@ -378,7 +383,7 @@ def test_kept_rejected_boxes_rank_below_every_kept_box(two_stage, small_dataset)
         ]
         rejected = kept[n:]
         assert all(d.stage == "rejected" and d.low_confidence for d in rejected)
-        assert all(threshold - 1 <= d.score < threshold for d in rejected)
+        assert all(d.score <= threshold - 1 for d in rejected)
         kept_keys = {(d.label, tuple(d.box)) for d in final}
         assert [(d.label, d.vote_score) for d in rejected] == [
             (d.label, d.score) for d in votes if (d.label, tuple(d.box)) not in kept_keys
@@ -401,3 +406,30 @@ def test_kept_rejected_boxes_rank_below_every_kept_box(two_stage, small_dataset)
     assert two_stage.run_settings(keep_rejected=True)["keep_rejected"] is True
     with pytest.raises(ValueError, match="needs a finite threshold"):
         two_stage.detect(item.image, item.depth, keep_rejected=True, threshold=-np.inf)
+
+
+def test_a_calibrated_detector_keeps_rejected_boxes_below_its_kept_ones(two_stage, small_dataset):
+    """Calibrated log-odds, at the default threshold and far below it: the filtered list
+    first, then the rejected boxes, each its calibrated log-odds less one constant."""
+    train, test = small_dataset
+    calibrated = Detector(
+        **{**vars(two_stage), "calibration": calibrate_detector(two_stage, train)}
+    )
+    for item, threshold in ((test[0], 0.0), (test[1], 0.0), (test[0], -50.0)):
+        final = calibrated.detect(item.image, item.depth, threshold=threshold)
+        kept = calibrated.detect(item.image, item.depth, threshold=threshold, keep_rejected=True)
+        n = len(final)
+        assert [(d.label, d.score, d.stage) for d in kept[:n]] == [
+            (d.label, d.score, d.stage) for d in final
+        ]
+        rejected = kept[n:]
+        assert rejected and {d.stage for d in rejected} == {"rejected"}
+        assert max(d.score for d in rejected) <= min(d.score for d in final) - 1
+        odds = calibrated.calibration.log_odds(
+            [d.label for d in rejected],
+            calibrated.level_indices(rejected),
+            [d.vote_score for d in rejected],
+        )
+        drop = odds - np.array([d.score for d in rejected])
+        np.testing.assert_allclose(drop, drop[0], rtol=0, atol=1e-9)
+        assert drop[0] >= 1.0
