@@ -53,14 +53,20 @@ def test_fig16_compares_voting_with_the_cascade(run_experiment):
     result = run_experiment("fig16")
     runs = result["results"]
     stages = [f"sharing + reclassification ({v})" for v in ("paper", "ours")]
-    assert set(runs) == {"sharing", *stages}
+    kept = f"{stages[1]}, rejected kept"
+    assert set(runs) == {"sharing", *stages, kept}
     for run in stages:
         # The cascade only removes boxes, and some.
         assert runs[run]["detections_per_image"] < runs["sharing"]["detections_per_image"]
         assert set(result["cascades"][run]["classes"]) <= set(CLASSES)
+    for run in (*stages, kept):
         for gain in result["precision_gain"][run].values():
             n = len(gain["recall"])
             assert len(gain["precision_with"]) == len(gain["precision_without"]) == n
+    # Keeping the rejected boxes, ranked last: every vote again, and no AP lower.
+    assert runs[kept]["detections_per_image"] == runs["sharing"]["detections_per_image"]
+    for name, ap in runs[stages[1]]["ap"].items():
+        assert ap is None or runs[kept]["ap"][name] >= ap - 1e-12
     assert result["settings"][stages[0]]["features"] == "hog_lbp"
     assert result["settings"][stages[1]]["features"] == "hog_lbp_means"
 

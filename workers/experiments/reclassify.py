@@ -297,7 +297,9 @@ def band_on_test(report: dict, cascade) -> dict:
 def run_fig16(out_dir: Path, reduced: bool) -> dict:
     """Fig. 16: the four-class sharing detector (the paper's Section III-C setting) alone
     and with each second stage of :data:`FIG16_CASCADES` (300 rounds, RUS 80 %, logistic
-    regression), PR for chair and monitor on the same test scans."""
+    regression), PR for chair and monitor on the same test scans; ours also with the
+    boxes it rejects kept, ranked below every kept box (``keep_rejected``, not the
+    paper's)."""
     classes = DEFAULT_CLASSES
     train, test = _dut3d(reduced, classes)
     # Without the height gate, as its documented run (docs/EXPERIMENTS.md) was.
@@ -316,6 +318,8 @@ def run_fig16(out_dir: Path, reduced: bool) -> dict:
         reports[run] = evaluate_on(detector, test, reclassify=True)
         cascades[run] = detector.cascade.metadata(classes)
         bands[run] = band_on_test(reports["sharing"], detector.cascade)
+        if variant == "ours":
+            reports[f"{run}, rejected kept"] = evaluate_on(detector, test, keep_rejected=True)
     shown = ("chair", "monitor")
     plot_pr(reports, Path(out_dir) / "fig16.png", "Fig. 16: reclassification", shown)
     gains = {
@@ -323,7 +327,8 @@ def run_fig16(out_dir: Path, reduced: bool) -> dict:
             name: precision_gain(reports[run]["classes"][name], reports["sharing"]["classes"][name])
             for name in classes
         }
-        for run in cascades
+        for run in reports
+        if run != "sharing"
     }
     return _write(
         out_dir,
