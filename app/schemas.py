@@ -389,11 +389,11 @@ class EvaluationCreate(BaseModel):
     def options(self) -> DetectionOptions:
         """The run's options, as ``scandet evaluate``'s flags give them."""
         return DetectionOptions(
-            self.threshold,
-            self.reclassify,
-            self.calibrated,
-            tuple(self.skip_gates),
-            self.keep_rejected,
+            threshold=self.threshold,
+            reclassify=self.reclassify,
+            calibrated=self.calibrated,
+            skip_gates=tuple(self.skip_gates),
+            keep_rejected=self.keep_rejected,
         )
 
     @field_validator("keep_rejected")
@@ -403,7 +403,9 @@ class EvaluationCreate(BaseModel):
         validated first)."""
         given = info.data
         options = DetectionOptions(
-            given.get("threshold"), given.get("reclassify", True), keep_rejected=keep_rejected
+            threshold=given.get("threshold"),
+            reclassify=given.get("reclassify", True),
+            keep_rejected=keep_rejected,
         )
         check_protocol(given.get("protocol", "full"), options)
         return keep_rejected

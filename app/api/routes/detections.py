@@ -74,7 +74,11 @@ def detection_options(
     """The per-request :class:`~workers.detectors.DetectionOptions`, as ``scandet
     detect``'s flags; the result's ``settings`` says what ran."""
     return DetectionOptions(
-        threshold, reclassify, calibrated, tuple(skip_gate or ()), keep_rejected
+        threshold=threshold,
+        reclassify=reclassify,
+        calibrated=calibrated,
+        skip_gates=tuple(skip_gate or ()),
+        keep_rejected=keep_rejected,
     )
 
 
