@@ -2392,8 +2392,10 @@ components:
           enum:
           - full
           - cropped
+          - cropped_gated
           title: Protocol
-          description: Whole scans, or the paper's cropped and scaled objects.
+          description: Whole scans; the paper's cropped and scaled objects; or those
+            crops with the detector's range and height gates applied in the scan.
           default: full
         threshold:
           anyOf:
@@ -2403,8 +2405,8 @@ components:
           - type: 'null'
           title: Threshold
           description: 'Peak threshold on the voting score (a finite number): instead
-            of the detector''s (full), instead of none (cropped, where every peak
-            counts).'
+            of the detector''s (full), instead of none (cropped protocols, where every
+            peak counts).'
         reclassify:
           type: boolean
           title: Reclassify
@@ -2424,13 +2426,13 @@ components:
             - height
           type: array
           title: Skip Gates
-          description: Gates of the detector not to apply (full).
+          description: Gates of the detector not to apply (full, cropped_gated).
         keep_rejected:
           type: boolean
           title: Keep Rejected
           description: Keep the boxes the second stage rejects, scored below every
-            kept box (needs a threshold for cropped, which otherwise scores every
-            peak).
+            kept box (needs a threshold for the cropped protocols, which otherwise
+            score every peak).
           default: false
       type: object
       required:

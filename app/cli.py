@@ -544,6 +544,7 @@ def build_parser() -> argparse.ArgumentParser:
     from models.reclassify.cascade import CASCADE_DEFAULTS
     from models.rgbd.segmentation import SegmentationSettings
     from models.scan.bearing_angle import Direction
+    from workers.detectors import PROTOCOLS
 
     parser = argparse.ArgumentParser(
         prog="scandet", description="Detection for indoor 3-D laser scans and RGB-D frames."
@@ -818,9 +819,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     evaluate.add_argument(
         "--protocol",
-        choices=("full", "cropped"),
+        choices=PROTOCOLS,
         default="full",
-        help="full: whole scans, multiscale; cropped: the paper's per-object crops at one scale",
+        help="full: whole scans, multiscale; cropped: the paper's per-object crops at one "
+        "scale; cropped_gated: those crops with the model's gates (docs/DETECTION.md)",
     )
     _add_detection_options(evaluate)
     evaluate.add_argument("--quiet", action="store_true", help="no progress or summary")

@@ -18,7 +18,7 @@ from app.tables import (
     ScanRow,
 )
 from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES
-from workers.detectors import THRESHOLD_LIMIT, DetectionOptions, check_protocol
+from workers.detectors import PROTOCOLS, THRESHOLD_LIMIT, DetectionOptions, check_protocol
 
 
 class AngleSpan(BaseModel):
@@ -360,8 +360,10 @@ class EvaluationCreate(BaseModel):
     split: Literal["train", "test"] | None = Field(
         default=None, description="Default: test when the dataset marks one, else all items."
     )
-    protocol: Literal["full", "cropped"] = Field(
-        default="full", description="Whole scans, or the paper's cropped and scaled objects."
+    protocol: Literal[PROTOCOLS] = Field(
+        default="full",
+        description="Whole scans; the paper's cropped and scaled objects; or those crops "
+        "with the detector's range and height gates applied in the scan.",
     )
     threshold: float | None = Field(
         default=None,
@@ -369,7 +371,7 @@ class EvaluationCreate(BaseModel):
         le=THRESHOLD_LIMIT,
         allow_inf_nan=False,
         description="Peak threshold on the voting score (a finite number): instead of the "
-        "detector's (full), instead of none (cropped, where every peak counts).",
+        "detector's (full), instead of none (cropped protocols, where every peak counts).",
     )
     reclassify: bool = Field(default=True, description="Run the second stage, if any.")
     calibrated: bool = Field(
@@ -378,12 +380,13 @@ class EvaluationCreate(BaseModel):
         "never calibrates).",
     )
     skip_gates: list[Literal[GATES]] = Field(
-        default_factory=list, description="Gates of the detector not to apply (full)."
+        default_factory=list,
+        description="Gates of the detector not to apply (full, cropped_gated).",
     )
     keep_rejected: bool = Field(
         default=False,
         description="Keep the boxes the second stage rejects, scored below every kept box "
-        "(needs a threshold for cropped, which otherwise scores every peak).",
+        "(needs a threshold for the cropped protocols, which otherwise score every peak).",
     )
 
     def options(self) -> DetectionOptions:

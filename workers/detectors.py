@@ -259,8 +259,9 @@ def detect_scan(
     }
 
 
-#: ``scandet evaluate --protocol``: whole scans, or the paper's cropped-and-scaled objects.
-PROTOCOLS = ("full", "cropped")
+#: ``scandet evaluate --protocol``: whole scans, the paper's cropped-and-scaled objects,
+#: or those crops with the detector's gates applied in the scan.
+PROTOCOLS = ("full", "cropped", "cropped_gated")
 
 
 def check_protocol(protocol: str, options: DetectionOptions) -> None:
@@ -270,10 +271,10 @@ def check_protocol(protocol: str, options: DetectionOptions) -> None:
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
     keeps = options.keep_rejected and options.reclassify
-    if protocol == "cropped" and keeps and options.threshold is None:
+    if protocol != "full" and keeps and options.threshold is None:
         raise ValueError(
-            "keep_rejected with the cropped protocol needs a threshold: the protocol scores "
-            "every peak, and rejected boxes are ranked below the threshold"
+            f"keep_rejected with the {protocol} protocol needs a threshold: the protocol "
+            "scores every peak, and rejected boxes are ranked below the threshold"
         )
 
 
@@ -292,7 +293,8 @@ def evaluate_detector(
     for a multiview detector); ``progress`` (:data:`models.progress.Progress`) hears
     of each scan loaded and evaluated. ``protocol``: ``"full"`` detects on whole scans
     (:func:`evaluate_on`), ``"cropped"`` on the paper's per-object crops
-    (:func:`~models.detection.cropped.evaluate_cropped`). ``options`` change the
+    (:func:`~models.detection.cropped.evaluate_cropped`), ``"cropped_gated"`` on those
+    crops with the detector's gates applied in the scan. ``options`` change the
     detector's run as in :func:`detect_scan`; the report's ``gates`` lists those applied.
     Returns the report."""
     check_protocol(protocol, options)
@@ -307,16 +309,18 @@ def evaluate_detector(
     if protocol == "full":
         report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
     else:
+        gated = protocol == "cropped_gated"
         report = evaluate_cropped(
-            detector, images, annotated_views(dataset), progress=progress, **overrides
+            detector, images, annotated_views(dataset), progress=progress, gated=gated, **overrides
         )
+    gates = list(detector.gates) if protocol != "cropped" else []
     # The scans the height gate could not judge (no floor found): listed, not hidden.
-    height_gated = protocol == "full" and "height" in detector.gates
+    height_gated = "height" in gates
     floorless = sorted(item.name for item in images if item.floor is None) if height_gated else []
     report.update(
         {
             "detector": name,
-            "gates": list(detector.gates) if protocol == "full" else [],
+            "gates": gates,
             "scans_without_floor": floorless,
             "dataset": {"path": str(dataset.resolve()), "split": split, "images": len(images)},
             "skipped_labels": images.skipped,

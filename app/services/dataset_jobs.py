@@ -86,7 +86,8 @@ def plan_evaluation(
 ) -> tuple[JobRow, Callable[[], None]]:
     """A job evaluating ``detector_reference`` (``NAME`` or ``NAME:VERSION``) on dataset
     ``dataset_name``'s ``split`` (None: ``test`` when marked, else every item) by
-    ``protocol`` (``full`` or ``cropped``) with ``options``; it stores an evaluation."""
+    ``protocol`` (:data:`~workers.detectors.PROTOCOLS`) with ``options``; it stores an
+    evaluation."""
     if protocol not in PROTOCOLS:
         raise RejectedError(f"protocol: {protocol!r} is not one of {', '.join(PROTOCOLS)}")
     detector = find_detector(session, detector_reference)

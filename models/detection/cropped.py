@@ -18,7 +18,12 @@ gave one crop or several. We read it as follows (:func:`cropped_tests`):
   off centre; a scaled scan smaller than the window is used whole). Scale and place
   therefore come from the annotation: the detector is told the object's scale and
   roughly where it is, which the full-scan protocol does not tell it;
-* the detector runs at that one scale; a single-scale crop needs no range gate;
+* the detector runs at that one scale. The paper's detector has no gates, and by
+  default none applies; with ``gated`` (protocol ``cropped_gated``) the detector's
+  range and height gates judge each peak where its box lies in the scan, with the
+  scan's ranges and floor, at the crop's scale. A crop at the object's scale still
+  holds background at other ranges and heights, which the gates of the full-scan
+  detector would remove;
 * truths, in scan pixels: the object the crop was cut for, and the other objects of
   its class that are at least half inside the crop and within ``scale_tolerance`` of
   its scale (whole boxes, not clipped: detection boxes are not clipped either), unless
@@ -154,6 +159,7 @@ def evaluate_cropped(
     scale_tolerance: float = SCALE_TOLERANCE,
     rng: np.random.Generator | int | None = 0,
     progress: Progress | None = None,
+    gated: bool = False,
     **overrides,
 ) -> dict:
     """The cropped protocol: the detector at scale 1 on every :func:`cropped_tests`
@@ -163,11 +169,13 @@ def evaluate_cropped(
     ``threshold`` is given, so recall is not cut at the model's threshold.
     ``source_views`` (default the detector's) are the annotated views the detector's
     view groups were made from; ``progress`` (:data:`models.progress.Progress`) hears
-    of each scan.
+    of each scan. With ``gated`` the detector's gates apply, in the scan
+    (:meth:`Detector.detect`'s ``to_image``; the images need their ``depth`` and, for
+    the height gate, their floor).
 
-    Returns the ``evaluate_detections`` report with ``protocol`` (name, crop size,
-    jitter, scale tolerance, :meth:`Detector.run_settings` - ``calibrated`` never - and
-    crops per class) and ``detections_per_crop``.
+    Returns the ``evaluate_detections`` report with ``protocol`` (name, ``cropped`` or
+    ``cropped_gated``, crop size, jitter, scale tolerance, :meth:`Detector.run_settings`
+    - ``calibrated`` never - and crops per class) and ``detections_per_crop``.
     """
     if "scales" in overrides:
         raise ValueError("the cropped protocol detects at scale 1 only; do not pass scales")
@@ -180,9 +188,17 @@ def evaluate_cropped(
         if detector.n_views is not None:
             views = [view_group(item.views, source, detector.n_views)]
         tests = cropped_tests([item], detector.classes, size, jitter, scale_tolerance, rng, views)
+        # The floor is fitted (~50 ms a scan) only for a gate that uses it.
+        floor = item.floor if gated and detector.height_gates is not None else None
         for test in tests:
             name = detector.classes[test.label - 1]
-            found = detector.detections_json(detector.detect(test.image, None, **overrides))
+            if gated:
+                found = detector.detect(
+                    test.image, item.depth, floor, to_image=test.transform, **overrides
+                )
+            else:
+                found = detector.detect(test.image, None, **overrides)
+            found = detector.detections_json(found)
             detections = [d for d in found if d["label"] == name]
             for entry in detections:
                 box = test.transform.to_source(np.asarray(entry["box"]))
@@ -191,7 +207,7 @@ def evaluate_cropped(
             crops[name] += 1
     report = evaluate_detections(evaluated, detector.classes, n_views=detector.n_views)
     report["protocol"] = {
-        "name": "cropped",
+        "name": "cropped_gated" if gated else "cropped",
         "size": size,
         "jitter": jitter,
         "scale_tolerance": scale_tolerance,

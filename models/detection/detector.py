@@ -29,6 +29,7 @@ from models.detection.images import IMAGE_KINDS, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.progress import Progress, tracked
 from models.reclassify.cascade import Cascade, rank_rejected_last
+from models.scan.resample import PixelTransform
 
 #: Views of a DUT-3-D object annotation (the simulator's ``view=K``, K in 0..11).
 DEFAULT_SOURCE_VIEWS = 12
@@ -47,6 +48,13 @@ def view_group(views, source_views: int, n_views: int) -> np.ndarray:
     if np.any((views < -1) | (views >= source_views)):
         raise ValueError(f"views must be -1 or in 0..{source_views - 1}, got {views.tolist()}")
     return np.where(views < 0, -1, views * n_views // source_views)
+
+
+def _in_scan(candidates: hough.LevelCandidates, to_image: PixelTransform):
+    """``candidates`` of an image that ``to_image`` maps the scan to, as the gates see
+    them in the scan: boxes in scan pixels, the scale their level has on the scan."""
+    scale = candidates.scale * float(np.sqrt(to_image.scale_x * to_image.scale_y))
+    return replace(candidates, scale=scale, boxes=to_image.to_source(candidates.boxes))
 
 
 def _height_bounds(gates, n_labels: int) -> np.ndarray:
@@ -189,10 +197,18 @@ class Detector:
         ):
             raise ValueError(f"label_classes must lie in 1..{len(self.classes)}")
 
-    def keep(self, depth: np.ndarray | None, floor: height_gate.Floor | None = None):
+    def keep(
+        self,
+        depth: np.ndarray | None,
+        floor: height_gate.Floor | None = None,
+        to_image: PixelTransform | None = None,
+    ):
         """The ``keep`` of :func:`models.detection.hough.detect` for a scan with this
         depth (metres) and floor: the range gate (with a depth) and the height gate (with
-        a depth and a floor) that the detector has; None when neither applies."""
+        a depth and a floor) that the detector has; None when neither applies. With
+        ``to_image`` (scan pixels -> the detected image's: a crop, scaled) the gates
+        judge each box where it lies in the scan, at its level's scale times the
+        transform's."""
         applied = self.applied_gates(depth, floor)
         gates = []
         if "range" in applied:
@@ -204,6 +220,8 @@ class Detector:
             return None
 
         def keep(candidates) -> np.ndarray:
+            if to_image is not None:
+                candidates = _in_scan(candidates, to_image)
             # Both gates judge a box at its range: take it once, and ask the second gate
             # only about the boxes the first kept.
             ranges = range_gate.box_ranges(candidates.boxes, depth)
@@ -232,6 +250,7 @@ class Detector:
         reclassify: bool = True,
         calibrated: bool = True,
         keep_rejected: bool = False,
+        to_image: PixelTransform | None = None,
         **overrides,
     ) -> list[hough.Detection]:
         """:func:`models.detection.hough.detect` on a hole-filled BA image (image layout)
@@ -246,19 +265,23 @@ class Detector:
         the detections are re-ranked by it. With ``keep_rejected`` the boxes the second
         stage rejects stay, as ``stage="rejected"``, scored at least 1 below every kept
         box (:func:`~models.reclassify.cascade.rank_rejected_last`; it needs a finite
-        threshold). ``Detection.label`` is the model label: see :meth:`detections_json`
-        for class and view."""
-        shape = np.shape(image)[:2]
-        if depth is not None and np.shape(depth) != shape:
-            raise ValueError(f"depth {np.shape(depth)} and image {np.shape(image)} differ in shape")
+        threshold). ``image`` may be part of the scan, scaled (a crop of the cropped
+        protocol): ``to_image`` maps the scan's pixels, those of ``depth`` and ``floor``,
+        to it, and the gates judge each box in the scan (:meth:`keep`).
+        ``Detection.label`` is the model label: see :meth:`detections_json` for class and
+        view."""
+        # The scan's shape: the image's, or with to_image the depth's.
+        shape, of = (np.shape(image)[:2], "image") if to_image is None else (None, "depth")
+        if depth is not None:
+            if shape is not None and np.shape(depth) != shape:
+                raise ValueError(f"depth {np.shape(depth)} and image {shape} differ in shape")
+            shape = np.shape(depth)
         if floor is not None and (
             floor.per_metre.shape != shape or floor.at_zero.shape != shape[1:]
         ):
-            raise ValueError(
-                f"floor {floor.per_metre.shape} and image {np.shape(image)} differ in shape"
-            )
+            raise ValueError(f"floor {floor.per_metre.shape} and {of} {shape} differ in shape")
         options = {"scales": self.scales, "groups": self.label_classes}
-        options["keep"] = self.keep(depth, floor)
+        options["keep"] = self.keep(depth, floor, to_image)
         # Other scales than the trained ones: every label at every level.
         options["active"] = self.label_levels if "scales" not in overrides else None
         options.update(vars(self.settings), **overrides)

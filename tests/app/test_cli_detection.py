@@ -182,13 +182,18 @@ def test_a_scan_without_a_floor_is_not_height_gated_and_says_so(dataset, model):
     assert gated["settings"]["gates"] == ["range", "height"]
 
 
-def test_evaluate_cropped_protocol_counts_one_crop_per_object(dataset, model, tmp_path, capsys):
+@pytest.mark.parametrize("protocol", ["cropped", "cropped_gated"])
+def test_evaluate_cropped_protocol_counts_one_crop_per_object(
+    dataset, model, tmp_path, capsys, protocol
+):
     out = tmp_path / "cropped"
-    argv = ["evaluate", str(model), str(dataset), "--out", str(out), "--protocol", "cropped"]
+    argv = ["evaluate", str(model), str(dataset), "--out", str(out), "--protocol", protocol]
     assert main(argv) == 0
-    assert "cropped" in capsys.readouterr().out
+    assert protocol in capsys.readouterr().out
     report = json.loads((out / "report.json").read_text())
-    assert report["protocol"]["name"] == "cropped"
+    assert report["protocol"]["name"] == protocol
+    # The paper's crops have no gates; the gated ones the model's, in the scan.
+    assert report["gates"] == ([] if protocol == "cropped" else ["range", "height"])
     # One crop per test object of at least 10 x 10 px, counted per class.
     test_names = (dataset / "test.txt").read_text().split()
     expected = dict.fromkeys(report["classes"], 0)
@@ -230,6 +235,11 @@ def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
             ["evaluate", "{model}", "{dataset}", "--out", "{tmp}/r", "--protocol", "cropped"]
             + ["--keep-rejected"],
             "keep_rejected with the cropped protocol needs a threshold",
+        ),
+        (
+            ["evaluate", "{model}", "{dataset}", "--out", "{tmp}/r"]
+            + ["--protocol", "cropped_gated", "--keep-rejected"],
+            "keep_rejected with the cropped_gated protocol needs a threshold",
         ),
     ],
 )

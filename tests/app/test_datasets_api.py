@@ -226,6 +226,18 @@ def test_an_evaluation_runs_with_the_requests_options(
     assert report["gates"] == ["range"] and report["protocol"]["threshold"] == -1.0
     assert report["protocol"]["reclassify"] is False
     assert report["detections_per_image"] > default["detections_per_image"]
+    # The gated crops, through the same job: the CLI's report.
+    body = {**body, "protocol": "cropped_gated"}
+    del body["threshold"]
+    job = wait_for_job(client, client.post("/v1/evaluations", json=body).json()["id"])
+    assert job["status"] == "succeeded", job["error"]
+    report = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()["report"]
+    options = DetectionOptions(reclassify=False, skip_gates=("height",))
+    expected = evaluate_detector(
+        model, dataset, tmp_path / "crops", protocol="cropped_gated", options=options
+    )
+    assert report["classes"] == expected["classes"]
+    assert report["protocol"]["name"] == "cropped_gated" and report["gates"] == ["range"]
 
 
 def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
@@ -364,7 +376,8 @@ def test_keep_rejected_needs_a_threshold_only_where_it_ranks_below_one():
     EvaluationCreate(**cropped, keep_rejected=True, threshold=-5.0)
     EvaluationCreate(**cropped, keep_rejected=True, reclassify=False)
     EvaluationCreate(detector="small", dataset="rooms", keep_rejected=True)  # full
-    with pytest.raises(ValidationError) as refused:
-        EvaluationCreate(**cropped, keep_rejected=True)
-    (error,) = refused.value.errors()
-    assert error["loc"] == ("keep_rejected",) and "needs a threshold" in error["msg"]
+    for protocol in ("cropped", "cropped_gated"):
+        with pytest.raises(ValidationError) as refused:
+            EvaluationCreate(**{**cropped, "protocol": protocol}, keep_rejected=True)
+        (error,) = refused.value.errors()
+        assert error["loc"] == ("keep_rejected",) and "needs a threshold" in error["msg"]

@@ -119,23 +119,25 @@ class _Oracle:
 
     classes = CLASSES
     source_views = 12
+    height_gates = None  # no floor to fit
 
     def __init__(self, item, shift: float = 0.0, n_views: int | None = None):
         views = None if n_views is None else [view_group(item.views, 12, n_views)]
         self.tests = iter(cropped_tests([item], CLASSES, rng=0, views=views))
         self.shift, self.n_views = shift, n_views
-        self.thresholds, self.caps, self.views = [], [], []
+        self.thresholds, self.caps, self.views, self.scans = [], [], [], []
 
     def run_settings(self, reclassify=True, calibrated=True, **overrides) -> dict:
         # One stage, never calibrated.
         threshold = float(overrides["threshold"])
         return {"threshold": threshold, "reclassify": False, "calibrated": False}
 
-    def detect(self, image, depth, reclassify=True, **overrides):
-        assert overrides["scales"] == (1.0,) and depth is None
+    def detect(self, image, depth, floor=None, reclassify=True, to_image=None, **overrides):
+        assert overrides["scales"] == (1.0,) and floor is None
         self.thresholds.append(overrides["threshold"])
         self.caps.append(overrides.get("max_detections", "the detector's"))
         test = next(self.tests)
+        self.scans.append((depth, to_image, test.transform))
         np.testing.assert_array_equal(image, test.image)
         found, self.views = [], []
         for k, truth in enumerate(test.truth):
@@ -189,3 +191,19 @@ def test_evaluate_cropped_groups_truth_views_like_the_detector():
     # Chair crops: A's and B's hold A (group 0) and B (group 1); C's holds C (group 1).
     assert (views["0"]["n_truth"], views["1"]["n_truth"]) == (2, 3)
     assert views["0"]["ap"] == pytest.approx(1.0) and views["1"]["ap"] == pytest.approx(1.0)
+
+
+def test_gated_crops_give_the_detector_the_scan_and_where_the_crop_lies():
+    item = _scan()
+    item.depth = np.full(item.image.shape, 3.0, dtype=np.float32)
+    oracle = _Oracle(item)
+    plain = evaluate_cropped(oracle, [item])
+    assert plain["protocol"]["name"] == "cropped"
+    assert all(depth is None and to_image is None for depth, to_image, _ in oracle.scans)
+    oracle = _Oracle(item)
+    gated = evaluate_cropped(oracle, [item], gated=True)
+    assert gated["protocol"]["name"] == "cropped_gated"
+    assert len(oracle.scans) == 4
+    for depth, to_image, transform in oracle.scans:
+        assert depth is item.depth and to_image == transform
+    assert gated["classes"] == plain["classes"]  # the oracle's answers do not depend on it
