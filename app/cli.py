@@ -274,6 +274,7 @@ def _train(args: argparse.Namespace) -> int:
             "n_thresholds",
             "search",
             "learning_rate",
+            "n_members",
             "bootstrap_rounds",
             "mask_radius",
             "use_range",
@@ -310,11 +311,14 @@ def _train(args: argparse.Namespace) -> int:
         print(json.dumps(summary))
     elif not args.quiet:
         training = summary["training"]
+        members = training["n_members"]
+        ensemble = f"({members} members of {training['n_rounds']}) " if members > 1 else ""
         print(
             f"{args.out}: {len(summary['labels'])} labels ({', '.join(summary['classes'])}"
             f"{f', {args.views} views' if args.views else ''}), {summary['n_rounds']} rounds "
-            f"on {summary['n_fragments']} fragments, {training['dataset']['names']} scans "
-            f"({training['dataset']['split']}), {summary['seconds']} s"
+            f"{ensemble}on {summary['n_fragments']} fragments, "
+            f"{training['dataset']['names']} scans ({training['dataset']['split']}), "
+            f"{summary['seconds']} s"
         )
         if summary["reclassification"] is not None:
             stages = summary["reclassification"]["classes"]
@@ -696,6 +700,15 @@ def build_parser() -> argparse.ArgumentParser:
         "generalises better, docs/DETECTION.md)",
     )
     train.add_argument("--fragments", dest="n_fragments", type=_positive(int), default=None)
+    train.add_argument(
+        "--members",
+        dest="n_members",
+        type=_positive(int),
+        default=None,
+        help="an ensemble: train this many JointBoost models, each with its own fragments "
+        "and negatives, and score their mean (default 1; 3 adds ~0.03 cropped mAP at 3x "
+        "the fit and detection time, docs/DETECTION.md)",
+    )
     train.add_argument(
         "--bootstrap",
         dest="bootstrap_rounds",

@@ -47,6 +47,7 @@ patches that matter (training, all 2400 fragments at ~31 points per object).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -255,6 +256,31 @@ class FragmentDictionary:
             source_class=np.asarray(arrays["source_class"], dtype=np.int64),
             mask_radius=int(arrays["mask_radius"]) if "mask_radius" in arrays else 0,
             n_channels=_stored_channels(arrays),
+        )
+
+    @classmethod
+    def concatenated(cls, dictionaries: Sequence[FragmentDictionary]) -> FragmentDictionary:
+        """The fragments of ``dictionaries`` (same vote mask and channels) in order, the
+        patches zero-padded to the largest side."""
+        if not dictionaries:
+            raise ValueError("concatenating needs at least one dictionary")
+        kinds = {(d.mask_radius, d.n_channels) for d in dictionaries}
+        if len(kinds) > 1:
+            raise ValueError(f"dictionaries differ in (mask_radius, n_channels): {sorted(kinds)}")
+        side = max(d.patches.shape[1] for d in dictionaries)
+
+        def padded(patches: np.ndarray) -> np.ndarray:
+            extra = side - patches.shape[1]
+            return np.pad(patches, ((0, 0), (0, extra), (0, extra)))
+
+        return cls(
+            np.concatenate([padded(d.patches) for d in dictionaries]),
+            np.concatenate([d.sizes for d in dictionaries]),
+            np.concatenate([d.filter_index for d in dictionaries]),
+            np.concatenate([d.offset for d in dictionaries]),
+            np.concatenate([d.source_class for d in dictionaries]),
+            dictionaries[0].mask_radius,
+            dictionaries[0].n_channels,
         )
 
     def subset(self, indices) -> FragmentDictionary:

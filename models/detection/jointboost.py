@@ -40,7 +40,7 @@ A subset's error is the smallest over all features and thresholds.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from itertools import combinations
 
@@ -453,6 +453,33 @@ class JointBoostClassifier(BaseEstimator):
         check_is_fitted(self, "features_")
         _, first = np.unique(self.features_, return_index=True)
         return self.features_[np.sort(first)]
+
+    @classmethod
+    def averaged(cls, models: Sequence[JointBoostClassifier]) -> JointBoostClassifier:
+        """One classifier whose ``F(x, c)`` is the mean of the fitted ``models``' (an
+        ensemble; same labels) on their feature sets laid end to end, in order: model
+        ``i``'s feature ``j`` becomes ``j`` plus the features of the models before it.
+        Their rounds follow each other, each stump's ``a``, ``b`` and ``k`` divided by
+        the number of models; ``n_rounds`` is the total, the other parameters model 0's."""
+        if not models:
+            raise ValueError("averaging needs at least one model")
+        arrays = [model.to_arrays() for model in models]
+        n_labels = {int(a["n_classes"]) for a in arrays}
+        if len(n_labels) > 1:
+            raise ValueError(f"models with different label counts {sorted(n_labels)}")
+        widths = [int(a["n_features_in"]) for a in arrays]
+        offsets = np.cumsum([0, *widths[:-1]])
+        out = dict(arrays[0])
+        out["features"] = np.concatenate(
+            [a["features"] + offset for a, offset in zip(arrays, offsets, strict=True)]
+        )
+        for key in ("thresholds", "subsets", "errors"):
+            out[key] = np.concatenate([a[key] for a in arrays])
+        for key in ("a", "b", "k"):
+            out[key] = np.concatenate([a[key] for a in arrays]) / len(models)
+        out["n_features_in"] = np.array(sum(widths))
+        out["n_rounds"] = np.array(len(out["features"]))
+        return cls.from_arrays(out)
 
     # -- persistence (no pickle) ----------------------------------------------------
     _ARRAY_KEYS = ("features_", "thresholds_", "a_", "b_", "subsets_", "k_", "errors_")

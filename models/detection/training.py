@@ -31,6 +31,7 @@ from models.detection.detector import (
 )
 from models.detection.fragments import (
     OBJECT_WINDOW,
+    FragmentDictionary,
     centre_pixel,
     features_at,
     object_window,
@@ -66,6 +67,7 @@ TRAINING_DEFAULTS = {
     "use_range": True,
     "use_height": True,
     "bootstrap_rounds": 0,
+    "n_members": 1,
 }
 
 #: Quantiles of the training objects' scale factors used as pyramid levels by default.
@@ -499,6 +501,7 @@ def fit_detector(
     settings: DetectionSettings | None = None,
     image_kind: str = "bearing_angle",
     learning_rate: float = 1.0,
+    n_members: int = 1,
     progress: Progress | None = None,
 ) -> Detector:
     """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
@@ -517,7 +520,11 @@ def fit_detector(
        ``part_negatives`` pixels on objects of other scales; Eq. (6) features of all
        fragments.
     3. JointBoost with ``n_rounds`` shared stumps, ``n_thresholds``, ``search`` and
-       the shrinkage ``learning_rate`` (1 = the paper's).
+       the shrinkage ``learning_rate`` (1 = the paper's). With ``n_members`` > 1 (not in
+       the paper) steps 1-3 run that many times, each with its own fragments and
+       negatives from the one ``rng``, and the detector scores the mean of the members'
+       ``F(x, c)`` (:meth:`JointBoostClassifier.averaged`; the fragment dictionaries end
+       to end): an ensemble, one model in the file.
     4. ``box_sizes``: :func:`box_sizes_for` (per-label median normalised box);
        ``scales``: :func:`pyramid_scales` over all training boxes (``scale_quantiles``,
        ``scale_step``); ``label_levels``: :func:`active_levels`.
@@ -539,6 +546,11 @@ def fit_detector(
     """
     # JointBoost checks its parameters too, but only after the features are computed.
     JointBoostClassifier(n_rounds, n_thresholds, search, learning_rate)._check_params(1)
+    if int(n_members) != n_members or n_members < 1:
+        raise ValueError(f"n_members must be a whole number >= 1, got {n_members}")
+    if n_members > 1 and bootstrap_rounds:
+        # Mined negatives are features of one dictionary; the members have their own.
+        raise ValueError("bootstrap_rounds needs n_members = 1")
     classes = tuple(classes)
     config = {
         "classes": list(classes),
@@ -547,6 +559,7 @@ def fit_detector(
         "n_thresholds": n_thresholds,
         "search": search,
         "learning_rate": learning_rate,
+        "n_members": n_members,
         "n_negatives": n_negatives,
         "scale_quantiles": list(scale_quantiles),
         "bootstrap_rounds": bootstrap_rounds,
@@ -585,21 +598,6 @@ def fit_detector(
             f"{image_kind} images have {n_channels(image_kind)} channel(s); the training "
             f"images have {sorted(channels)}"
         )
-    dictionary = sample_fragments(
-        windows, window_classes, n_fragments, rng, mask_radius=mask_radius
-    )
-    X, y = training_examples(
-        [item.image for item in images],
-        [item.boxes for item in images],
-        [item.labels for item in images],
-        dictionary,
-        n_negatives=n_negatives,
-        rng=rng,
-        jitter=jitter,
-        part_negatives=part_negatives,
-        progress=progress,
-        difficult_per_image=[item.difficult for item in images],
-    )
 
     def boost(X, y) -> JointBoostClassifier:
         model = JointBoostClassifier(
@@ -611,6 +609,31 @@ def fit_detector(
         )
         return model.fit(X, y, progress=progress)
 
+    members, n_examples = [], np.zeros(2, dtype=np.int64)  # (positives, negatives)
+    for _ in range(n_members):
+        dictionary = sample_fragments(
+            windows, window_classes, n_fragments, rng, mask_radius=mask_radius
+        )
+        X, y = training_examples(
+            [item.image for item in images],
+            [item.boxes for item in images],
+            [item.labels for item in images],
+            dictionary,
+            n_negatives=n_negatives,
+            rng=rng,
+            jitter=jitter,
+            part_negatives=part_negatives,
+            progress=progress,
+            difficult_per_image=[item.difficult for item in images],
+        )
+        members.append((dictionary, boost(X, y)))
+        n_examples += [np.sum(y > 0), np.sum(y == 0)]
+    if n_members > 1:
+        dictionary = FragmentDictionary.concatenated([d for d, _ in members])
+        model = JointBoostClassifier.averaged([m for _, m in members])
+    else:
+        ((dictionary, model),) = members
+
     all_boxes = np.concatenate([item.boxes for item in trained])
     all_labels = np.concatenate([item.labels for item in trained])
     scales = pyramid_scales(all_boxes, scale_quantiles, step=scale_step)
@@ -620,7 +643,7 @@ def fit_detector(
         height_gates = _height_gates(trained, label_classes, box_sizes, scales)
     detector = Detector(
         dictionary=dictionary,
-        model=boost(X, y),
+        model=model,
         classes=classes,
         label_classes=label_classes,
         label_views=label_views,
@@ -642,7 +665,9 @@ def fit_detector(
         X = np.concatenate([X, mined])
         y = np.concatenate([y, np.zeros(len(mined), dtype=y.dtype)])
         detector.model = boost(X, y)
-    config["examples"] = {"positives": int(np.sum(y > 0)), "negatives": int(np.sum(y == 0))}
+        n_examples[1] += len(mined)
+    # Over all members: each has the same positives and its own negatives.
+    config["examples"] = {"positives": int(n_examples[0]), "negatives": int(n_examples[1])}
     return detector.compacted()
 
 

@@ -467,3 +467,17 @@ def test_two_channel_dictionary_round_trips_and_one_channel_arrays_are_unchanged
     for stored in (np.array(1), np.array(2.7), np.array([2])):
         with pytest.raises(ValueError, match="n_channels must be a whole number above 1"):
             FragmentDictionary.from_arrays({**arrays, "n_channels": stored})
+
+
+def test_concatenated_dictionaries_give_their_features_side_by_side(rng, dictionary):
+    small = sample_fragments([textured(rng, 14, 20)] * 3, np.array([1, 2, 3]), 15, rng)
+    joined = FragmentDictionary.concatenated([small, dictionary])
+    assert len(joined) == len(small) + len(dictionary)
+    image = textured(rng, 40, 52)
+    points = np.stack([rng.integers(0, 40, 30), rng.integers(0, 52, 30)], axis=1)
+    np.testing.assert_array_equal(
+        features_at(image, joined, points),
+        np.hstack([features_at(image, small, points), features_at(image, dictionary, points)]),
+    )
+    with pytest.raises(ValueError, match="mask_radius"):
+        FragmentDictionary.concatenated([dictionary, _with_mask(dictionary, 1)])

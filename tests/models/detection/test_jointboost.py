@@ -276,3 +276,35 @@ def test_max_decision_is_the_highest_score_any_input_gets(rng):
         for r in range(6):
             corners[i, r] = model.thresholds_[r] + (1.0 if (i >> r) & 1 else -1.0)
     np.testing.assert_allclose(model.max_decision_, model.decision_function(corners).max(axis=0))
+
+
+def test_averaged_models_score_the_mean_on_their_features_end_to_end(rng):
+    """An ensemble of two models fitted on different feature sets (and a third with
+    shrinkage): on the features laid side by side it scores the mean of their scores,
+    and its highest score is the mean of theirs."""
+    X1, Y = _problem(rng, n=150, n_features=5, n_classes=3)
+    X2 = X1[:, ::-1] + rng.normal(scale=0.3, size=X1.shape)
+    X3 = rng.normal(size=(150, 2)) + 0.5 * Y[:, None]
+    models = [
+        JointBoostClassifier(n_rounds=8, n_thresholds=20, search="exhaustive").fit(X1, Y),
+        JointBoostClassifier(n_rounds=5, n_thresholds=20, search="none").fit(X2, Y),
+        JointBoostClassifier(n_rounds=6, n_thresholds=20, learning_rate=0.5).fit(X3, Y),
+    ]
+    ensemble = JointBoostClassifier.averaged(models)
+    Xt = np.hstack([X1, X2, X3])
+    mean = np.mean(
+        [m.decision_function(X) for m, X in zip(models, (X1, X2, X3), strict=True)], axis=0
+    )
+    np.testing.assert_allclose(ensemble.decision_function(Xt), mean, atol=1e-12)
+    np.testing.assert_allclose(
+        ensemble.max_decision_, np.mean([m.max_decision_ for m in models], axis=0), atol=1e-12
+    )
+    assert ensemble.n_features_in_ == 12 and len(ensemble.features_) == ensemble.n_rounds == 19
+    assert JointBoostClassifier.averaged(models[:1]).decision_function(X1) == pytest.approx(
+        models[0].decision_function(X1)
+    )
+    two_labels = JointBoostClassifier(n_rounds=2, n_thresholds=10).fit(X1, np.minimum(Y, 2))
+    with pytest.raises(ValueError, match="label counts"):
+        JointBoostClassifier.averaged([models[0], two_labels])
+    with pytest.raises(ValueError, match="at least one"):
+        JointBoostClassifier.averaged([])

@@ -421,6 +421,38 @@ def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir):
     assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
 
 
+def test_an_ensemble_scores_the_mean_of_its_members(dataset_dir):
+    """``n_members=2``: member 0 is the single detector of the same seed (the members draw
+    from one generator in turn), its stumps halved; member 1 follows with its own
+    fragments and negatives; one model, one dictionary."""
+    dataset = load_dataset(dataset_dir, names=[f"scan{i:04d}" for i in range(6)])
+    options = dict(n_fragments=150, n_rounds=15, n_thresholds=32, search="best_first")
+    single = fit_detector(dataset, CLASSES, rng=0, **options)
+    pair = fit_detector(dataset, CLASSES, rng=0, n_members=2, **options)
+    assert pair.training["n_members"] == 2 and single.training["n_members"] == 1
+    first, second = pair.model, single.model
+    assert len(first.features_) == 30
+    np.testing.assert_array_equal(first.thresholds_[:15], second.thresholds_)
+    np.testing.assert_array_equal(first.subsets_[:15], second.subsets_)
+    np.testing.assert_allclose(first.a_[:15], second.a_ / 2, rtol=1e-15)
+    np.testing.assert_allclose(first.k_[:15], second.k_ / 2, rtol=1e-15)
+    # The first member's rounds vote with the single detector's fragments.
+    for j, k in zip(first.features_[:15], second.features_, strict=True):
+        size = pair.dictionary.sizes[j]
+        assert size == single.dictionary.sizes[k]
+        np.testing.assert_array_equal(
+            pair.dictionary.patches[j, :size, :size], single.dictionary.patches[k, :size, :size]
+        )
+    assert len(pair.dictionary) == len(np.unique(first.features_)) > len(single.dictionary)
+    assert pair.training["examples"]["positives"] == 2 * single.training["examples"]["positives"]
+    item = dataset[0]
+    assert pair.detect(item.image, item.depth, threshold=0.0)
+    with pytest.raises(ValueError, match="n_members must be a whole number >= 1"):
+        fit_detector(dataset, CLASSES, n_members=0, **options)
+    with pytest.raises(ValueError, match="bootstrap_rounds needs n_members = 1"):
+        fit_detector(dataset, CLASSES, n_members=2, bootstrap_rounds=1, **options)
+
+
 def test_training_reports_its_progress_stage_by_stage(dataset_dir):
     names = [f"scan{i:04d}" for i in range(6)]
     reports = []
