@@ -1149,8 +1149,9 @@ paths:
       - evaluations
       summary: Evaluate a detector on a dataset (a job)
       description: 'As `scandet evaluate`: AP per class (and view) by the paper''s
-        rule, on whole scans or the paper''s cropped objects. The job''s result names
-        the evaluation. Location names the job.'
+        rule, on whole scans, the paper''s cropped objects, or those crops with the
+        detector''s gates. The job''s result names the evaluation. Location names
+        the job.'
       operationId: evaluations-evaluate_detector
       requestBody:
         content:
@@ -2416,7 +2417,7 @@ components:
           type: boolean
           title: Calibrated
           description: Rank a calibrated detector's detections by log-odds (full;
-            cropped never calibrates).
+            the cropped protocols never calibrate).
           default: true
         skip_gates:
           items:

@@ -376,8 +376,8 @@ class EvaluationCreate(BaseModel):
     reclassify: bool = Field(default=True, description="Run the second stage, if any.")
     calibrated: bool = Field(
         default=True,
-        description="Rank a calibrated detector's detections by log-odds (full; cropped "
-        "never calibrates).",
+        description="Rank a calibrated detector's detections by log-odds (full; the cropped "
+        "protocols never calibrate).",
     )
     skip_gates: list[Literal[GATES]] = Field(
         default_factory=list,

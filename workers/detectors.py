@@ -260,14 +260,16 @@ def detect_scan(
 
 
 #: ``scandet evaluate --protocol``: whole scans, the paper's cropped-and-scaled objects,
-#: or those crops with the detector's gates applied in the scan.
-PROTOCOLS = ("full", "cropped", "cropped_gated")
+#: or those crops with the detector's gates applied in the scan; whether each runs the
+#: detector's gates.
+GATED_PROTOCOLS = {"full": True, "cropped": False, "cropped_gated": True}
+PROTOCOLS = tuple(GATED_PROTOCOLS)
 
 
 def check_protocol(protocol: str, options: DetectionOptions) -> None:
     """Raise ``ValueError`` naming what is wrong when ``protocol`` is not one of
     :data:`PROTOCOLS` or cannot run with ``options``: ``keep_rejected`` ranks rejected
-    boxes below the threshold, and the cropped protocol has none unless given."""
+    boxes below the threshold, and the cropped protocols have none unless given."""
     if protocol not in PROTOCOLS:
         raise ValueError(f"unknown protocol {protocol!r}; choose from {', '.join(PROTOCOLS)}")
     keeps = options.keep_rejected and options.reclassify
@@ -309,11 +311,11 @@ def evaluate_detector(
     if protocol == "full":
         report = evaluate_on(detector, images, annotated_views(dataset), progress, **overrides)
     else:
-        gated = protocol == "cropped_gated"
+        gated = GATED_PROTOCOLS[protocol]
         report = evaluate_cropped(
             detector, images, annotated_views(dataset), progress=progress, gated=gated, **overrides
         )
-    gates = list(detector.gates) if protocol != "cropped" else []
+    gates = list(detector.gates) if GATED_PROTOCOLS[protocol] else []
     # The scans the height gate could not judge (no floor found): listed, not hidden.
     height_gated = "height" in gates
     floorless = sorted(item.name for item in images if item.floor is None) if height_gated else []

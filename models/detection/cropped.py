@@ -188,16 +188,13 @@ def evaluate_cropped(
         if detector.n_views is not None:
             views = [view_group(item.views, source, detector.n_views)]
         tests = cropped_tests([item], detector.classes, size, jitter, scale_tolerance, rng, views)
+        depth = item.depth if gated else None
         # The floor is fitted (~50 ms a scan) only for a gate that uses it.
-        floor = item.floor if gated and detector.height_gates is not None else None
+        floor = item.floor if gated and detector.height_gates is not None and tests else None
         for test in tests:
             name = detector.classes[test.label - 1]
-            if gated:
-                found = detector.detect(
-                    test.image, item.depth, floor, to_image=test.transform, **overrides
-                )
-            else:
-                found = detector.detect(test.image, None, **overrides)
+            to_image = test.transform if gated else None
+            found = detector.detect(test.image, depth, floor, to_image=to_image, **overrides)
             found = detector.detections_json(found)
             detections = [d for d in found if d["label"] == name]
             for entry in detections:

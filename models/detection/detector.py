@@ -57,6 +57,37 @@ def _in_scan(candidates: hough.LevelCandidates, to_image: PixelTransform):
     return replace(candidates, scale=scale, boxes=to_image.to_source(candidates.boxes))
 
 
+def _check_scan_inputs(image_shape, depth, floor, to_image: PixelTransform | None) -> None:
+    """Raise ``ValueError`` naming what is wrong when the scan's ``depth`` and ``floor``
+    cannot be the image's (``to_image`` None: the same shape) or the scan the image was
+    cut from (``to_image``: a 2-D depth holding the image's whole extent)."""
+    scan = tuple(image_shape)
+    if depth is not None:
+        if np.ndim(depth) != 2:
+            raise ValueError(f"depth must be (rows, columns), got shape {np.shape(depth)}")
+        if to_image is None and np.shape(depth) != scan:
+            raise ValueError(f"depth {np.shape(depth)} and image {scan} differ in shape")
+        if to_image is not None:
+            region = to_image.to_source(np.array([0.0, 0.0, scan[1], scan[0]]))
+            slack = 1.0 / min(to_image.scale_x, to_image.scale_y)  # the scaled size is rounded
+            n_rows, n_cols = np.shape(depth)
+            if (
+                region[0] < -slack
+                or region[1] < -slack
+                or (region[2] > n_cols + slack or region[3] > n_rows + slack)
+            ):
+                raise ValueError(
+                    f"the image ({scan[1]} x {scan[0]} px) maps to scan pixels "
+                    f"{np.round(region, 1).tolist()}, outside the depth {np.shape(depth)}: "
+                    "depth and floor must be the whole scan's"
+                )
+        scan = np.shape(depth)
+    elif to_image is not None:
+        return  # nothing to judge in the scan: no gate applies
+    if floor is not None and (floor.per_metre.shape != scan or floor.at_zero.shape != scan[1:]):
+        raise ValueError(f"floor {floor.per_metre.shape} and scan {scan} differ in shape")
+
+
 def _height_bounds(gates, n_labels: int) -> np.ndarray:
     """``gates`` as float64 ``(n_labels, 4)`` low <= high pairs (infinite = open), or a
     ValueError naming what is wrong (a crafted file must not load as a gate that drops
@@ -270,16 +301,7 @@ class Detector:
         to it, and the gates judge each box in the scan (:meth:`keep`).
         ``Detection.label`` is the model label: see :meth:`detections_json` for class and
         view."""
-        # The scan's shape: the image's, or with to_image the depth's.
-        shape, of = (np.shape(image)[:2], "image") if to_image is None else (None, "depth")
-        if depth is not None:
-            if shape is not None and np.shape(depth) != shape:
-                raise ValueError(f"depth {np.shape(depth)} and image {shape} differ in shape")
-            shape = np.shape(depth)
-        if floor is not None and (
-            floor.per_metre.shape != shape or floor.at_zero.shape != shape[1:]
-        ):
-            raise ValueError(f"floor {floor.per_metre.shape} and {of} {shape} differ in shape")
+        _check_scan_inputs(np.shape(image)[:2], depth, floor, to_image)
         options = {"scales": self.scales, "groups": self.label_classes}
         options["keep"] = self.keep(depth, floor, to_image)
         # Other scales than the trained ones: every label at every level.

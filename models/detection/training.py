@@ -13,6 +13,7 @@ pyramid scales derived from the training boxes.
 
 from __future__ import annotations
 
+import numbers
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -546,8 +547,12 @@ def fit_detector(
     """
     # JointBoost checks its parameters too, but only after the features are computed.
     JointBoostClassifier(n_rounds, n_thresholds, search, learning_rate)._check_params(1)
-    if int(n_members) != n_members or n_members < 1:
-        raise ValueError(f"n_members must be a whole number >= 1, got {n_members}")
+    if (
+        not isinstance(n_members, numbers.Integral)
+        or isinstance(n_members, bool)
+        or (n_members < 1)
+    ):
+        raise ValueError(f"n_members must be a whole number >= 1, got {n_members!r}")
     if n_members > 1 and bootstrap_rounds:
         # Mined negatives are features of one dictionary; the members have their own.
         raise ValueError("bootstrap_rounds needs n_members = 1")
@@ -609,7 +614,7 @@ def fit_detector(
         )
         return model.fit(X, y, progress=progress)
 
-    members, n_examples = [], np.zeros(2, dtype=np.int64)  # (positives, negatives)
+    members, n_negatives_seen = [], 0
     for _ in range(n_members):
         dictionary = sample_fragments(
             windows, window_classes, n_fragments, rng, mask_radius=mask_radius
@@ -627,7 +632,7 @@ def fit_detector(
             difficult_per_image=[item.difficult for item in images],
         )
         members.append((dictionary, boost(X, y)))
-        n_examples += [np.sum(y > 0), np.sum(y == 0)]
+        n_negatives_seen += int(np.sum(y == 0))
     if n_members > 1:
         dictionary = FragmentDictionary.concatenated([d for d, _ in members])
         model = JointBoostClassifier.averaged([m for _, m in members])
@@ -665,9 +670,9 @@ def fit_detector(
         X = np.concatenate([X, mined])
         y = np.concatenate([y, np.zeros(len(mined), dtype=y.dtype)])
         detector.model = boost(X, y)
-        n_examples[1] += len(mined)
-    # Over all members: each has the same positives and its own negatives.
-    config["examples"] = {"positives": int(n_examples[0]), "negatives": int(n_examples[1])}
+        n_negatives_seen += len(mined)
+    # Every member has the same positives and negatives of its own: all are counted.
+    config["examples"] = {"positives": int(np.sum(y > 0)), "negatives": n_negatives_seen}
     return detector.compacted()
 
 

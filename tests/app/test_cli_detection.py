@@ -253,6 +253,13 @@ def test_bad_input_exits_2_naming_the_problem(
     assert message in err and err.count("\n") == 1
 
 
+def test_an_ensemble_cannot_bootstrap(small_args, dataset, tmp_path, capsys):
+    argv = ["train", str(dataset), "--out", str(tmp_path / "m.npz"), *small_args]
+    assert main([*argv, "--members", "2", "--bootstrap", "1"]) == 2
+    assert "bootstrap_rounds needs n_members = 1" in capsys.readouterr().err
+    assert not (tmp_path / "m.npz").exists()
+
+
 def test_train_multiview_without_range_gate(small_args, dataset, tmp_path, capsys):
     path = tmp_path / "chair2.npz"
     argv = ["train", str(dataset), "--out", str(path), "--classes", "chair", "--views", "2"]

@@ -48,7 +48,8 @@ def _get(session, evaluation_id: int) -> EvaluationRow:
     status_code=202,
     summary="Evaluate a detector on a dataset (a job)",
     description="As `scandet evaluate`: AP per class (and view) by the paper's rule, on "
-    "whole scans or the paper's cropped objects. The job's result names the evaluation. "
+    "whole scans, the paper's cropped objects, or those crops with the detector's gates. "
+    "The job's result names the evaluation. "
     "Location names the job.",
     responses={
         404: {"model": ErrorMessage, "description": "No such detector or dataset."},

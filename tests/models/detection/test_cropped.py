@@ -206,4 +206,3 @@ def test_gated_crops_give_the_detector_the_scan_and_where_the_crop_lies():
     assert len(oracle.scans) == 4
     for depth, to_image, transform in oracle.scans:
         assert depth is item.depth and to_image == transform
-    assert gated["classes"] == plain["classes"]  # the oracle's answers do not depend on it

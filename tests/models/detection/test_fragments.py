@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import io
 
 import cv2
@@ -481,3 +482,6 @@ def test_concatenated_dictionaries_give_their_features_side_by_side(rng, diction
     )
     with pytest.raises(ValueError, match="mask_radius"):
         FragmentDictionary.concatenated([dictionary, _with_mask(dictionary, 1)])
+    two = dataclasses.replace(dictionary, n_channels=2)
+    with pytest.raises(ValueError, match="n_channels"):
+        FragmentDictionary.concatenated([dictionary, two])

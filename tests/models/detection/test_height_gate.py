@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from models.detection.artifact import ArtifactError, read_artifact, write_artifact
-from models.detection.cropped import cropped_tests
+from models.detection.cropped import cropped_tests, evaluate_cropped
 from models.detection.detector import Detector
 from models.detection.height_gate import (
     Floor,
@@ -19,7 +19,6 @@ from models.detection.height_gate import (
     scan_floor,
 )
 from models.detection.hough import LevelCandidates
-from models.detection.range_gate import box_ranges, pyramid_margin
 from models.detection.training import fit_detector, ideal_boxes, load_dataset
 from models.scan.formats.threedtk import read_threedtk
 from models.scan.geometry import organized_points
@@ -333,63 +332,65 @@ def test_real_scans_floor_agrees_with_open3d_plane(real_data):
 
 
 def test_a_crop_is_gated_where_it_lies_in_the_scan(gated):
-    """Hand-worked: a range gate of 0.2-0.3 / m; the scan is 2 m away in its left 100
-    columns, 8 m beyond. A crop at half scale from column 90: its box at crop columns
-    0-4 lies at scan columns 90-98, 2 m away, where scale 0.5 fits (0.25 / m); its box
-    at 20-28 lies at 130-146, 8 m away (0.0625 / m). Read as scan pixels at scale 1
-    both boxes would lie 2 m away and fail (0.5 / m)."""
+    """Hand-worked: a range gate of 0.2-0.3 / m on a pyramid of step 1.19 (so it accepts
+    0.183-0.327 / m); the scan is 2 m away in its left 100 columns, 8 m beyond. A crop
+    from column 90 scaled by 0.8 across and 0.3 down: its scale is sqrt(0.8 * 0.3) =
+    0.49. Its box at crop columns 0-4 lies at scan columns 90-95, 2 m away: 0.245 / m,
+    kept (scale 0.8 alone would give 0.4, scale 0.3 alone 0.15: both refused). Its box
+    at 20-28 lies at 115-125, 8 m away: 0.061 / m. Read as scan pixels at scale 1 both
+    boxes would lie 2 m away: 0.5 / m."""
     _, detector, _ = gated
     n_labels = len(detector.label_classes)
     ranged = Detector(
         **{
             **vars(detector),
+            "scales": (1.0, 1 / 1.19),
+            "label_levels": np.ones((n_labels, 2), dtype=bool),
             "range_gates": np.tile([0.2, 0.3], (n_labels, 1)),
             "height_gates": None,
+            "calibration": None,
         }
     )
     depth = np.full((100, 200), 8.0, dtype=np.float32)
     depth[:, :100] = 2.0
-    crop = PixelTransform(origin_x=90.0, origin_y=0.0, scale_x=0.5, scale_y=0.5)
+    crop = PixelTransform(origin_x=90.0, origin_y=0.0, scale_x=0.8, scale_y=0.3)
     candidates = LevelCandidates(
         scale=1.0,
         peaks=np.array([[15, 2], [15, 24]]),
         labels=np.array([1, 1]),
         scores=np.array([1.0, 1.0]),
         boxes=np.array([[0.0, 10.0, 4.0, 20.0], [20.0, 10.0, 28.0, 20.0]]),
-        level=np.zeros((50, 60), dtype=np.float32),
+        level=np.zeros((30, 40), dtype=np.float32),
     )
     assert ranged.keep(depth, None, crop)(candidates).tolist() == [True, False]
     assert ranged.keep(depth)(candidates).tolist() == [False, False]
 
 
-def test_gated_crops_keep_only_boxes_the_scan_allows(gated):
-    """On simulated scans: what a crop keeps with the scan's depth and floor lies, in the
-    scan, within both gates at the crop's scale; the gates remove some of the crops'
-    peaks."""
+def test_gated_crops_are_the_crops_with_the_gates_the_detector_has(gated):
+    """With both gates skipped the gated crops are the paper's crops, report for report;
+    each gate removes peaks, and the height gate uses the scan's floor."""
     _, detector, test = gated
-    margin = pyramid_margin(detector.scales) * (1 + 1e-9)  # the pyramid's half step
-    options = {"scales": (1.0,), "threshold": -5.0, "reclassify": False}
-    n_gated = n_ungated = 0
-    for item in test[:2]:
-        for crop in cropped_tests([item], detector.classes, rng=0):
-            found = detector.detect(
-                crop.image, item.depth, item.floor, to_image=crop.transform, **options
-            )
-            n_gated += len(found)
-            n_ungated += len(detector.detect(crop.image, None, **options))
-            if not found:
-                continue
-            factor = np.sqrt(crop.transform.scale_x * crop.transform.scale_y)
-            boxes = crop.transform.to_source(np.array([d.box for d in found]))
-            labels = np.array([d.label for d in found])
-            ratio = factor / box_ranges(boxes, item.depth)
-            low, high = detector.range_gates[labels - 1].T
-            assert np.all(
-                ~np.isfinite(ratio) | ((ratio >= low / margin) & (ratio <= high * margin))
-            )
-            heights = box_edge_heights(boxes, item.depth, item.floor)
-            bounds = detector.height_gates[labels - 1]
-            slack = 0.1 + 1e-9
-            ok = (heights >= bounds[:, [0, 2]] - slack) & (heights <= bounds[:, [1, 3]] + slack)
-            assert (ok.all(axis=1) | ~np.isfinite(heights).all(axis=1)).all()
-    assert 0 < n_gated < n_ungated
+    plain = evaluate_cropped(detector, test)
+    none = evaluate_cropped(detector.without_gates(["range", "height"]), test, gated=True)
+    assert none["classes"] == plain["classes"]
+    range_only = evaluate_cropped(detector.without_gates(["height"]), test, gated=True)
+    both = evaluate_cropped(detector, test, gated=True)
+    counts = [r["detections_per_crop"] for r in (plain, range_only, both)]
+    assert counts[0] > counts[1] > counts[2] > 0
+    assert both["protocol"]["name"] == "cropped_gated" and plain["protocol"]["name"] == "cropped"
+
+
+def test_a_crop_needs_the_whole_scans_depth(gated):
+    _, detector, test = gated
+    item = test[0]
+    crop = next(iter(cropped_tests([item], detector.classes, rng=0)))
+    options = {"scales": (1.0,), "reclassify": False}
+    with pytest.raises(ValueError, match=r"depth must be \(rows, columns\)"):
+        detector.detect(crop.image, item.depth[..., None], to_image=crop.transform, **options)
+    # The crop's own shape is not the scan's: the crop maps outside it.
+    far = PixelTransform(origin_x=200.0, origin_y=200.0, scale_x=0.5, scale_y=0.5)
+    with pytest.raises(ValueError, match="outside the depth"):
+        detector.detect(crop.image, item.depth[:128, :128], to_image=far, **options)
+    with pytest.raises(ValueError, match="floor .* and scan .* differ in shape"):
+        small = Floor(item.floor.per_metre[:-1], item.floor.at_zero, np.zeros(3), 0.0)
+        detector.detect(crop.image, item.depth, small, to_image=crop.transform, **options)

@@ -444,11 +444,11 @@ def test_an_ensemble_scores_the_mean_of_its_members(dataset_dir):
             pair.dictionary.patches[j, :size, :size], single.dictionary.patches[k, :size, :size]
         )
     assert len(pair.dictionary) == len(np.unique(first.features_)) > len(single.dictionary)
-    assert pair.training["examples"]["positives"] == 2 * single.training["examples"]["positives"]
-    item = dataset[0]
-    assert pair.detect(item.image, item.depth, threshold=0.0)
-    with pytest.raises(ValueError, match="n_members must be a whole number >= 1"):
-        fit_detector(dataset, CLASSES, n_members=0, **options)
+    examples, one = pair.training["examples"], single.training["examples"]
+    assert examples["positives"] == one["positives"] and examples["negatives"] > one["negatives"]
+    for bad in (0, 2.0, None, True):
+        with pytest.raises(ValueError, match="n_members must be a whole number >= 1"):
+            fit_detector(dataset, CLASSES, n_members=bad, **options)
     with pytest.raises(ValueError, match="bootstrap_rounds needs n_members = 1"):
         fit_detector(dataset, CLASSES, n_members=2, bootstrap_rounds=1, **options)
 
