@@ -547,11 +547,8 @@ def fit_detector(
     """
     # JointBoost checks its parameters too, but only after the features are computed.
     JointBoostClassifier(n_rounds, n_thresholds, search, learning_rate)._check_params(1)
-    if (
-        not isinstance(n_members, numbers.Integral)
-        or isinstance(n_members, bool)
-        or (n_members < 1)
-    ):
+    integral = isinstance(n_members, numbers.Integral) and not isinstance(n_members, bool)
+    if not integral or n_members < 1:
         raise ValueError(f"n_members must be a whole number >= 1, got {n_members!r}")
     if n_members > 1 and bootstrap_rounds:
         # Mined negatives are features of one dictionary; the members have their own.
