@@ -394,6 +394,19 @@ paths:
           title: Keep Rejected
         description: Keep the boxes the second stage rejects (stage rejected), scored
           below every kept box.
+      - name: max_detections
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: integer
+            minimum: 1
+          - type: 'null'
+          description: Pass at most this many of the voting stage's best boxes on,
+            instead of the detector's max_detections.
+          title: Max Detections
+        description: Pass at most this many of the voting stage's best boxes on, instead
+          of the detector's max_detections.
       responses:
         '201':
           description: Successful Response
@@ -548,6 +561,19 @@ paths:
           title: Keep Rejected
         description: Keep the boxes the second stage rejects (stage rejected), scored
           below every kept box.
+      - name: max_detections
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - type: integer
+            minimum: 1
+          - type: 'null'
+          description: Pass at most this many of the voting stage's best boxes on,
+            instead of the detector's max_detections.
+          title: Max Detections
+        description: Pass at most this many of the voting stage's best boxes on, instead
+          of the detector's max_detections.
       responses:
         '201':
           description: Successful Response
@@ -2435,6 +2461,14 @@ components:
             kept box (needs a threshold for the cropped protocols, which otherwise
             score every peak).
           default: false
+        max_detections:
+          anyOf:
+          - type: integer
+            minimum: 1.0
+          - type: 'null'
+          title: Max Detections
+          description: 'Pass at most this many of the voting stage''s best boxes on:
+            instead of the detector''s (full), instead of all (cropped protocols).'
       type: object
       required:
       - detector

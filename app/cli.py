@@ -352,6 +352,13 @@ def _add_detection_options(parser: argparse.ArgumentParser) -> None:
         "every kept box (docs/RECLASSIFICATION.md)",
     )
     parser.add_argument(
+        "--max-detections",
+        type=_positive(int),
+        default=None,
+        help="pass at most this many of the voting stage's best boxes on (default: the "
+        "model's, 3000)",
+    )
+    parser.add_argument(
         "--skip-gate",
         dest="skip_gates",
         action="append",
@@ -372,6 +379,7 @@ def _detection_options(args: argparse.Namespace):
         calibrated=args.calibrated,
         skip_gates=tuple(args.skip_gates),
         keep_rejected=args.keep_rejected,
+        max_detections=args.max_detections,
     )
 
 

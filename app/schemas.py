@@ -388,6 +388,12 @@ class EvaluationCreate(BaseModel):
         description="Keep the boxes the second stage rejects, scored below every kept box "
         "(needs a threshold for the cropped protocols, which otherwise score every peak).",
     )
+    max_detections: int | None = Field(
+        default=None,
+        ge=1,
+        description="Pass at most this many of the voting stage's best boxes on: instead "
+        "of the detector's (full), instead of all (cropped protocols).",
+    )
 
     def options(self) -> DetectionOptions:
         """The run's options, as ``scandet evaluate``'s flags give them."""
@@ -397,6 +403,7 @@ class EvaluationCreate(BaseModel):
             calibrated=self.calibrated,
             skip_gates=tuple(self.skip_gates),
             keep_rejected=self.keep_rejected,
+            max_detections=self.max_detections,
         )
 
     @field_validator("keep_rejected")

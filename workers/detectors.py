@@ -155,13 +155,15 @@ class DetectionOptions:
     are calibrated (``calibrated``) where the detector has them, the gates
     (:data:`~models.detection.detector.GATES`) not to apply (``skip_gates``), and
     whether the boxes the second stage rejects are kept, ranked last
-    (``keep_rejected``)."""
+    (``keep_rejected``), and how many of the voting stage's best boxes go on
+    (``max_detections``; None: the detector's)."""
 
     threshold: float | None = None
     reclassify: bool = True
     calibrated: bool = True
     skip_gates: tuple[str, ...] = ()
     keep_rejected: bool = False
+    max_detections: int | None = None
 
     def __post_init__(self) -> None:
         if self.threshold is not None and not abs(self.threshold) <= THRESHOLD_LIMIT:
@@ -169,6 +171,9 @@ class DetectionOptions:
                 f"threshold must be a finite number within +-{THRESHOLD_LIMIT:.3g}, "
                 f"got {self.threshold}"
             )
+        cap = self.max_detections
+        if cap is not None and (not isinstance(cap, int) or isinstance(cap, bool) or cap < 1):
+            raise ValueError(f"max_detections must be an integer >= 1, got {cap!r}")
         unknown = sorted(set(self.skip_gates) - set(GATES))
         if unknown:
             raise ValueError(f"unknown gates {unknown}; choose from {', '.join(GATES)}")
@@ -184,6 +189,8 @@ class DetectionOptions:
         }
         if self.threshold is not None:
             kwargs["threshold"] = self.threshold
+        if self.max_detections is not None:
+            kwargs["max_detections"] = self.max_detections
         return kwargs
 
 

@@ -98,6 +98,11 @@ def test_detect_without_the_second_stage_keeps_every_vote(dataset, model, capsys
     # The cascade removes boxes and never adds or moves one.
     assert len(final) <= len(votes)
     assert {(d["label"], d["score"]) for d in final} <= {(d["label"], d["score"]) for d in votes}
+    # --max-detections: the voting stage's best boxes only.
+    argv = ["detect", str(model), scan, "--json", "--no-reclassify", "--no-segment"]
+    assert main([*argv, "--max-detections", "3"]) == 0
+    capped = json.loads(capsys.readouterr().out)
+    assert capped["settings"]["max_detections"] == 3 and capped["detections"] == votes[:3]
     # --keep-rejected: the same list, then the removed boxes, below the threshold.
     assert main(["detect", str(model), scan, "--json", "--no-segment", "--keep-rejected"]) == 0
     result = json.loads(capsys.readouterr().out)
@@ -165,6 +170,9 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
         DetectionOptions(skip_gates=["floor"])
     with pytest.raises(ValueError, match="finite number within"):
         DetectionOptions(threshold=1e300)
+    for cap in (0, 2.5, True):
+        with pytest.raises(ValueError, match="max_detections must be an integer >= 1"):
+            DetectionOptions(max_detections=cap)
 
 
 def test_a_scan_without_a_floor_is_not_height_gated_and_says_so(dataset, model):

@@ -217,6 +217,7 @@ def test_an_evaluation_runs_with_the_requests_options(
         "calibrated": True,
         "skip_gates": ["height"],
         "keep_rejected": False,
+        "max_detections": None,
     }
     report = client.get(f"/v1/evaluations/{job['result']['evaluation_id']}").json()["report"]
     options = DetectionOptions(threshold=-1.0, reclassify=False, skip_gates=("height",))
@@ -376,6 +377,8 @@ def test_keep_rejected_needs_a_threshold_only_where_it_ranks_below_one():
     EvaluationCreate(**cropped, keep_rejected=True, threshold=-5.0)
     EvaluationCreate(**cropped, keep_rejected=True, reclassify=False)
     EvaluationCreate(detector="small", dataset="rooms", keep_rejected=True)  # full
+    with pytest.raises(ValidationError, match="max_detections"):
+        EvaluationCreate(**cropped, max_detections=0)
     for protocol in ("cropped", "cropped_gated"):
         with pytest.raises(ValidationError) as refused:
             EvaluationCreate(**{**cropped, "protocol": protocol}, keep_rejected=True)

@@ -85,6 +85,12 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     assert high["detections"] == [d for d in votes["detections"] if d["score"] > cut]
     assert 0 < len(high["detections"]) < len(votes["detections"])
 
+    capped = client.post(url, params={**votes_params, "max_detections": 2}).json()
+    assert capped["settings"]["max_detections"] == 2
+    assert capped["detections"] == votes["detections"][:2]  # the best two by voting score
+    refused = client.post(url, params={**votes_params, "max_detections": 0})
+    assert refused.status_code == 422 and "max_detections" in json.dumps(refused.json())
+
     params = {"detector": "small", "skip_gate": ["height", "range"], "calibrated": "false"}
     ungated = client.post(url, params=params).json()
     options = DetectionOptions(calibrated=False, skip_gates=("range", "height"))
@@ -97,7 +103,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     assert {d["stage"] for d in kept["detections"][n:]} == {"rejected"}
     listed = client.get(url).json()["data"]
     assert [r["settings"] for r in listed] == [
-        r["settings"] for r in (default, votes, high, ungated, kept)
+        r["settings"] for r in (default, votes, high, capped, ungated, kept)
     ]
 
 

@@ -70,6 +70,14 @@ def detection_options(
             "below every kept box."
         ),
     ] = False,
+    max_detections: Annotated[
+        int | None,
+        Query(
+            ge=1,
+            description="Pass at most this many of the voting stage's best boxes on, "
+            "instead of the detector's max_detections.",
+        ),
+    ] = None,
 ) -> DetectionOptions:
     """The per-request :class:`~workers.detectors.DetectionOptions`, as ``scandet
     detect``'s flags; the result's ``settings`` says what ran."""
@@ -79,6 +87,7 @@ def detection_options(
         calibrated=calibrated,
         skip_gates=tuple(skip_gate or ()),
         keep_rejected=keep_rejected,
+        max_detections=max_detections,
     )
 
 
