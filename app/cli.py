@@ -373,14 +373,7 @@ def _detection_options(args: argparse.Namespace):
     :class:`~workers.detectors.DetectionOptions`."""
     from workers.detectors import DetectionOptions
 
-    return DetectionOptions(
-        threshold=args.threshold,
-        reclassify=args.reclassify,
-        calibrated=args.calibrated,
-        skip_gates=tuple(args.skip_gates),
-        keep_rejected=args.keep_rejected,
-        max_detections=args.max_detections,
-    )
+    return DetectionOptions.of(args)
 
 
 def _detect(args: argparse.Namespace) -> int:

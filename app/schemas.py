@@ -397,14 +397,7 @@ class EvaluationCreate(BaseModel):
 
     def options(self) -> DetectionOptions:
         """The run's options, as ``scandet evaluate``'s flags give them."""
-        return DetectionOptions(
-            threshold=self.threshold,
-            reclassify=self.reclassify,
-            calibrated=self.calibrated,
-            skip_gates=tuple(self.skip_gates),
-            keep_rejected=self.keep_rejected,
-            max_detections=self.max_detections,
-        )
+        return DetectionOptions.of(self)
 
     @field_validator("keep_rejected")
     @classmethod

@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
@@ -178,6 +178,12 @@ class DetectionOptions:
         if unknown:
             raise ValueError(f"unknown gates {unknown}; choose from {', '.join(GATES)}")
         object.__setattr__(self, "skip_gates", tuple(sorted(set(self.skip_gates))))
+
+    @classmethod
+    def of(cls, source) -> DetectionOptions:
+        """The options held by ``source``'s attributes of the same names (``scandet
+        detect``'s parsed flags, an evaluation request)."""
+        return cls(**{option.name: getattr(source, option.name) for option in fields(cls)})
 
     def detect_kwargs(self) -> dict:
         """These options as :meth:`Detector.detect` keywords (the gates are skipped with
