@@ -20,7 +20,13 @@ import numpy as np
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
-from models.detection.detector import DEFAULT_SOURCE_VIEWS, GATES, DetectionSettings, Detector
+from models.detection.detector import (
+    DEFAULT_SOURCE_VIEWS,
+    GATES,
+    DetectionSettings,
+    Detector,
+    check_max_detections,
+)
 from models.detection.height_gate import scan_floor
 from models.detection.images import detection_images
 from models.detection.training import (
@@ -171,9 +177,7 @@ class DetectionOptions:
                 f"threshold must be a finite number within +-{THRESHOLD_LIMIT:.3g}, "
                 f"got {self.threshold}"
             )
-        cap = self.max_detections
-        if cap is not None and (not isinstance(cap, int) or isinstance(cap, bool) or cap < 1):
-            raise ValueError(f"max_detections must be an integer >= 1, got {cap!r}")
+        check_max_detections(self.max_detections)
         unknown = sorted(set(self.skip_gates) - set(GATES))
         if unknown:
             raise ValueError(f"unknown gates {unknown}; choose from {', '.join(GATES)}")

@@ -129,9 +129,13 @@ class DetectionSettings:
     max_detections: int | None = 3000
 
     def __post_init__(self) -> None:
-        cap = self.max_detections
-        if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
-            raise ValueError(f"max_detections must be an integer >= 1 or None, got {cap!r}")
+        check_max_detections(self.max_detections)
+
+
+def check_max_detections(cap) -> None:
+    """Raise ``ValueError`` unless ``cap`` (``max_detections``) is None or an int >= 1."""
+    if cap is not None and (isinstance(cap, bool) or not isinstance(cap, int) or cap < 1):
+        raise ValueError(f"max_detections must be an integer >= 1 or None, got {cap!r}")
 
 
 @dataclass(eq=False)
