@@ -24,9 +24,16 @@ GIB = 1 << 30
 
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
-#: depth as two channels, the most accurate detector at the paper's settings, trained in
-#: about the time of BA alone (docs/DETECTION.md); ``scandet train`` keeps the paper's BA.
-SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {"image_kind": "bearing_angle+depth"}
+#: depth as two channels, 600 rounds at shrinkage 0.25 and scores calibrated per pyramid
+#: level - the most accurate single detector we measured on whole scans, at about 4x the
+#: fit and 2x the detection time of the paper's 150 rounds (docs/DETECTION.md, "The
+#: service's default detector"); ``scandet train`` keeps the paper's BA recipe.
+SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
+    "image_kind": "bearing_angle+depth",
+    "n_rounds": 600,
+    "learning_rate": 0.25,
+    "calibrate": True,
+}
 
 
 def _default_database_url(data: dict) -> str:

@@ -12,7 +12,10 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
   next to the obvious peer: one ``cv2.matchTemplate(TM_CCOEFF_NORMED)`` per fragment,
   cubed and shifted;
 * a detector trained the same way on the two-channel ``bearing_angle+depth`` image, on
-  both pyramids (its fragments come from either channel: more filtered images per level).
+  both pyramids (its fragments come from either channel: more filtered images per level);
+* the service's ``default`` detector: ``app.settings.SERVICE_TRAINING_DEFAULTS`` (600
+  rounds at shrinkage 0.25, calibrated, both stages; with ``--quick`` the small
+  configuration's sizes), as ``POST /v1/detect`` runs it.
 
 Writes section "detection" of docs/PERFORMANCE.md.
 """
@@ -26,6 +29,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
 import sys  # noqa: E402
+import tempfile  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -37,6 +41,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from report import machine, update_section  # noqa: E402
 
+from app.settings import SERVICE_TRAINING_DEFAULTS  # noqa: E402
+from models.detection.detector import Detector  # noqa: E402
 from models.detection.fragments import apply_filter, feature_maps  # noqa: E402
 from models.detection.height_gate import scan_floor  # noqa: E402
 from models.detection.training import (  # noqa: E402
@@ -46,6 +52,7 @@ from models.detection.training import (  # noqa: E402
     read_split,
 )
 from models.scan.formats.npz import read_npz  # noqa: E402
+from workers.detectors import train_detector  # noqa: E402
 from workers.experiments.datasets import ensure_preset  # noqa: E402
 
 TARGET_MS = 300.0
@@ -107,6 +114,17 @@ def _detect_ms(detector, test) -> tuple[float, float]:
     return full, reference
 
 
+def service_default(folder: Path, options: dict) -> tuple[Detector, float]:
+    """The service's ``default`` detector trained with ``options`` on ``folder``'s train
+    split as its bootstrap trains it (both stages), and the seconds the training took."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "default.npz"
+        start = time.perf_counter()
+        train_detector(folder, out, seed=0, reclassify={}, **options)
+        seconds = time.perf_counter() - start
+        return Detector.load(out), seconds
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="small model, 4 test scans")
@@ -141,6 +159,12 @@ def main() -> int:
     both_test = load_dataset(folder, [item.name for item in test], image_kind=both_kind)
     _ = [item.floor for item in both_test]
     both_full_ms, both_reference_ms = _detect_ms(both, both_test)
+    options = {**SERVICE_TRAINING_DEFAULTS, **(QUICK if args.quick else {})}
+    default, default_train_s = service_default(folder, options)
+    default_ms = _median_ms(
+        lambda item: default.detect(item.image, item.depth, item.floor), both_test
+    )
+    service = ", ".join(f"{k}={v}" for k, v in options.items())
     levels = ", ".join(f"{s:g}" for s in detector.scales)
     markdown = "\n".join(
         [
@@ -163,6 +187,9 @@ def main() -> int:
             f"| the same on the `{both_kind}` image ({len(both.dictionary)} fragments, "
             f"{len(both.scales)} levels) | {both_full_ms:.0f} |",
             f"| the same on the `{both_kind}` image, 3 levels | {both_reference_ms:.0f} |",
+            f"| the service's `default` ({service}; both stages; trained in "
+            f"{default_train_s:.0f} s; {len(default.dictionary)} fragments, "
+            f"{len(default.scales)} levels), as `POST /v1/detect` runs it | {default_ms:.0f} |",
             f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",
             f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
             f"fragments, full resolution) | {ours_maps_ms:.0f} |",

@@ -13,6 +13,7 @@ import pytest
 from pydantic import ValidationError
 
 from app.schemas import EvaluationCreate
+from app.settings import SERVICE_TRAINING_DEFAULTS
 from models.detection.artifact import sidecar_path
 from workers.detectors import DetectionOptions, evaluate_detector
 
@@ -152,8 +153,10 @@ def test_training_on_a_dataset_equals_the_command_line(
     wait_for_job, client, dataset, model, small_training
 ):
     fill_dataset(client, dataset)
-    # scandet train's image (model); the service's own default is BA + depth.
-    body = {"detector": "mine", "options": {**small_training, "image_kind": "bearing_angle"}}
+    # scandet train's recipe (model); the service's own defaults are BA + depth,
+    # shrinkage and calibration (SERVICE_TRAINING_DEFAULTS).
+    paper = {"image_kind": "bearing_angle", "learning_rate": 1.0, "calibrate": False}
+    body = {"detector": "mine", "options": {**small_training, **paper}}
     response = client.post("/v1/datasets/rooms/trainings", json=body)
     assert response.status_code == 202, response.text
     job = wait_for_job(client, response.json()["id"])
@@ -290,7 +293,7 @@ def test_a_cancelled_training_ends_failed_and_registers_nothing(
     job = client.post(
         "/v1/datasets/rooms/trainings", json={"detector": "mine", "options": small_training}
     ).json()
-    assert job["params"]["options"] == {"image_kind": "bearing_angle+depth", **small_training}
+    assert job["params"]["options"] == {**SERVICE_TRAINING_DEFAULTS, **small_training}
     cancelled = client.post(f"/v1/jobs/{job['id']}/cancel")
     assert cancelled.status_code == 200, cancelled.text
     assert cancelled.json()["status"] == "failed"

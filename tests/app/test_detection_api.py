@@ -16,6 +16,7 @@ from fastapi.testclient import TestClient
 
 from app.cli import main
 from app.main import create_app
+from app.settings import SERVICE_TRAINING_DEFAULTS
 from app.tables import JobRow
 from models.detection.artifact import npz_bytes
 from workers.detectors import DetectionOptions, detect_files
@@ -345,7 +346,7 @@ def test_first_start_trains_the_default_detector(
     )
     (job,) = client.get("/v1/jobs").json()["data"]
     assert job["kind"] == "bootstrap-default-detector" and job["status"] == "running"
-    assert job["params"]["training"] == {"image_kind": "bearing_angle+depth", **small_training}
+    assert job["params"]["training"] == {**SERVICE_TRAINING_DEFAULTS, **small_training}
     assert job["params"]["difficult"] == 0.5
     early = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET

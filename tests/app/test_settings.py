@@ -80,18 +80,26 @@ def test_unknown_default_training_options_are_refused_at_once(make_settings):
 
 
 def test_default_training_options_go_over_the_services_defaults(make_settings):
-    both = {"image_kind": "bearing_angle+depth"}
-    assert make_settings().bootstrap_training == both
+    service = {
+        "image_kind": "bearing_angle+depth",
+        "n_rounds": 600,
+        "learning_rate": 0.25,
+        "calibrate": True,
+    }
+    assert make_settings().bootstrap_training == service
     assert make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training == {
-        **both,
+        **service,
         "n_rounds": 5,
     }
-    ba = {"image_kind": "bearing_angle"}
-    assert make_settings(bootstrap_training=ba).bootstrap_training == ba
+    paper = {"image_kind": "bearing_angle", "n_rounds": 150, "learning_rate": 1.0}
+    assert make_settings(bootstrap_training=paper).bootstrap_training == {
+        **paper,
+        "calibrate": True,
+    }
 
 
 def test_an_empty_scheduler_address_means_the_local_pool(monkeypatch):
     monkeypatch.setenv("SCANDET_DASK_SCHEDULER", " ")
     assert Settings().dask_scheduler is None
     monkeypatch.setenv("SCANDET_BOOTSTRAP_TRAINING", '{"n_rounds": 40}')
-    assert Settings().bootstrap_training == {"image_kind": "bearing_angle+depth", "n_rounds": 40}
+    assert Settings().bootstrap_training["n_rounds"] == 40

@@ -8,7 +8,7 @@ import pytest
 
 
 def _valid(summary, classes):
-    for protocol in (summary, summary["cropped"]):
+    for protocol in (summary, summary["cropped"], summary["cropped_gated"]):
         assert set(protocol["ap"]) == set(classes)
         for ap in protocol["ap"].values():
             assert ap is None or 0.0 <= ap <= 1.0
@@ -25,7 +25,13 @@ def test_fig6_compares_sharing_with_none(run_experiment, tmp_path):
         assert all(ap is None or 0.0 <= ap <= 1.0 for ap in gated["ap"].values())
     assert result["train_images"] == 18 and result["test_images"] == 8
     assert result["settings"]["use_height"] is True
-    assert cv2.imread(str(tmp_path / "fig6_height_gate.png")) is not None
+    for name in ("fig6_height_gate.png", "fig6_cropped_gated.png"):
+        assert cv2.imread(str(tmp_path / name)) is not None
+    for reports in result["reports"].values():
+        cropped, gated = reports["cropped"]["protocol"], reports["cropped_gated"]["protocol"]
+        assert (cropped["name"], gated["name"]) == ("cropped", "cropped_gated")
+        # The same crops, judged with and without the gates.
+        assert cropped["crops"] == gated["crops"]
 
 
 @pytest.mark.slow

@@ -6,10 +6,12 @@ Each trains detectors with :data:`~models.detection.training.TRAINING_DEFAULTS` 
 paper's 2400 fragments, 150 rounds, 400 thresholds) without the height gate (their
 documented runs came before it) on a train split and evaluates them
 with the paper's rule (IoU > 0.5, each truth once, boxes under 10 x 10 px ignored) on a
-test split by two protocols - whole scans at the model's threshold, and our reading of
+test split by three protocols - whole scans at the model's threshold, and our reading of
 the paper's cropped-and-scaled test images (:mod:`models.detection.cropped`, every
-peak) - writing ``NAME.json`` (settings, per-class AP per protocol, precision/recall
-curves, timings), ``NAME.png`` and ``NAME_cropped.png`` (the PR curves).
+peak), without the detector's gates (the paper's detector had none) and with them
+(``cropped_gated``, ours) - writing ``NAME.json`` (settings, per-class AP per protocol,
+precision/recall curves, timings), ``NAME.png``, ``NAME_cropped.png`` and
+``NAME_cropped_gated.png`` (the PR curves).
 
 Splits: ``fig6`` / ``fig13`` use the ``dut3d`` preset's Table III split (20 training
 images per class). The full run evaluates the first :data:`FULL_TEST_IMAGES` test scans
@@ -76,12 +78,14 @@ HEIGHT_GATED = "full_height_gate"
 
 
 def _summaries(reports: dict) -> dict:
-    """``{run: {"map", "ap", "cropped": {"map", "ap"}}}``: the full-scan summary with
-    the cropped protocol's beside it (and :data:`HEIGHT_GATED`'s where it was run)."""
+    """``{run: {"map", "ap", "cropped": {"map", "ap"}, "cropped_gated": ...}}``: the
+    full-scan summary with the cropped protocols' beside it (and :data:`HEIGHT_GATED`'s
+    where it was run)."""
+    extra = ("cropped", "cropped_gated", HEIGHT_GATED)
     return {
         run: {
             **_summary(both["full"]),
-            **{key: _summary(both[key]) for key in ("cropped", HEIGHT_GATED) if key in both},
+            **{key: _summary(both[key]) for key in extra if key in both},
         }
         for run, both in reports.items()
     }
@@ -120,9 +124,10 @@ def _write(out_dir: Path, name: str, result: dict) -> dict:
 
 def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings: dict) -> dict:
     """Train one detector per run (``{run name: (train, test, fit_detector keywords)}``),
-    evaluate each on its test scans by both protocols - whole scans (``evaluate_on``)
-    and the paper's per-object crops (``evaluate_cropped``) - plot their PR curves into
-    ``NAME.png`` (full) and ``NAME_cropped.png`` and write ``NAME.json``.
+    evaluate each on its test scans - whole scans (``evaluate_on``) and the paper's
+    per-object crops (``evaluate_cropped``) without and with the detector's gates - plot
+    their PR curves into ``NAME.png`` (full), ``NAME_cropped.png`` and
+    ``NAME_cropped_gated.png`` and write ``NAME.json``.
 
     A detector trained with a height gate (``use_height``) is evaluated on whole scans
     both without it (``full``, comparable with the ungated runs) and with it
@@ -138,10 +143,15 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
         reports[run] = {
             "full": evaluate_on(detector.without_gates(["height"]), test),
             "cropped": evaluate_cropped(detector, test),
+            "cropped_gated": evaluate_cropped(detector, test, gated=True),
         }
         if detector.height_gates is not None:
             reports[run][HEIGHT_GATED] = evaluate_on(detector, test)
-    protocols = [("full", "", "full"), ("cropped", "_cropped", "cropped")]
+    protocols = [
+        ("full", "", "full"),
+        ("cropped", "_cropped", "cropped"),
+        ("cropped_gated", "_cropped_gated", "cropped, gates"),
+    ]
     if all(HEIGHT_GATED in both for both in reports.values()):
         protocols.append((HEIGHT_GATED, "_height_gate", "full, height gate"))
     for protocol, suffix, caption in protocols:
