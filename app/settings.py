@@ -17,6 +17,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError
 
+from models.detection.training import TRAINING_DEFAULTS
 from workers.tasks import check_training_options
 
 MIB = 1 << 20
@@ -25,15 +26,30 @@ GIB = 1 << 30
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
 #: depth as two channels, 600 rounds at shrinkage 0.25 and scores calibrated per pyramid
-#: level - the most accurate single detector we measured on whole scans, at about 4x the
-#: fit and 2x the detection time of the paper's 150 rounds (docs/DETECTION.md, "The
-#: service's default detector"); ``scandet train`` keeps the paper's BA recipe.
+#: level: +0.05 whole-scan mAP over the paper's 150 rounds, at about 2.3x the fit and 2x
+#: the detection time (docs/DETECTION.md, "The service's default detector");
+#: ``scandet train`` keeps the paper's BA recipe. See :func:`with_service_defaults`.
 SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
     "image_kind": "bearing_angle+depth",
     "n_rounds": 600,
     "learning_rate": 0.25,
     "calibrate": True,
 }
+
+#: Service defaults that hold only together: 150 rounds at shrinkage 0.25 seldom reach
+#: the peak threshold (a detector that never fires), 600 at full steps over-fit.
+SHRINKAGE_RECIPE = ("n_rounds", "learning_rate")
+
+
+def with_service_defaults(options: dict[str, Any]) -> dict[str, Any]:
+    """Training ``options`` over :data:`SERVICE_TRAINING_DEFAULTS`. Options that set
+    one key of :data:`SHRINKAGE_RECIPE` but not the other get the paper's value of the
+    other (``TRAINING_DEFAULTS``), not the service's: ``{"n_rounds": 150}`` is the
+    paper's 150 full rounds."""
+    defaults = dict(SERVICE_TRAINING_DEFAULTS)
+    if any(key in options for key in SHRINKAGE_RECIPE):
+        defaults.update({key: TRAINING_DEFAULTS[key] for key in SHRINKAGE_RECIPE})
+    return {**defaults, **options}
 
 
 def _default_database_url(data: dict) -> str:
@@ -114,14 +130,14 @@ class Settings(BaseSettings):
         le=1,
         description="The simulated dataset flags an object difficult (not trained on) when "
         "less than this share of it is in view, as `scandet simulate --difficult`; 0 flags "
-        "none. Training without them lifts a BA detector's whole-scan mAP; the two-channel "
-        "default gains nothing measurable (docs/DETECTION.md).",
+        "none. Training without them lifts the default's whole-scan mAP (docs/DETECTION.md).",
     )
     bootstrap_training: dict[str, Any] = Field(
         default_factory=dict,
         description="Training options of the default detector (JSON object), over "
-        'SERVICE_TRAINING_DEFAULTS and the paper\'s defaults, e.g. {"n_rounds": 150, '
-        '"reclassify": {"n_rounds": 300}} or {"image_kind": "bearing_angle"}.',
+        "SERVICE_TRAINING_DEFAULTS and the paper's defaults (with_service_defaults), e.g. "
+        '{"n_rounds": 150, "calibrate": false} (the paper\'s rounds), {"reclassify": '
+        '{"n_rounds": 300}} or {"image_kind": "bearing_angle"}.',
     )
 
     @field_validator("data_dir", "blob_dir", "detector_dir", mode="before")
@@ -149,7 +165,7 @@ class Settings(BaseSettings):
     @classmethod
     def _check_training_options(cls, value: dict[str, Any]) -> dict[str, Any]:
         # Checked here, not minutes into the first start's training.
-        value = {**SERVICE_TRAINING_DEFAULTS, **value}
+        value = with_service_defaults(value)
         check_training_options(value)
         return value
 

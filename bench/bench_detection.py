@@ -13,9 +13,10 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
   cubed and shifted;
 * a detector trained the same way on the two-channel ``bearing_angle+depth`` image, on
   both pyramids (its fragments come from either channel: more filtered images per level);
-* the service's ``default`` detector: ``app.settings.SERVICE_TRAINING_DEFAULTS`` (600
-  rounds at shrinkage 0.25, calibrated, both stages; with ``--quick`` the small
-  configuration's sizes), as ``POST /v1/detect`` runs it.
+* the service's ``default`` detector, trained as its bootstrap trains it (the preset
+  with difficult objects flagged, ``app.settings.with_service_defaults``: 600 rounds at
+  shrinkage 0.25, calibrated, both stages; ``--quick``: the small configuration's
+  sizes), ``Detector.detect`` as the service calls it.
 
 Writes section "detection" of docs/PERFORMANCE.md.
 """
@@ -41,7 +42,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from report import machine, update_section  # noqa: E402
 
-from app.settings import SERVICE_TRAINING_DEFAULTS  # noqa: E402
+from app.settings import Settings, with_service_defaults  # noqa: E402
 from models.detection.detector import Detector  # noqa: E402
 from models.detection.fragments import apply_filter, feature_maps  # noqa: E402
 from models.detection.height_gate import scan_floor  # noqa: E402
@@ -159,8 +160,10 @@ def main() -> int:
     both_test = load_dataset(folder, [item.name for item in test], image_kind=both_kind)
     _ = [item.floor for item in both_test]
     both_full_ms, both_reference_ms = _detect_ms(both, both_test)
-    options = {**SERVICE_TRAINING_DEFAULTS, **(QUICK if args.quick else {})}
-    default, default_train_s = service_default(folder, options)
+    options = with_service_defaults(QUICK if args.quick else {})
+    difficult = Settings.model_fields["bootstrap_difficult"].default
+    flagged = ensure_preset("dut3d", difficult=difficult)
+    default, default_train_s = service_default(flagged, options)
     default_ms = _median_ms(
         lambda item: default.detect(item.image, item.depth, item.floor), both_test
     )
@@ -189,7 +192,8 @@ def main() -> int:
             f"| the same on the `{both_kind}` image, 3 levels | {both_reference_ms:.0f} |",
             f"| the service's `default` ({service}; both stages; trained in "
             f"{default_train_s:.0f} s; {len(default.dictionary)} fragments, "
-            f"{len(default.scales)} levels), as `POST /v1/detect` runs it | {default_ms:.0f} |",
+            f"{len(default.scales)} levels; `detect` only: the service also makes the "
+            f"images, fits the floor and segments the boxes) | {default_ms:.0f} |",
             f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",
             f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
             f"fragments, full resolution) | {ours_maps_ms:.0f} |",

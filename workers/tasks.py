@@ -58,7 +58,7 @@ class StoredFileError(RuntimeError):
 
 def check_training_options(options: dict) -> None:
     """Raise ``ValueError`` naming the keys of ``options`` that training does not take,
-    or an ``image_kind`` it does not know."""
+    a ``calibrate`` that is not a boolean, or an ``image_kind`` it does not know."""
     unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
     reclassify = options.get("reclassify") or {}
     if not isinstance(reclassify, dict):
@@ -66,6 +66,10 @@ def check_training_options(options: dict) -> None:
     unknown |= {f"reclassify.{key}" for key in set(reclassify) - set(CASCADE_DEFAULTS)}
     if unknown:
         raise ValueError(f"unknown training options {sorted(unknown)}")
+    if not isinstance(options.get("calibrate", False), bool):
+        raise ValueError(
+            f"training option calibrate must be true or false, got {options['calibrate']!r}"
+        )
     if options.get("image_kind", IMAGE_KINDS[0]) not in IMAGE_KINDS:
         raise ValueError(
             f"training option image_kind must be one of {list(IMAGE_KINDS)}, "

@@ -22,7 +22,7 @@ from app.errors import RejectedError
 from app.repositories import jobs as jobs_repo
 from app.services.datasets import dataset_task_input, get_dataset
 from app.services.detectors import check_name_kind, detector_file, find_detector, registering
-from app.settings import SERVICE_TRAINING_DEFAULTS, Settings
+from app.settings import Settings, with_service_defaults
 from app.tables import EvaluationRow, JobRow
 from workers.detectors import AS_TRAINED, PROTOCOLS, DetectionOptions
 from workers.tasks import check_training_options, evaluate_on_items, train_on_items
@@ -51,8 +51,8 @@ def plan_training(
     """A job training the next version of ``detector_name`` on dataset
     ``dataset_name`` (the items not marked ``test``) with ``seed`` and
     training ``options`` (:func:`~workers.tasks.train_on_items`) over the service's
-    (:data:`~app.settings.SERVICE_TRAINING_DEFAULTS`)."""
-    options = {**SERVICE_TRAINING_DEFAULTS, **options}
+    (:func:`~app.settings.with_service_defaults`)."""
+    options = with_service_defaults(options)
     try:
         check_training_options(options)
     except ValueError as exc:

@@ -13,7 +13,7 @@ import pytest
 from pydantic import ValidationError
 
 from app.schemas import EvaluationCreate
-from app.settings import SERVICE_TRAINING_DEFAULTS
+from app.settings import with_service_defaults
 from models.detection.artifact import sidecar_path
 from workers.detectors import DetectionOptions, evaluate_detector
 
@@ -293,7 +293,7 @@ def test_a_cancelled_training_ends_failed_and_registers_nothing(
     job = client.post(
         "/v1/datasets/rooms/trainings", json={"detector": "mine", "options": small_training}
     ).json()
-    assert job["params"]["options"] == {**SERVICE_TRAINING_DEFAULTS, **small_training}
+    assert job["params"]["options"] == with_service_defaults(small_training)
     cancelled = client.post(f"/v1/jobs/{job['id']}/cancel")
     assert cancelled.status_code == 200, cancelled.text
     assert cancelled.json()["status"] == "failed"

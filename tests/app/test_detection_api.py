@@ -16,7 +16,7 @@ from fastapi.testclient import TestClient
 
 from app.cli import main
 from app.main import create_app
-from app.settings import SERVICE_TRAINING_DEFAULTS
+from app.settings import with_service_defaults
 from app.tables import JobRow
 from models.detection.artifact import npz_bytes
 from workers.detectors import DetectionOptions, detect_files
@@ -346,7 +346,7 @@ def test_first_start_trains_the_default_detector(
     )
     (job,) = client.get("/v1/jobs").json()["data"]
     assert job["kind"] == "bootstrap-default-detector" and job["status"] == "running"
-    assert job["params"]["training"] == {**SERVICE_TRAINING_DEFAULTS, **small_training}
+    assert job["params"]["training"] == with_service_defaults(small_training)
     assert job["params"]["difficult"] == 0.5
     early = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
@@ -367,6 +367,10 @@ def test_first_start_trains_the_default_detector(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
     )
     assert response.status_code == 201 and response.json()["detector"] == "default:1"
+    # The service's defaults: calibrated, both stages; and it finds something.
+    result = response.json()
+    assert result["settings"]["calibrated"] is True and result["settings"]["reclassify"] is True
+    assert result["detections"], "the default detector found nothing on a training-like scan"
     # Trained on a dataset of its own whose objects less than half in view are flagged.
     folder = client.app.state.settings.data_dir / "datasets" / "dut3d-seed0-n12-difficult0.5"
     assert json.loads((folder / "dataset.json").read_text())["options"] == {"difficult": 0.5}

@@ -87,15 +87,21 @@ def test_default_training_options_go_over_the_services_defaults(make_settings):
         "calibrate": True,
     }
     assert make_settings().bootstrap_training == service
-    assert make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training == {
-        **service,
-        "n_rounds": 5,
-    }
-    paper = {"image_kind": "bearing_angle", "n_rounds": 150, "learning_rate": 1.0}
-    assert make_settings(bootstrap_training=paper).bootstrap_training == {
-        **paper,
-        "calibrate": True,
-    }
+    ba = {"image_kind": "bearing_angle"}
+    assert make_settings(bootstrap_training=ba).bootstrap_training == {**service, **ba}
+    # Rounds and shrinkage go together: setting one gives the paper's other (150 rounds
+    # at 0.25 would seldom reach the peak threshold).
+    rounds = make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training
+    assert rounds == {**service, "n_rounds": 5, "learning_rate": 1.0}
+    rate = make_settings(bootstrap_training={"learning_rate": 0.5}).bootstrap_training
+    assert rate == {**service, "n_rounds": 150, "learning_rate": 0.5}
+    both = {"n_rounds": 300, "learning_rate": 0.5, "calibrate": False}
+    assert make_settings(bootstrap_training=both).bootstrap_training == {**service, **both}
+
+
+def test_calibrate_must_be_a_boolean(make_settings):
+    with pytest.raises(ValidationError, match="calibrate must be true or false, got 'false'"):
+        make_settings(bootstrap_training={"calibrate": "false"})
 
 
 def test_an_empty_scheduler_address_means_the_local_pool(monkeypatch):

@@ -28,10 +28,15 @@ def test_fig6_compares_sharing_with_none(run_experiment, tmp_path):
     for name in ("fig6_height_gate.png", "fig6_cropped_gated.png"):
         assert cv2.imread(str(tmp_path / name)) is not None
     for reports in result["reports"].values():
-        cropped, gated = reports["cropped"]["protocol"], reports["cropped_gated"]["protocol"]
-        assert (cropped["name"], gated["name"]) == ("cropped", "cropped_gated")
-        # The same crops, judged with and without the gates.
-        assert cropped["crops"] == gated["crops"]
+        cropped, gated = reports["cropped"], reports["cropped_gated"]
+        assert (cropped["protocol"]["name"], gated["protocol"]["name"]) == (
+            "cropped",
+            "cropped_gated",
+        )
+        assert gated["gates"] == ["range", "height"]
+        # The same crops; the gates remove peaks.
+        assert cropped["protocol"]["crops"] == gated["protocol"]["crops"]
+        assert gated["detections_per_crop"] < cropped["detections_per_crop"]
 
 
 @pytest.mark.slow
@@ -40,6 +45,8 @@ def test_fig13_compares_ba_with_depth(run_experiment):
     assert set(result["results"]) == {"BA", "depth", "BA + depth"}
     for summary in result["results"].values():
         _valid(summary, ("chair", "monitor"))
+    for reports in result["reports"].values():
+        assert reports["cropped_gated"]["gates"] == ["range"]  # trained without height
 
 
 @pytest.mark.slow

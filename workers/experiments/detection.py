@@ -143,7 +143,10 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
         reports[run] = {
             "full": evaluate_on(detector.without_gates(["height"]), test),
             "cropped": evaluate_cropped(detector, test),
-            "cropped_gated": evaluate_cropped(detector, test, gated=True),
+            "cropped_gated": {
+                **evaluate_cropped(detector, test, gated=True),
+                "gates": list(detector.gates),
+            },
         }
         if detector.height_gates is not None:
             reports[run][HEIGHT_GATED] = evaluate_on(detector, test)
