@@ -26,7 +26,7 @@ GIB = 1 << 30
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
 #: depth as two channels, 600 rounds at shrinkage 0.25 and scores calibrated per pyramid
-#: level: +0.05 whole-scan mAP over the paper's 150 rounds, at about 2.3x the fit and 2x
+#: level: +0.05 whole-scan mAP over the paper's 150 rounds, at about 2.6x the fit and 2x
 #: the detection time (docs/DETECTION.md, "The service's default detector");
 #: ``scandet train`` keeps the paper's BA recipe. See :func:`with_service_defaults`.
 SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
