@@ -37,7 +37,8 @@ SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
 }
 
 #: Service defaults that hold only together: 150 rounds at shrinkage 0.25 seldom reach
-#: the peak threshold (a detector that never fires), 600 at full steps over-fit.
+#: the peak threshold (a detector that never fires), 600 at full steps generalise worse
+#: than 600 at 0.25 (docs/DETECTION.md, "Additions to the paper").
 SHRINKAGE_RECIPE = ("n_rounds", "learning_rate")
 
 
