@@ -71,8 +71,8 @@ def _check_scan_inputs(image_shape, depth, floor, to_image: PixelTransform | Non
             region = to_image.to_source(np.array([0.0, 0.0, scan[1], scan[0]]))
             slack = 1.0 / min(to_image.scale_x, to_image.scale_y)  # the scaled size is rounded
             n_rows, n_cols = np.shape(depth)
-            inside = min(region[:2]) >= -slack and region[2] <= n_cols + slack
-            if not (inside and region[3] <= n_rows + slack):
+            left, top, right, bottom = region
+            if min(left, top) < -slack or right > n_cols + slack or bottom > n_rows + slack:
                 raise ValueError(
                     f"the image ({scan[1]} x {scan[0]} px) maps to scan pixels "
                     f"{np.round(region, 1).tolist()}, outside the depth {np.shape(depth)}: "
