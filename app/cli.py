@@ -275,6 +275,7 @@ def _train(args: argparse.Namespace) -> int:
             "search",
             "learning_rate",
             "n_members",
+            "probes",
             "bootstrap_rounds",
             "mask_radius",
             "use_range",
@@ -316,7 +317,8 @@ def _train(args: argparse.Namespace) -> int:
         print(
             f"{args.out}: {len(summary['labels'])} labels ({', '.join(summary['classes'])}"
             f"{f', {args.views} views' if args.views else ''}), {summary['n_rounds']} rounds "
-            f"{ensemble}on {summary['n_fragments']} fragments, "
+            f"{ensemble}on {summary['n_fragments']} fragments"
+            f"{f' and {n} probes' if (n := summary.get('n_probes')) else ''}, "
             f"{training['dataset']['names']} scans ({training['dataset']['split']}), "
             f"{summary['seconds']} s"
         )
@@ -711,6 +713,14 @@ def build_parser() -> argparse.ArgumentParser:
         "the fit and detection time, docs/DETECTION.md)",
     )
     train.add_argument(
+        "--probes",
+        action="store_true",
+        default=None,
+        help="add metric probes (height above the floor, depth steps at fixed offsets) to "
+        "the fragments; needs a depth or height channel (--image bearing_angle+depth+height, "
+        "docs/DETECTION.md)",
+    )
+    train.add_argument(
         "--bootstrap",
         dest="bootstrap_rounds",
         type=int,
@@ -731,7 +741,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--image",
         choices=IMAGE_KINDS,
         default="bearing_angle",
-        help="the scan image to detect on: the paper's BA, depth, or both as two channels",
+        help="the scan image to detect on: the paper's BA, depth, both as two channels, or "
+        "both with the height above the floor (for --probes)",
     )
     train.add_argument(
         "--no-range-gate",

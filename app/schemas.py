@@ -186,8 +186,9 @@ class DetectorPublic(BaseModel):
     classes: list[str]
     n_views: int | None = Field(description="Views per class of a multiview detector.")
     image_kind: str = Field(
-        description="The image it works on: bearing_angle, depth or bearing_angle+depth "
-        "(two channels) scan images, rgbd frames."
+        description="The image it works on: bearing_angle, depth, bearing_angle+depth "
+        "(two channels) or bearing_angle+depth+height (three, the height for metric "
+        "probes) scan images, rgbd frames."
     )
     two_stage: bool = Field(description="Whether it reclassifies low-confidence boxes.")
     calibrated: bool = Field(description="Whether its scores are calibrated log-odds.")

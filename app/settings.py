@@ -17,6 +17,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError
 
+from models.detection.images import IMAGE_CHANNELS
 from models.detection.training import TRAINING_DEFAULTS
 from workers.tasks import check_training_options
 
@@ -25,12 +26,14 @@ GIB = 1 << 30
 
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
-#: depth as two channels, 600 rounds at shrinkage 0.25 and scores calibrated per pyramid
-#: level: +0.05 whole-scan mAP over the paper's 150 rounds, at about 2.6x the fit and 2x
-#: the detection time (docs/DETECTION.md, "The service's default detector");
-#: ``scandet train`` keeps the paper's BA recipe. See :func:`with_service_defaults`.
+#: depth with the height above the floor, read by metric probes beside the fragments,
+#: 600 rounds at shrinkage 0.25 and scores calibrated per pyramid level: 0.45 whole-scan
+#: mAP as served against 0.33 for the paper's 150 rounds on BA and depth
+#: (docs/DETECTION.md, "The service's default detector"); ``scandet train`` keeps the
+#: paper's BA recipe. See :func:`with_service_defaults`.
 SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
-    "image_kind": "bearing_angle+depth",
+    "image_kind": "bearing_angle+depth+height",
+    "probes": True,
     "n_rounds": 600,
     "learning_rate": 0.25,
     "calibrate": True,
@@ -41,15 +44,26 @@ SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
 #: than 600 at 0.25 (docs/DETECTION.md, "Additions to the paper").
 SHRINKAGE_RECIPE = ("n_rounds", "learning_rate")
 
+#: The service's image when a training turns the probes off (the height channel is read
+#: by probes only): session 18's default.
+IMAGE_WITHOUT_PROBES = "bearing_angle+depth"
+
 
 def with_service_defaults(options: dict[str, Any]) -> dict[str, Any]:
     """Training ``options`` over :data:`SERVICE_TRAINING_DEFAULTS`. Options that set
     one key of :data:`SHRINKAGE_RECIPE` but not the other get the paper's value of the
     other (``TRAINING_DEFAULTS``), not the service's: ``{"n_rounds": 150}`` is the
-    paper's 150 full rounds."""
+    paper's 150 full rounds. The image and the probes go together as well: an
+    ``image_kind`` without ``probes`` gets probes only if it has the height channel, and
+    ``{"probes": false}`` without an ``image_kind`` gets :data:`IMAGE_WITHOUT_PROBES`."""
     defaults = dict(SERVICE_TRAINING_DEFAULTS)
     if any(key in options for key in SHRINKAGE_RECIPE):
         defaults.update({key: TRAINING_DEFAULTS[key] for key in SHRINKAGE_RECIPE})
+    if "image_kind" in options and "probes" not in options:
+        kind = options["image_kind"]  # an unknown one is left for check_training_options
+        defaults["probes"] = isinstance(kind, str) and "height" in IMAGE_CHANNELS.get(kind, ())
+    if options.get("probes") is False and "image_kind" not in options:
+        defaults["image_kind"] = IMAGE_WITHOUT_PROBES
     return {**defaults, **options}
 
 

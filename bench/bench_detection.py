@@ -14,9 +14,10 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
 * a detector trained the same way on the two-channel ``bearing_angle+depth`` image, on
   both pyramids (its fragments come from either channel: more filtered images per level);
 * the service's ``default`` detector, trained as its bootstrap trains it (the preset
-  with difficult objects flagged, ``app.settings.with_service_defaults``: 600 rounds at
-  shrinkage 0.25, calibrated, both stages; ``--quick``: the small configuration's
-  sizes), ``Detector.detect`` as the service calls it.
+  with difficult objects flagged, ``app.settings.with_service_defaults``: BA, depth and
+  height with metric probes, 600 rounds at shrinkage 0.25, calibrated, both stages;
+  ``--quick``: the small configuration's sizes), ``Detector.detect`` as the service
+  calls it, on images of its kind.
 
 Writes section "detection" of docs/PERFORMANCE.md.
 """
@@ -164,8 +165,10 @@ def main() -> int:
     difficult = Settings.model_fields["bootstrap_difficult"].default
     flagged = ensure_preset("dut3d", difficult=difficult)
     default, default_train_s = service_default(flagged, options)
+    default_test = load_dataset(folder, [item.name for item in test], image_kind=default.image_kind)
+    _ = [item.floor for item in default_test]
     default_ms = _median_ms(
-        lambda item: default.detect(item.image, item.depth, item.floor), both_test
+        lambda item: default.detect(item.image, item.depth, item.floor), default_test
     )
     service = ", ".join(f"{k}={v}" for k, v in options.items())
     levels = ", ".join(f"{s:g}" for s in detector.scales)
@@ -191,7 +194,8 @@ def main() -> int:
             f"{len(both.scales)} levels) | {both_full_ms:.0f} |",
             f"| the same on the `{both_kind}` image, 3 levels | {both_reference_ms:.0f} |",
             f"| the service's `default` ({service}; both stages; trained in "
-            f"{default_train_s:.0f} s; {len(default.dictionary)} fragments, "
+            f"{default_train_s:.0f} s; {len(default.dictionary) - default.dictionary.n_probes} "
+            f"fragments and {default.dictionary.n_probes} probes, "
             f"{len(default.scales)} levels; `detect` only: the service also makes the "
             f"images, fits the floor and segments the boxes) | {default_ms:.0f} |",
             f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",

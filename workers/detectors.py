@@ -28,7 +28,7 @@ from models.detection.detector import (
     check_max_detections,
 )
 from models.detection.height_gate import scan_floor
-from models.detection.images import detection_images
+from models.detection.images import channel_names, detection_images
 from models.detection.training import (
     DEFAULT_CLASSES,
     TRAINING_DEFAULTS,
@@ -247,8 +247,11 @@ def detect_scan(
     ``centroid`` and ``box3d`` in the sensor frame (metres)."""
     detector = detector.without_gates(options.skip_gates)
     start = time.perf_counter()
-    image, depth = detection_images(scan, detector.image_kind)
-    floor = scan_floor(scan) if detector.height_gates is not None else None
+    # One floor serves the height gate and the height channel.
+    floor = None
+    if detector.height_gates is not None or "height" in channel_names(detector.image_kind):
+        floor = scan_floor(scan)
+    image, depth = detection_images(scan, detector.image_kind, floor)
     loaded = time.perf_counter()
     detections = detector.detect(image, depth, floor, **options.detect_kwargs())
     done = time.perf_counter()

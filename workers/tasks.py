@@ -58,7 +58,8 @@ class StoredFileError(RuntimeError):
 
 def check_training_options(options: dict) -> None:
     """Raise ``ValueError`` naming the keys of ``options`` that training does not take,
-    a ``calibrate`` that is not a boolean, or an ``image_kind`` it does not know."""
+    a ``calibrate`` or ``probes`` that is not a boolean, or an ``image_kind`` it does not
+    know."""
     unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
     reclassify = options.get("reclassify") or {}
     if not isinstance(reclassify, dict):
@@ -66,10 +67,9 @@ def check_training_options(options: dict) -> None:
     unknown |= {f"reclassify.{key}" for key in set(reclassify) - set(CASCADE_DEFAULTS)}
     if unknown:
         raise ValueError(f"unknown training options {sorted(unknown)}")
-    if not isinstance(options.get("calibrate", False), bool):
-        raise ValueError(
-            f"training option calibrate must be true or false, got {options['calibrate']!r}"
-        )
+    for key in ("calibrate", "probes"):
+        if not isinstance(options.get(key, False), bool):
+            raise ValueError(f"training option {key} must be true or false, got {options[key]!r}")
     if options.get("image_kind", IMAGE_KINDS[0]) not in IMAGE_KINDS:
         raise ValueError(
             f"training option image_kind must be one of {list(IMAGE_KINDS)}, "

@@ -35,10 +35,12 @@ from models.atomic_write import write_bytes_atomic
 #: detector without them is written as version 2 or 3. Version 5 added
 #: ``fragments/n_channels``, fragments of a multi-channel image (an older reader would
 #: refuse their filter indices, or misread a two-channel image); a one-channel detector
-#: is written as version 2, 3 or 4.
+#: is written as version 2, 3 or 4. Version 6 added ``fragments/kind``, metric probes
+#: among the fragments (an older reader would correlate them as 1 x 1 fragments); a
+#: detector without probes is written as version 5 or older.
 FORMAT = "scandet.detector"
-FORMAT_VERSION = 5
-READABLE_VERSIONS = (1, 2, 3, 4, 5)
+FORMAT_VERSION = 6
+READABLE_VERSIONS = (1, 2, 3, 4, 5, 6)
 
 #: Zip timestamps are fixed so that equal detectors give equal bytes.
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)

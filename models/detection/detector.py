@@ -103,6 +103,8 @@ def _height_bounds(gates, n_labels: int) -> np.ndarray:
 def _version_of(arrays) -> int:
     """The detector format version (:mod:`models.detection.artifact`) that an archive
     with these members carries: the version :meth:`Detector.save` writes for them."""
+    if "fragments/kind" in arrays:
+        return 6
     if "fragments/n_channels" in arrays:
         return 5
     if "height_gates" in arrays:
@@ -463,7 +465,8 @@ class Detector:
                 for c, v in zip(self.label_classes, self.label_views, strict=True)
             ],
             "scales": list(self.scales),
-            "n_fragments": len(self.dictionary),
+            "n_fragments": len(self.dictionary) - self.dictionary.n_probes,
+            "n_probes": self.dictionary.n_probes,
             "n_rounds": len(self.model.features_),
             "detection": {
                 **vars(self.settings),

@@ -38,6 +38,17 @@ Conventions (all inside images are row/column, never x/y):
 * ``w_j`` averages the shifted map over its box with 0 beyond the image (the same
   zero convention), so maps and point features agree everywhere.
 
+Metric probes (not in the paper; docs/DETECTION.md, "Metric probes") are a second kind
+of dictionary entry, for images with metric channels (``models.detection.images``'
+depth and height above the floor): the value a channel has at a fixed offset from the
+candidate centre, in the normalised window - the height above the floor there
+(``"height"``), or how much farther the surface there is than the centre's
+(``"depth_step"``, metres, clipped to +-:data:`DEPTH_STEP_LIMIT_M`; a pixel without a
+return is "farther", +limit). A fragment asks "does this part look like it should?", a
+probe "is there something at the seat's height, half a window left of the centre, and
+in front of the wall behind?": NCC is blind to both (it removes a window's mean and
+scale). Probe maps are 0 beyond the image, like fragment maps; they take no vote mask.
+
 Two computations give the same numbers (to ~1e-6): :func:`feature_maps` /
 :func:`iter_feature_maps` evaluate whole images with OpenCV correlations (detection, only
 for the boosted fragments; the iterator streams one map at a time), and
@@ -58,6 +69,20 @@ from numpy.lib.stride_tricks import sliding_window_view
 from models.detection.images import image_channels
 from models.progress import Progress, tracked
 from models.scan.resample import PixelTransform, crop_and_scale
+
+#: The kinds of dictionary entries: an Eq. (6) fragment, or a metric probe.
+FEATURE_KINDS = ("fragment", "height", "depth_step")
+FRAGMENT, HEIGHT_PROBE, DEPTH_STEP_PROBE = range(len(FEATURE_KINDS))
+
+#: A depth step probe reads the step clipped to +- this (m): beyond it, "much farther /
+#: nearer" is all it needs to say, and a stump's thresholds (drawn uniformly between
+#: the feature's extremes) stay dense where steps are informative.
+DEPTH_STEP_LIMIT_M = 2.0
+
+#: The probes' offsets (rows, cols) from the centre in the normalised 28 x 56 window:
+#: a 7 x 7 grid out to the window's edges.
+PROBE_ROWS = (-14, -9, -4, 0, 4, 9, 14)
+PROBE_COLS = (-28, -19, -9, 0, 9, 19, 28)
 
 #: Paper 000's exponent ``e`` of Eq. (6).
 EXPONENT = 3
@@ -150,7 +175,7 @@ def apply_filter(image: np.ndarray, index: int) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class FragmentDictionary:
-    """A dictionary of ``n`` fragments.
+    """A dictionary of ``n`` fragments (and, optionally, metric probes: ``kind``).
 
     patches : ndarray of shape (n, S, S), float32
         Filtered fragments, fragment ``j`` in ``patches[j, :sizes[j], :sizes[j]]``, zero
@@ -172,6 +197,10 @@ class FragmentDictionary:
     n_channels : int
         Channels of the images the fragments are cut from and detect on (1: ``(H, W)``
         images; 2: ``models.detection.images``' ``bearing_angle+depth``).
+    kind : ndarray of shape (n,), int, or None (all fragments)
+        Index into :data:`FEATURE_KINDS` per entry. A probe (:func:`metric_probes`) reads
+        channel ``filter_index // len(SPATIAL_FILTERS)`` unfiltered at ``offset``; its
+        patch is a 1 x 1 zero, its source class 0.
     """
 
     patches: np.ndarray
@@ -181,9 +210,16 @@ class FragmentDictionary:
     source_class: np.ndarray
     mask_radius: int = 0
     n_channels: int = 1
+    kind: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         n = len(self.sizes)
+        kind = np.zeros(n, np.int64) if self.kind is None else np.asarray(self.kind, np.int64)
+        object.__setattr__(self, "kind", kind.reshape(-1))
+        if self.kind.shape != (n,) or not np.all((0 <= kind) & (kind < len(FEATURE_KINDS))):
+            raise ValueError(f"kind must give one of 0..{len(FEATURE_KINDS) - 1} per entry")
+        if np.any(self.sizes[self.kind != FRAGMENT] != 1):
+            raise ValueError("a probe's size must be 1")
         if int(self.mask_radius) != self.mask_radius or self.mask_radius < 0:
             raise ValueError(f"mask_radius must be a whole number >= 0, got {self.mask_radius}")
         if int(self.n_channels) != self.n_channels or self.n_channels < 1:
@@ -207,6 +243,11 @@ class FragmentDictionary:
     def __len__(self) -> int:
         return len(self.sizes)
 
+    @property
+    def n_probes(self) -> int:
+        """How many entries are metric probes."""
+        return int(np.sum(self.kind != FRAGMENT))
+
     def patch(self, j: int) -> np.ndarray:
         """Fragment ``j`` as a ``(size, size)`` float32 array."""
         size = int(self.sizes[j])
@@ -218,6 +259,9 @@ class FragmentDictionary:
         float64), None for a flat one: what the correlations of every image share."""
         out = []
         for j in range(len(self)):
+            if self.kind[j] != FRAGMENT:
+                out.append(None)
+                continue
             template = self.patch(j).astype(np.float64)
             template -= template.mean()
             flat = template.std() < FLAT_WINDOW_STD
@@ -226,7 +270,8 @@ class FragmentDictionary:
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """Plain arrays for ``np.savez`` (no pickle needed to load them back);
-        ``n_channels`` only when above 1, so one-channel archives keep their members."""
+        ``n_channels`` only when above 1 and ``kind`` only with probes, so archives
+        without them keep their members."""
         arrays = {
             "patches": self.patches,
             "sizes": self.sizes,
@@ -237,14 +282,17 @@ class FragmentDictionary:
         }
         if self.n_channels > 1:
             arrays["n_channels"] = np.array(self.n_channels, dtype=np.int64)
+        if self.n_probes:
+            arrays["kind"] = self.kind
         return arrays
 
     @classmethod
     def from_arrays(cls, arrays) -> FragmentDictionary:
         """Inverse of :meth:`to_arrays`; ``arrays`` is any mapping (e.g. an ``NpzFile``).
         Arrays written before the mask radius existed have a delta mask (0); arrays
-        without ``n_channels`` have one channel."""
-        required = [k for k in cls.__dataclass_fields__ if k not in ("mask_radius", "n_channels")]
+        without ``n_channels`` have one channel, without ``kind`` fragments only."""
+        optional = ("mask_radius", "n_channels", "kind")
+        required = [k for k in cls.__dataclass_fields__ if k not in optional]
         missing = [key for key in required if key not in arrays]
         if missing:
             raise ValueError(f"fragment dictionary arrays lack {missing}")
@@ -256,6 +304,7 @@ class FragmentDictionary:
             source_class=np.asarray(arrays["source_class"], dtype=np.int64),
             mask_radius=int(arrays["mask_radius"]) if "mask_radius" in arrays else 0,
             n_channels=_stored_channels(arrays),
+            kind=np.asarray(arrays["kind"], dtype=np.int64) if "kind" in arrays else None,
         )
 
     @classmethod
@@ -281,6 +330,7 @@ class FragmentDictionary:
             np.concatenate([d.source_class for d in dictionaries]),
             dictionaries[0].mask_radius,
             dictionaries[0].n_channels,
+            np.concatenate([d.kind for d in dictionaries]),
         )
 
     def subset(self, indices) -> FragmentDictionary:
@@ -294,6 +344,7 @@ class FragmentDictionary:
             self.source_class[indices],
             self.mask_radius,
             self.n_channels,
+            self.kind[indices],
         )
 
 
@@ -322,6 +373,7 @@ def sample_fragments(
     sizes: tuple[int, int] = FRAGMENT_SIZES,
     max_tries: int = 50,
     mask_radius: int = 0,
+    channels: Sequence[int] | None = None,
 ) -> FragmentDictionary:
     """Cut ``n_fragments`` random square fragments from normalised object windows.
 
@@ -332,11 +384,12 @@ def sample_fragments(
         Recorded as ``source_class``.
     sizes : (smallest, largest) odd side length, inclusive.
     mask_radius : the vote mask of every fragment (:class:`FragmentDictionary`).
+    channels : the channels fragments may be cut from (default all)
 
     Each fragment: a random odd size, a window drawn uniformly among those at least that
     large (sizes no window can hold are never drawn), a random position fully inside
-    it and off its 1-pixel rim, a random channel and filter. The fragment is cut from the
-    *filtered* window. Flat fragments
+    it and off its 1-pixel rim, a random channel (of ``channels``) and filter. The
+    fragment is cut from the *filtered* window. Flat fragments
     (standard deviation below :data:`FLAT_WINDOW_STD`, e.g. a derivative of a constant
     region) carry no information and are redrawn up to ``max_tries`` times.
     """
@@ -344,10 +397,17 @@ def sample_fragments(
     classes = np.asarray(classes, dtype=np.int64)
     if len(windows) != len(classes):
         raise ValueError(f"{len(windows)} windows but {len(classes)} classes")
-    channels = {image_channels(window) for window in windows}
-    if len(channels) > 1:
-        raise ValueError(f"object windows have different channel counts {sorted(channels)}")
-    n_channels = channels.pop() if channels else 1
+    counts = {image_channels(window) for window in windows}
+    if len(counts) > 1:
+        raise ValueError(f"object windows have different channel counts {sorted(counts)}")
+    n_channels = counts.pop() if counts else 1
+    if channels is None:
+        channels = range(n_channels)
+    channels = np.asarray(channels, dtype=np.int64).reshape(-1)
+    if len(channels) == 0 or channels.min() < 0 or channels.max() >= n_channels:
+        raise ValueError(f"fragment channels {channels.tolist()} not in 0..{n_channels - 1}")
+    n_filters = len(SPATIAL_FILTERS)
+    filter_choices = (channels[:, None] * n_filters + np.arange(n_filters)).reshape(-1)
     smallest, largest = int(sizes[0]), int(sizes[1])
     if smallest % 2 == 0 or largest % 2 == 0 or not 1 <= smallest <= largest:
         raise ValueError(f"sizes must be odd (smallest, largest), got {sizes}")
@@ -369,7 +429,7 @@ def sample_fragments(
         for _ in range(max_tries):
             size = int(rng.choice(candidate_sizes))
             w = int(rng.choice(np.flatnonzero(fits >= size)))
-            f = int(rng.integers(n_channels * len(SPATIAL_FILTERS)))
+            f = int(filter_choices[rng.integers(len(filter_choices))])
             if (w, f) not in filtered_cache:
                 filtered_cache[(w, f)] = apply_filter(windows[w], f)
             filtered = filtered_cache[(w, f)]
@@ -390,6 +450,93 @@ def sample_fragments(
     return FragmentDictionary(
         patches, out_sizes, filters, offsets, sources, mask_radius, n_channels
     )
+
+
+def metric_probes(
+    n_channels: int,
+    height_channel: int | None = None,
+    depth_channel: int | None = None,
+    mask_radius: int = 0,
+) -> FragmentDictionary:
+    """The probes of the :data:`PROBE_ROWS` x :data:`PROBE_COLS` grid: a height probe on
+    ``height_channel`` at every offset, a depth step probe on ``depth_channel`` at every
+    offset but the centre (its step is 0 there); either channel None gives none of its
+    kind. ``n_channels`` and ``mask_radius`` are those of the fragments they join
+    (:meth:`FragmentDictionary.concatenated`)."""
+    grid = np.stack(np.meshgrid(PROBE_ROWS, PROBE_COLS, indexing="ij"), -1).reshape(-1, 2)
+    offsets, kinds, channels = [], [], []
+    for kind, channel in ((HEIGHT_PROBE, height_channel), (DEPTH_STEP_PROBE, depth_channel)):
+        if channel is None:
+            continue
+        if not 0 <= channel < n_channels:
+            raise ValueError(f"probe channel {channel} not in 0..{n_channels - 1}")
+        at = grid if kind == HEIGHT_PROBE else grid[np.any(grid != 0, axis=1)]
+        offsets.append(at)
+        kinds.append(np.full(len(at), kind))
+        channels.append(np.full(len(at), channel))
+    if not offsets:
+        raise ValueError("metric probes need a height or a depth channel")
+    n = sum(len(o) for o in offsets)
+    return FragmentDictionary(
+        patches=np.zeros((n, 1, 1), dtype=np.float32),
+        sizes=np.ones(n, dtype=np.int64),
+        filter_index=np.concatenate(channels) * len(SPATIAL_FILTERS),
+        offset=np.concatenate(offsets).astype(np.int64),
+        source_class=np.zeros(n, dtype=np.int64),
+        mask_radius=mask_radius,
+        n_channels=n_channels,
+        kind=np.concatenate(kinds),
+    )
+
+
+def _depth_step(there: np.ndarray, centre: np.ndarray) -> np.ndarray:
+    """float32 depth step probe values: ``there - centre`` (metres) clipped to
+    +-:data:`DEPTH_STEP_LIMIT_M`; +limit where ``there`` has no return (0 in a
+    hole-filled depth channel: nothing nearer than the limit), 0 where only the centre
+    has none (nothing known)."""
+    limit = np.float32(DEPTH_STEP_LIMIT_M)
+    step = np.clip(there - centre, -limit, limit)
+    step = np.where(centre > 0, step, np.float32(0.0))
+    return np.where(there > 0, step, limit).astype(np.float32)
+
+
+def _probe_votes(image: np.ndarray, dictionary: FragmentDictionary, j: int):
+    """Probe ``j``'s map unplaced, as :func:`_votes` gives a fragment's: ``(source,
+    row_shift, col_shift)`` with ``map[r, c] = source[r + row_shift, c + col_shift]``
+    where that index exists, 0 elsewhere."""
+    channel = int(dictionary.filter_index[j]) // len(SPATIAL_FILTERS)
+    # Contiguous: OpenCV reads a channel's strided view as a multi-channel image.
+    plane = np.ascontiguousarray(image[..., channel]) if image.ndim == 3 else image
+    dr, dc = (int(v) for v in dictionary.offset[j])
+    if dictionary.kind[j] == HEIGHT_PROBE:
+        return plane, dr, dc
+    overlap = shifted_overlap(plane.shape, plane.shape, dr, dc)
+    if overlap is None:
+        return np.zeros((0, 0), dtype=np.float32), 0, 0
+    target, there = overlap
+    return _depth_step(plane[there], plane[target]), -target[0].start, -target[1].start
+
+
+def _probes_at(image: np.ndarray, dictionary: FragmentDictionary, points, selected):
+    """float32 ``(n_points, len(selected))``: probes ``selected`` at ``points`` (inside
+    the image), equal to their maps (:func:`_probe_votes`) there."""
+    n_rows, n_cols = image.shape[:2]
+    out = np.zeros((len(points), len(selected)), dtype=np.float32)
+    for k, j in enumerate(selected):
+        channel = int(dictionary.filter_index[j]) // len(SPATIAL_FILTERS)
+        plane = image[..., channel] if image.ndim == 3 else image
+        there = points + dictionary.offset[j]
+        inside = (
+            (there[:, 0] >= 0)
+            & (there[:, 0] < n_rows)
+            & (there[:, 1] >= 0)
+            & (there[:, 1] < n_cols)
+        )
+        values = plane[there[inside, 0], there[inside, 1]]
+        if dictionary.kind[j] == DEPTH_STEP_PROBE:
+            values = _depth_step(values, plane[points[inside, 0], points[inside, 1]])
+        out[inside, k] = values
+    return out
 
 
 def _power(ncc: np.ndarray) -> np.ndarray:
@@ -577,8 +724,12 @@ def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int)
     """Eq. (6) for fragment ``j`` over the whole image: float32 ``(H, W)``.
 
     ``out[r, c]`` is the cubed NCC of fragment ``j`` centred at ``(r + offset_r,
-    c + offset_c)``, i.e. the vote of that match for an object centred at ``(r, c)``.
+    c + offset_c)``, i.e. the vote of that match for an object centred at ``(r, c)``;
+    for a probe, its value for an object centred there.
     """
+    if dictionary.kind[j] != FRAGMENT:
+        image = _as_image(image)
+        return _place_shifted(*_probe_votes(image, dictionary, j), shape=image.shape[:2])
     filtered = _FilteredImage(apply_filter(image, int(dictionary.filter_index[j])))
     return _place_shifted(*_votes(filtered, dictionary, j), shape=filtered.shape)
 
@@ -601,9 +752,9 @@ def iter_shifted_votes(
     elsewhere (:func:`shifted_overlap`). ``source`` is float32 and may be smaller than the
     image (the valid correlation) or empty (a flat fragment).
 
-    raw : yield the NCC before clipping and the exponent (compare it with
+    raw : yield a fragment's NCC before clipping and the exponent (compare it with
         :func:`vote_thresholds` ``(t, raw=True)``); only with a delta mask (the box mask
-        averages cubed votes).
+        averages cubed votes). A probe's map is its value either way (probes first).
 
     The unplaced form lets a voter work on the part of the image a fragment reaches
     without building the padded map; each filtered image is computed once.
@@ -613,9 +764,13 @@ def iter_shifted_votes(
     image = _as_image(image)
     _check_channels(image, dictionary)
     selected = _selection(dictionary, indices)
-    for f in np.unique(dictionary.filter_index[selected]):
+    probe = dictionary.kind[selected] != FRAGMENT
+    for k in np.flatnonzero(probe):
+        yield (int(k), *_probe_votes(image, dictionary, int(selected[k])))
+    fragment_filters = dictionary.filter_index[selected]
+    for f in np.unique(fragment_filters[~probe]):
         filtered = _FilteredImage(apply_filter(image, int(f)))
-        for k in np.flatnonzero(dictionary.filter_index[selected] == f):
+        for k in np.flatnonzero((fragment_filters == f) & ~probe):
             yield (int(k), *_votes(filtered, dictionary, int(selected[k]), raw))
 
 
@@ -657,7 +812,7 @@ def features_at(
     batched dot product per group (float64), so 2400 fragments cost a few milliseconds
     per point instead of 2400 full-image correlations. With a vote mask
     (``mask_radius`` m > 0) a point's feature is the mean of the delta-mask features at
-    the ``(2 m + 1)^2`` pixels around it (0 beyond the image).
+    the ``(2 m + 1)^2`` pixels around it (0 beyond the image). Probes are read directly.
     """
     image = _as_image(image)
     _check_channels(image, dictionary)
@@ -668,6 +823,18 @@ def features_at(
     ):
         raise ValueError(f"points must lie inside the {n_rows} x {n_cols} image")
     selected = _selection(dictionary, indices)
+    probe = dictionary.kind[selected] != FRAGMENT
+    out = np.empty((len(points), len(selected)), dtype=np.float32)
+    out[:, probe] = _probes_at(image, dictionary, points, selected[probe])
+    out[:, ~probe] = _fragment_features_at(image, dictionary, points, selected[~probe])
+    return out
+
+
+def _fragment_features_at(
+    image: np.ndarray, dictionary: FragmentDictionary, points: np.ndarray, selected: np.ndarray
+) -> np.ndarray:
+    """:func:`features_at` of the fragments ``selected``."""
+    n_rows, n_cols = image.shape[:2]
     radius = dictionary.mask_radius
     if radius == 0:
         return _delta_features_at(image, dictionary, points, selected)

@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 
 from models.detection.fragments import (
+    FRAGMENT,
     FragmentDictionary,
     iter_shifted_votes,
     shifted_overlap,
@@ -52,7 +53,8 @@ def score_maps(
     A map is 0 where its fragment cannot reach, so the comparison runs only on the part
     it reaches and ``[0 > t_r]`` is folded into the constant for the rest. With a delta
     vote mask the comparison is made on the NCC itself, against
-    :func:`~models.detection.fragments.vote_thresholds` (exact, saves the exponent).
+    :func:`~models.detection.fragments.vote_thresholds` (exact, saves the exponent); a
+    probe's map is compared as it is.
     Maps and thresholds are finite (NaN would compare differently in ``cv2.threshold``).
 
     labels : optional class indices ``1..C`` to score; the other maps stay 0 and rounds
@@ -91,7 +93,10 @@ def score_maps(
     pattern_of = dict(zip(rounds.tolist(), pattern_of.reshape(-1).tolist(), strict=True))
     sums = np.zeros((len(patterns),) + image.shape[:2], dtype=np.float32)
     raw = dictionary.mask_radius == 0
-    comparisons = vote_thresholds(thresholds, raw)
+    probe_round = dictionary.kind[features] != FRAGMENT
+    comparisons = np.where(
+        probe_round, vote_thresholds(thresholds), vote_thresholds(thresholds, raw)
+    )
     for k, source, row_shift, col_shift in iter_shifted_votes(image, dictionary, selected, raw):
         overlap = shifted_overlap(image.shape[:2], source.shape, row_shift, col_shift)
         if overlap is None:

@@ -35,12 +35,20 @@ from models.detection.fragments import (
     FragmentDictionary,
     centre_pixel,
     features_at,
+    metric_probes,
     object_window,
     sample_fragments,
     training_examples,
 )
 from models.detection.height_gate import Floor, box_edge_heights, fit_height_gates, scan_floor
-from models.detection.images import detection_images, image_channels, n_channels
+from models.detection.images import (
+    APPEARANCE_CHANNELS,
+    channel_indices,
+    channel_names,
+    detection_images,
+    image_channels,
+    n_channels,
+)
 from models.detection.jointboost import JointBoostClassifier
 from models.detection.range_gate import box_ranges, fit_gates
 from models.evaluation.boxes import iou_matrix
@@ -69,6 +77,7 @@ TRAINING_DEFAULTS = {
     "use_height": True,
     "bootstrap_rounds": 0,
     "n_members": 1,
+    "probes": False,
 }
 
 #: Quantiles of the training objects' scale factors used as pyramid levels by default.
@@ -163,7 +172,10 @@ def load_image(
     json_path = folder / f"{name}.json"
     annotation = read_annotation(json_path)
     scan = read_npz(folder / f"{name}.npz")
-    image, depth = detection_images(scan, image_kind)
+    floor_of, floor = _FloorOfFile(folder / f"{name}.npz"), None
+    if "height" in channel_names(image_kind):  # fitted once for the channel and the gate
+        floor = floor_of.floor = scan_floor(scan)
+    image, depth = detection_images(scan, image_kind, floor)
     n_rows, n_cols = image.shape[:2]
     if (annotation.image_height, annotation.image_width) != (n_rows, n_cols):
         raise ValueError(
@@ -194,7 +206,7 @@ def load_image(
         views=np.asarray(views, dtype=np.int64),
         skipped=dict(skipped),
         depth=depth,
-        floor_of=_FloorOfFile(folder / f"{name}.npz"),
+        floor_of=floor_of,
         difficult=np.asarray(difficult, dtype=bool),
     )
 
@@ -503,6 +515,7 @@ def fit_detector(
     image_kind: str = "bearing_angle",
     learning_rate: float = 1.0,
     n_members: int = 1,
+    probes: bool = False,
     progress: Progress | None = None,
 ) -> Detector:
     """Train a :class:`~models.detection.detector.Detector` on labelled BA images.
@@ -514,8 +527,10 @@ def fit_detector(
        is taken on them.
     1. Every object's window, in the image scaled so it fits 28 x 56
        (:func:`~models.detection.fragments.object_window`), and ``n_fragments``
-       fragments cut from these windows (``sample_fragments``), each voting through a
-       ``(2 mask_radius + 1)`` square mask (Eq. 6's ``w_j``).
+       fragments cut from these windows (``sample_fragments``; from the BA and depth
+       channels only), each voting through a ``(2 mask_radius + 1)`` square mask (Eq.
+       6's ``w_j``). With ``probes`` (not in the paper) the dictionary adds the metric
+       probes of the image's depth and height channels (``metric_probes``).
     2. ``training_examples``: per object one positive at its centre in that image (and
        its neighbours within ``jitter``), ``n_negatives`` background pixels and
        ``part_negatives`` pixels on objects of other scales; Eq. (6) features of all
@@ -553,6 +568,11 @@ def fit_detector(
     if n_members > 1 and bootstrap_rounds:
         # Mined negatives are features of one dictionary; the members have their own.
         raise ValueError("bootstrap_rounds needs n_members = 1")
+    names = channel_names(image_kind)
+    if "height" in names and not probes:
+        raise ValueError(f"the height channel of {image_kind} images is read by probes only")
+    if probes and not {"depth", "height"} & set(names):
+        raise ValueError(f"probes read depth or height channels; {image_kind} images have none")
     classes = tuple(classes)
     config = {
         "classes": list(classes),
@@ -562,6 +582,7 @@ def fit_detector(
         "search": search,
         "learning_rate": learning_rate,
         "n_members": n_members,
+        "probes": probes,
         "n_negatives": n_negatives,
         "scale_quantiles": list(scale_quantiles),
         "bootstrap_rounds": bootstrap_rounds,
@@ -601,6 +622,25 @@ def fit_detector(
             f"images have {sorted(channels)}"
         )
 
+    def dictionary_of_member() -> FragmentDictionary:
+        fragments = sample_fragments(
+            windows,
+            window_classes,
+            n_fragments,
+            rng,
+            mask_radius=mask_radius,
+            channels=channel_indices(image_kind, APPEARANCE_CHANNELS),
+        )
+        if not probes:
+            return fragments
+        metric = metric_probes(
+            len(names),
+            names.index("height") if "height" in names else None,
+            names.index("depth") if "depth" in names else None,
+            mask_radius,
+        )
+        return FragmentDictionary.concatenated([fragments, metric])
+
     def boost(X, y) -> JointBoostClassifier:
         model = JointBoostClassifier(
             n_rounds=n_rounds,
@@ -613,9 +653,7 @@ def fit_detector(
 
     members, n_negatives_seen = [], 0
     for _ in range(n_members):
-        dictionary = sample_fragments(
-            windows, window_classes, n_fragments, rng, mask_radius=mask_radius
-        )
+        dictionary = dictionary_of_member()
         X, y = training_examples(
             [item.image for item in images],
             [item.boxes for item in images],

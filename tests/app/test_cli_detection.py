@@ -311,6 +311,43 @@ def test_train_and_detect_on_ba_and_depth_together(small_args, dataset, tmp_path
     assert "invalid choice: 'rgb'" in capsys.readouterr().err
 
 
+PROBE_IMAGE = "bearing_angle+depth+height"
+
+
+@pytest.fixture(scope="module")
+def probes_model(dataset, tmp_path_factory, small_args):
+    """A small two-stage detector with metric probes, trained by ``scandet train``."""
+    path = tmp_path_factory.mktemp("probes") / "probes.npz"
+    argv = ["train", str(dataset), "--out", str(path), "--quiet", "--image", PROBE_IMAGE]
+    assert main([*argv, "--probes", *small_args]) == 0
+    return path
+
+
+def test_train_and_detect_with_metric_probes(probes_model, dataset, small_args, tmp_path, capsys):
+    path = probes_model
+    summary = json.loads(path.with_suffix(".json").read_text())
+    assert summary["image_kind"] == PROBE_IMAGE and summary["training"]["probes"] is True
+    assert summary["n_probes"] > 0 and summary["reclassification"]  # it reads 3 channels
+    assert summary["format_version"] == 6
+    assert main(["detect", str(path), str(dataset / "scan0010.npz"), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["detections"]
+    argv = ["train", str(dataset), "--out", str(tmp_path / "x.npz"), "--image", PROBE_IMAGE]
+    assert main([*argv, *small_args]) == 2
+    assert "height channel of bearing_angle+depth+height images is read by probes only" in (
+        capsys.readouterr().err
+    )
+
+
+@pytest.mark.realdata
+def test_probes_read_the_floor_of_a_real_3dtk_scan(probes_model, real_data, capsys):
+    """The height channel of the real pitching-SICK capture comes from its own floor."""
+    path = probes_model
+    scan = real_data / "3dtk" / "scan000.3d"
+    assert main(["detect", str(path), str(scan), "--json", "--threshold", "-5"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["image_size"] == [226, 360] and result["detections"]
+
+
 def test_train_voting_stage_only(small_args, dataset, tmp_path, capsys):
     path = tmp_path / "votes.npz"
     argv = ["train", str(dataset), "--out", str(path), "--no-reclassify", "--json", *small_args]

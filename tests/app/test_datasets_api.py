@@ -153,8 +153,8 @@ def test_training_on_a_dataset_equals_the_command_line(
     wait_for_job, client, dataset, model, small_training
 ):
     fill_dataset(client, dataset)
-    # scandet train's recipe (model); the service's own defaults are BA + depth,
-    # shrinkage and calibration (SERVICE_TRAINING_DEFAULTS).
+    # scandet train's recipe (model); the service's own defaults are BA, depth and
+    # height with probes, shrinkage and calibration (SERVICE_TRAINING_DEFAULTS).
     paper = {"image_kind": "bearing_angle", "learning_rate": 1.0, "calibrate": False}
     body = {"detector": "mine", "options": {**small_training, **paper}}
     response = client.post("/v1/datasets/rooms/trainings", json=body)

@@ -361,7 +361,8 @@ def test_first_start_trains_the_default_detector(
     (detector,) = client.get("/v1/detectors").json()["data"]
     assert detector["reference"] == "default:1" and detector["job_id"] == job["id"]
     assert detector["metadata"]["n_rounds"] == small_training["n_rounds"]
-    assert detector["metadata"]["image_kind"] == "bearing_angle+depth"
+    assert detector["metadata"]["image_kind"] == "bearing_angle+depth+height"
+    assert detector["metadata"]["n_probes"] > 0
     assert detector["npz_sha256"] == job["result"]["npz_sha256"]
     response = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET

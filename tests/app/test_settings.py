@@ -81,14 +81,27 @@ def test_unknown_default_training_options_are_refused_at_once(make_settings):
 
 def test_default_training_options_go_over_the_services_defaults(make_settings):
     service = {
-        "image_kind": "bearing_angle+depth",
+        "image_kind": "bearing_angle+depth+height",
+        "probes": True,
         "n_rounds": 600,
         "learning_rate": 0.25,
         "calibrate": True,
     }
     assert make_settings().bootstrap_training == service
+    # The image and the probes go together: probes only with a height channel unless
+    # set, and without probes session 18's two channels.
     ba = {"image_kind": "bearing_angle"}
-    assert make_settings(bootstrap_training=ba).bootstrap_training == {**service, **ba}
+    assert make_settings(bootstrap_training=ba).bootstrap_training == {
+        **service,
+        **ba,
+        "probes": False,
+    }
+    plain = make_settings(bootstrap_training={"probes": False}).bootstrap_training
+    assert plain == {**service, "image_kind": "bearing_angle+depth", "probes": False}
+    steps = {"image_kind": "bearing_angle+depth", "probes": True}
+    assert make_settings(bootstrap_training=steps).bootstrap_training == {**service, **steps}
+    with pytest.raises(ValidationError, match="image_kind must be one of .* got \\['x'\\]"):
+        make_settings(bootstrap_training={"image_kind": ["x"]})
     # Rounds and shrinkage go together: setting one gives the paper's other (150 rounds
     # at 0.25 would seldom reach the peak threshold).
     rounds = make_settings(bootstrap_training={"n_rounds": 5}).bootstrap_training
@@ -99,9 +112,10 @@ def test_default_training_options_go_over_the_services_defaults(make_settings):
     assert make_settings(bootstrap_training=both).bootstrap_training == {**service, **both}
 
 
-def test_calibrate_must_be_a_boolean(make_settings):
-    with pytest.raises(ValidationError, match="calibrate must be true or false, got 'false'"):
-        make_settings(bootstrap_training={"calibrate": "false"})
+@pytest.mark.parametrize("key", ["calibrate", "probes"])
+def test_switches_must_be_booleans(make_settings, key):
+    with pytest.raises(ValidationError, match=f"{key} must be true or false, got 'false'"):
+        make_settings(bootstrap_training={key: "false"})
 
 
 def test_an_empty_scheduler_address_means_the_local_pool(monkeypatch):

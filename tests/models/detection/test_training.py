@@ -14,7 +14,8 @@ from models.detection.artifact import ArtifactError, read_artifact, sidecar_path
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
 from models.detection.detector import Detector, view_group
-from models.detection.fragments import OBJECT_WINDOW, SPATIAL_FILTERS
+from models.detection.fragments import FRAGMENT, OBJECT_WINDOW, SPATIAL_FILTERS
+from models.detection.images import height_image
 from models.detection.training import (
     LabelledImage,
     active_levels,
@@ -42,7 +43,7 @@ def dataset_dir(tmp_path_factory):
     return folder
 
 
-def _trained_on(dataset_dir, image_kind: str = "bearing_angle"):
+def _trained_on(dataset_dir, image_kind: str = "bearing_angle", **options):
     """(a small detector on ``image_kind`` images, its held-out test images)."""
     dataset = load_dataset(dataset_dir, classes=CLASSES, image_kind=image_kind)
     train, test = dataset[:-N_TEST], dataset[-N_TEST:]
@@ -56,6 +57,7 @@ def _trained_on(dataset_dir, image_kind: str = "bearing_angle"):
         n_negatives=20,
         rng=np.random.default_rng(SEED),
         image_kind=image_kind,
+        **options,
     )
     return detector, test
 
@@ -577,3 +579,59 @@ def test_two_channel_detector_under_the_cropped_protocol(trained, trained_on_bot
     assert reports[1]["protocol"]["crops"] == reports[0]["protocol"]["crops"]
     assert sum(reports[1]["protocol"]["crops"].values()) > 0
     assert 0 < reports[1]["map"] <= 1
+
+
+@pytest.fixture(scope="module")
+def trained_with_probes(dataset_dir):
+    return _trained_on(dataset_dir, "bearing_angle+depth+height", probes=True)
+
+
+def test_height_channel_is_the_height_above_the_scans_floor(dataset_dir):
+    names = ["scan0000", "scan0001"]
+    three = load_dataset(dataset_dir, names=names, image_kind="bearing_angle+depth+height")
+    both = load_dataset(dataset_dir, names=names, image_kind="bearing_angle+depth")
+    for t, b in zip(three, both, strict=True):
+        assert t.image.shape == b.image.shape[:2] + (3,)
+        np.testing.assert_array_equal(t.image[..., :2], b.image)
+        assert t.floor is not None
+        np.testing.assert_array_equal(t.image[..., 2], height_image(t.depth, t.floor))
+
+
+def test_detector_with_probes_uses_them_and_finds_objects(trained_with_probes):
+    detector, test = trained_with_probes
+    probe = detector.dictionary.kind != FRAGMENT
+    assert probe.any() and (~probe).any()
+    # Fragments come from the BA and depth channels only; the height is probed.
+    channels = detector.dictionary.filter_index[~probe] // len(SPATIAL_FILTERS)
+    assert set(channels.tolist()) <= {0, 1}
+    assert detector.training["probes"] is True
+    assert detector.metadata()["n_probes"] == int(probe.sum())
+    _finds_objects_better_than_random_boxes(detector, test)
+
+
+def test_probe_artifact_round_trips_as_version_6(trained_with_probes, tmp_path):
+    detector, test = trained_with_probes
+    digest = detector.save(tmp_path / "model.npz")
+    assert json.loads(sidecar_path(tmp_path / "model.npz").read_text())["format_version"] == 6
+    loaded = Detector.load(tmp_path / "model.npz")
+    assert loaded.save(tmp_path / "again.npz") == digest
+    np.testing.assert_array_equal(loaded.dictionary.kind, detector.dictionary.kind)
+    item = test[0]
+    _same_detections(
+        loaded.detect(item.image, item.depth, item.floor),
+        detector.detect(item.image, item.depth, item.floor),
+    )
+    # A reader of version 5 would correlate the probes as 1 x 1 fragments: refused.
+    arrays, metadata = read_artifact(tmp_path / "model.npz")
+    write_artifact(tmp_path / "old.npz", arrays, metadata, version=5)
+    with pytest.raises(ArtifactError, match="format version 5 but members of version 6"):
+        Detector.load(tmp_path / "old.npz")
+
+
+def test_probes_need_metric_channels_and_the_height_channel_needs_probes(dataset_dir):
+    three = load_dataset(dataset_dir, names=["scan0000"], image_kind="bearing_angle+depth+height")
+    ba = load_dataset(dataset_dir, names=["scan0000"])
+    with pytest.raises(ValueError, match="height channel .* is read by probes only"):
+        fit_detector(three, CLASSES, n_fragments=10, image_kind="bearing_angle+depth+height")
+    with pytest.raises(ValueError, match="probes read depth or height channels"):
+        fit_detector(ba, CLASSES, n_fragments=10, probes=True)
