@@ -2328,8 +2328,9 @@ components:
         image_kind:
           type: string
           title: Image Kind
-          description: 'The image it works on: bearing_angle, depth or bearing_angle+depth
-            (two channels) scan images, rgbd frames.'
+          description: 'The image it works on: bearing_angle, depth, bearing_angle+depth
+            (two channels) or bearing_angle+depth+height (three, the height for metric
+            probes) scan images, rgbd frames.'
         two_stage:
           type: boolean
           title: Two Stage

@@ -32,6 +32,7 @@ from models.detection.images import channel_names, detection_images
 from models.detection.training import (
     DEFAULT_CLASSES,
     TRAINING_DEFAULTS,
+    check_probe_options,
     evaluate_on,
     fit_detector,
     load_dataset,
@@ -94,11 +95,12 @@ def train_detector(
     if out.suffix != ".npz":
         raise ValueError(f"--out {out}: a detector file must end in .npz")
     split, names = split_names(dataset, split, "train")
+    config = {**TRAINING_DEFAULTS, **options}
+    check_probe_options(image_kind, config["probes"])  # before minutes of loading
     start = time.perf_counter()
     images = load_dataset(dataset, names, classes, image_kind, progress)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
-    config = {**TRAINING_DEFAULTS, **options}
     detector = fit_detector(
         images,
         classes,

@@ -21,7 +21,7 @@ from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, sha256_bytes, sidecar_path
 from models.detection.detector import Detector
 from models.detection.images import IMAGE_KINDS
-from models.detection.training import TRAINING_DEFAULTS
+from models.detection.training import TRAINING_DEFAULTS, check_probe_options
 from models.progress import Progress
 from models.reclassify.cascade import CASCADE_DEFAULTS
 from models.rgbd.frame import RGBDFrame
@@ -58,8 +58,8 @@ class StoredFileError(RuntimeError):
 
 def check_training_options(options: dict) -> None:
     """Raise ``ValueError`` naming the keys of ``options`` that training does not take,
-    a ``calibrate`` or ``probes`` that is not a boolean, or an ``image_kind`` it does not
-    know."""
+    a ``calibrate`` or ``probes`` that is not a boolean, an ``image_kind`` it does not
+    know, or an ``image_kind`` and ``probes`` that do not go together."""
     unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
     reclassify = options.get("reclassify") or {}
     if not isinstance(reclassify, dict):
@@ -75,6 +75,8 @@ def check_training_options(options: dict) -> None:
             f"training option image_kind must be one of {list(IMAGE_KINDS)}, "
             f"got {options['image_kind']!r}"
         )
+    kind, probes = options.get("image_kind", IMAGE_KINDS[0]), options.get("probes", False)
+    check_probe_options(kind, probes)
 
 
 def _read_verified(path: str, sha256: str) -> bytes:

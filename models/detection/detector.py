@@ -25,7 +25,7 @@ import numpy as np
 from models.detection import artifact, height_gate, hough, range_gate
 from models.detection.calibration import ScoreCalibration
 from models.detection.fragments import FragmentDictionary
-from models.detection.images import IMAGE_KINDS, n_channels
+from models.detection.images import IMAGE_KINDS, channel_names, n_channels
 from models.detection.jointboost import JointBoostClassifier
 from models.progress import Progress, tracked
 from models.reclassify.cascade import Cascade, rank_rejected_last
@@ -204,6 +204,7 @@ class Detector:
                 f"{self.image_kind} images have {n_channels(self.image_kind)} channel(s); the "
                 f"fragments are cut from {self.dictionary.n_channels}"
             )
+        self.dictionary.check_probes(channel_names(self.image_kind))
         for c, reclassifier in (self.cascade.reclassifiers if self.cascade else {}).items():
             if reclassifier.n_channels != self.dictionary.n_channels:
                 raise ValueError(

@@ -47,7 +47,9 @@ candidate centre, in the normalised window - the height above the floor there
 return is "farther", +limit). A fragment asks "does this part look like it should?", a
 probe "is there something at the seat's height, half a window left of the centre, and
 in front of the wall behind?": NCC is blind to both (it removes a window's mean and
-scale). Probe maps are 0 beyond the image, like fragment maps; they take no vote mask.
+scale). Beyond the image a probe reads what it reads where there is no return (an unknown
+height, :data:`~models.detection.images.HEIGHT_UNKNOWN_M`; a step of +limit), not 0
+(:func:`outside_values`); probes take no vote mask.
 
 Two computations give the same numbers (to ~1e-6): :func:`feature_maps` /
 :func:`iter_feature_maps` evaluate whole images with OpenCV correlations (detection, only
@@ -66,7 +68,7 @@ import cv2
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-from models.detection.images import image_channels
+from models.detection.images import HEIGHT_UNKNOWN_M, image_channels
 from models.progress import Progress, tracked
 from models.scan.resample import PixelTransform, crop_and_scale
 
@@ -248,6 +250,20 @@ class FragmentDictionary:
         """How many entries are metric probes."""
         return int(np.sum(self.kind != FRAGMENT))
 
+    def check_probes(self, channel_names: Sequence[str]) -> None:
+        """Raise ``ValueError`` unless every probe reads, unfiltered, the channel its
+        kind is for (``"height"`` or ``"depth"``) among the image's ``channel_names``."""
+        wanted = {HEIGHT_PROBE: "height", DEPTH_STEP_PROBE: "depth"}
+        for j in np.flatnonzero(self.kind != FRAGMENT):
+            channel, spatial = divmod(int(self.filter_index[j]), len(SPATIAL_FILTERS))
+            name = wanted[int(self.kind[j])]
+            if spatial != 0 or channel >= len(channel_names) or channel_names[channel] != name:
+                raise ValueError(
+                    f"{FEATURE_KINDS[self.kind[j]]} probe {j} must read the {name} channel "
+                    f"unfiltered; it reads filter index {self.filter_index[j]} of channels "
+                    f"{list(channel_names)}"
+                )
+
     def patch(self, j: int) -> np.ndarray:
         """Fragment ``j`` as a ``(size, size)`` float32 array."""
         size = int(self.sizes[j])
@@ -313,9 +329,9 @@ class FragmentDictionary:
         patches zero-padded to the largest side."""
         if not dictionaries:
             raise ValueError("concatenating needs at least one dictionary")
-        kinds = {(d.mask_radius, d.n_channels) for d in dictionaries}
-        if len(kinds) > 1:
-            raise ValueError(f"dictionaries differ in (mask_radius, n_channels): {sorted(kinds)}")
+        layouts = {(d.mask_radius, d.n_channels) for d in dictionaries}
+        if len(layouts) > 1:
+            raise ValueError(f"dictionaries differ in (mask_radius, n_channels): {sorted(layouts)}")
         side = max(d.patches.shape[1] for d in dictionaries)
 
         def padded(patches: np.ndarray) -> np.ndarray:
@@ -489,6 +505,15 @@ def metric_probes(
     )
 
 
+def outside_values(dictionary: FragmentDictionary, indices) -> np.ndarray:
+    """float64 ``(len(indices),)``: what entries ``indices`` read where they cannot reach
+    (beyond the image): 0 for a fragment (no match), :data:`HEIGHT_UNKNOWN_M` for a height
+    probe and +:data:`DEPTH_STEP_LIMIT_M` for a depth step probe (as where there is no
+    return)."""
+    by_kind = np.array([0.0, HEIGHT_UNKNOWN_M, DEPTH_STEP_LIMIT_M])
+    return by_kind[dictionary.kind[np.asarray(indices, dtype=np.int64)]]
+
+
 def _depth_step(there: np.ndarray, centre: np.ndarray) -> np.ndarray:
     """float32 depth step probe values: ``there - centre`` (metres) clipped to
     +-:data:`DEPTH_STEP_LIMIT_M`; +limit where ``there`` has no return (0 in a
@@ -500,13 +525,18 @@ def _depth_step(there: np.ndarray, centre: np.ndarray) -> np.ndarray:
     return np.where(there > 0, step, limit).astype(np.float32)
 
 
-def _probe_votes(image: np.ndarray, dictionary: FragmentDictionary, j: int):
-    """Probe ``j``'s map unplaced, as :func:`_votes` gives a fragment's: ``(source,
-    row_shift, col_shift)`` with ``map[r, c] = source[r + row_shift, c + col_shift]``
-    where that index exists, 0 elsewhere."""
+def _probe_plane(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
+    """The channel probe ``j`` reads, float32 ``(H, W)``."""
     channel = int(dictionary.filter_index[j]) // len(SPATIAL_FILTERS)
-    # Contiguous: OpenCV reads a channel's strided view as a multi-channel image.
-    plane = np.ascontiguousarray(image[..., channel]) if image.ndim == 3 else image
+    return image[..., channel] if image.ndim == 3 else image
+
+
+def _probe_votes(plane: np.ndarray, dictionary: FragmentDictionary, j: int):
+    """Probe ``j``'s map on its channel ``plane`` (C-contiguous: OpenCV reads a strided
+    channel view as a multi-channel image) unplaced, as :func:`_votes` gives a
+    fragment's: ``(source, row_shift, col_shift)`` with ``map[r, c] = source[r +
+    row_shift, c + col_shift]`` where that index exists, :func:`outside_values`
+    elsewhere."""
     dr, dc = (int(v) for v in dictionary.offset[j])
     if dictionary.kind[j] == HEIGHT_PROBE:
         return plane, dr, dc
@@ -521,10 +551,10 @@ def _probes_at(image: np.ndarray, dictionary: FragmentDictionary, points, select
     """float32 ``(n_points, len(selected))``: probes ``selected`` at ``points`` (inside
     the image), equal to their maps (:func:`_probe_votes`) there."""
     n_rows, n_cols = image.shape[:2]
-    out = np.zeros((len(points), len(selected)), dtype=np.float32)
+    out = np.empty((len(points), len(selected)), dtype=np.float32)
+    out[:] = outside_values(dictionary, selected)
     for k, j in enumerate(selected):
-        channel = int(dictionary.filter_index[j]) // len(SPATIAL_FILTERS)
-        plane = image[..., channel] if image.ndim == 3 else image
+        plane = _probe_plane(image, dictionary, j)
         there = points + dictionary.offset[j]
         inside = (
             (there[:, 0] >= 0)
@@ -615,10 +645,12 @@ def shifted_overlap(shape, source_shape, row_shift: int, col_shift: int):
     return target, source
 
 
-def _place_shifted(source: np.ndarray, row_shift: int, col_shift: int, shape) -> np.ndarray:
+def _place_shifted(
+    source: np.ndarray, row_shift: int, col_shift: int, shape, fill: float = 0.0
+) -> np.ndarray:
     """An array of ``shape`` with ``out[r, c] = source[r + row_shift, c + col_shift]``
-    where that index exists, 0 elsewhere."""
-    out = np.zeros(shape, dtype=np.float32)
+    where that index exists, ``fill`` elsewhere."""
+    out = np.full(shape, fill, dtype=np.float32)
     overlap = shifted_overlap(shape, source.shape, row_shift, col_shift)
     if overlap is not None:
         out[overlap[0]] = source[overlap[1]]
@@ -727,9 +759,12 @@ def fragment_response(image: np.ndarray, dictionary: FragmentDictionary, j: int)
     c + offset_c)``, i.e. the vote of that match for an object centred at ``(r, c)``;
     for a probe, its value for an object centred there.
     """
+    image = _as_image(image)
+    _check_channels(image, dictionary)
     if dictionary.kind[j] != FRAGMENT:
-        image = _as_image(image)
-        return _place_shifted(*_probe_votes(image, dictionary, j), shape=image.shape[:2])
+        plane = np.ascontiguousarray(_probe_plane(image, dictionary, j))
+        fill = outside_values(dictionary, [j])[0]
+        return _place_shifted(*_probe_votes(plane, dictionary, j), image.shape[:2], fill)
     filtered = _FilteredImage(apply_filter(image, int(dictionary.filter_index[j])))
     return _place_shifted(*_votes(filtered, dictionary, j), shape=filtered.shape)
 
@@ -765,8 +800,14 @@ def iter_shifted_votes(
     _check_channels(image, dictionary)
     selected = _selection(dictionary, indices)
     probe = dictionary.kind[selected] != FRAGMENT
-    for k in np.flatnonzero(probe):
-        yield (int(k), *_probe_votes(image, dictionary, int(selected[k])))
+    probe_filters = dictionary.filter_index[selected]
+    for f in np.unique(probe_filters[probe]):
+        # One contiguous copy per channel (OpenCV reads a strided channel view wrongly).
+        plane = np.ascontiguousarray(
+            image[..., f // len(SPATIAL_FILTERS)] if image.ndim == 3 else image
+        )
+        for k in np.flatnonzero((probe_filters == f) & probe):
+            yield (int(k), *_probe_votes(plane, dictionary, int(selected[k])))
     fragment_filters = dictionary.filter_index[selected]
     for f in np.unique(fragment_filters[~probe]):
         filtered = _FilteredImage(apply_filter(image, int(f)))
@@ -782,8 +823,9 @@ def iter_feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices
     a 361 x 400 image are 87 MB).
     """
     shape = _as_image(image).shape[:2]
+    fill = outside_values(dictionary, _selection(dictionary, indices))
     for k, *votes in iter_shifted_votes(image, dictionary, indices):
-        yield k, _place_shifted(*votes, shape=shape)
+        yield k, _place_shifted(*votes, shape=shape, fill=fill[k])
 
 
 def feature_maps(image: np.ndarray, dictionary: FragmentDictionary, indices=None) -> np.ndarray:

@@ -24,6 +24,7 @@ from models.detection.fragments import (
     FRAGMENT,
     FragmentDictionary,
     iter_shifted_votes,
+    outside_values,
     shifted_overlap,
     vote_thresholds,
 )
@@ -50,8 +51,10 @@ def score_maps(
     to the others, as ``model.decision_function`` does on ``features_at`` rows. Written
     as ``constant[c] + sum_r (a_r - b_r) [map_f > t_r]``: one comparison per round, the
     rest folded into a per-class constant; float32 sums (differences ~1e-5 of float64).
-    A map is 0 where its fragment cannot reach, so the comparison runs only on the part
-    it reaches and ``[0 > t_r]`` is folded into the constant for the rest. With a delta
+    A map is constant where its entry cannot reach (0 for a fragment, a probe's
+    :func:`~models.detection.fragments.outside_values`), so the comparison runs only on
+    the part it reaches and ``[outside > t_r]`` is folded into the constant for the
+    rest. With a delta
     vote mask the comparison is made on the NCC itself, against
     :func:`~models.detection.fragments.vote_thresholds` (exact, saves the exponent); a
     probe's map is compared as it is.
@@ -81,9 +84,9 @@ def score_maps(
         wanted[np.asarray(labels, dtype=np.int64).reshape(-1) - 1] = True
 
     steps = a_s - b_s
-    negative = thresholds < 0
-    # Where a map is 0 (beyond its fragment's reach) round r adds [0 > t_r] * step_r.
-    constant = np.where(subsets, b_s[:, None] + (negative * steps)[:, None], ks).sum(axis=0)
+    # Beyond its entry's reach round r adds [outside > t_r] * step_r.
+    beyond = outside_values(dictionary, features) > thresholds
+    constant = np.where(subsets, b_s[:, None] + (beyond * steps)[:, None], ks).sum(axis=0)
     rounds = np.flatnonzero((subsets & wanted[None, :]).any(axis=1))
     selected = np.unique(features[rounds])
     # Steps are summed per sharing pattern (the wanted classes of a round's subset), then
@@ -103,10 +106,11 @@ def score_maps(
             continue
         target, reached = overlap[0], source[overlap[1]]
         for r in rounds[features[rounds] == selected[k]]:
-            # Inside the reach add step [map > t], or for t < 0 (already in the constant)
-            # -step [map <= t]; cv2.threshold compares in float32 with vote_thresholds' w.
+            # Inside the reach add step [map > t], or where the constant holds the step
+            # already -step [map <= t]; cv2.threshold compares in float32 with
+            # vote_thresholds' w.
             w = comparisons[r]
-            if negative[r]:
+            if beyond[r]:
                 step = cv2.threshold(reached, w, -steps[r], cv2.THRESH_BINARY_INV)[1]
             else:
                 step = cv2.threshold(reached, w, steps[r], cv2.THRESH_BINARY)[1]

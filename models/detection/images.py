@@ -72,19 +72,20 @@ def height_image(depth: np.ndarray, floor) -> np.ndarray:
 
 
 def detection_images(
-    scan, kind: str = "bearing_angle", floor=None
+    scan, kind: str = "bearing_angle", floor="fit"
 ) -> tuple[np.ndarray, np.ndarray]:
     """The float32 image a detector of ``kind`` sees, in image layout, holes filled
     (``render_scan_images``), NaN left (no return in a whole region) set to 0: ``(H, W)``
     BA radians or depth metres, or ``(H, W, C)`` channels of them (and of the height
-    above ``floor``, :func:`height_image`; without one the scan's floor is fitted here,
-    ~50 ms); and the hole-filled depth in metres ``(H, W)`` (NaN kept) for the gates."""
+    above ``floor``, :func:`height_image`: a :class:`~models.detection.height_gate.Floor`,
+    None where the scan's floor was not found, or ``"fit"`` to fit it here, ~50 ms); and
+    the hole-filled depth in metres ``(H, W)`` (NaN kept) for the gates."""
     channels = channel_names(kind)
     images = render_scan_images(scan)
     depth = np.asarray(images.depth.metres, dtype=np.float32)
     planes = {"bearing_angle": images.bearing_angle, "depth": depth}
     if "height" in channels:
-        planes["height"] = height_image(depth, scan_floor(scan) if floor is None else floor)
+        planes["height"] = height_image(depth, scan_floor(scan) if floor == "fit" else floor)
     if len(channels) == 1:
         image = planes[channels[0]]
     else:

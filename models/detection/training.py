@@ -491,6 +491,17 @@ def view_labelled(
     return relabelled, label_classes, label_views
 
 
+def check_probe_options(image_kind: str, probes: bool) -> None:
+    """Raise ``ValueError`` unless ``image_kind`` (:data:`~models.detection.images.IMAGE_KINDS`)
+    and ``probes`` go together: probes read a depth or height channel, and the height
+    channel is there for the probes (fragments are not cut from it)."""
+    names = channel_names(image_kind)
+    if "height" in names and not probes:
+        raise ValueError(f"the height channel of {image_kind} images is there for probes")
+    if probes and not {"depth", "height"} & set(names):
+        raise ValueError(f"probes read depth or height channels; {image_kind} images have none")
+
+
 def fit_detector(
     images: Sequence[LabelledImage],
     classes: Sequence[str] = DEFAULT_CLASSES,
@@ -568,11 +579,8 @@ def fit_detector(
     if n_members > 1 and bootstrap_rounds:
         # Mined negatives are features of one dictionary; the members have their own.
         raise ValueError("bootstrap_rounds needs n_members = 1")
+    check_probe_options(image_kind, probes)
     names = channel_names(image_kind)
-    if "height" in names and not probes:
-        raise ValueError(f"the height channel of {image_kind} images is read by probes only")
-    if probes and not {"depth", "height"} & set(names):
-        raise ValueError(f"probes read depth or height channels; {image_kind} images have none")
     classes = tuple(classes)
     config = {
         "classes": list(classes),

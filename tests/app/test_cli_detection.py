@@ -13,7 +13,9 @@ from app.cli import main
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.detector import Detector
 from models.detection.height_gate import scan_floor
+from models.detection.images import detection_images
 from models.detection.training import load_image
+from models.scan.formats import read_scan
 from models.scan.formats.npz import read_npz
 from models.scan.geometry import polar_to_cartesian
 from workers.detectors import DetectionOptions, detect_scan, load_named
@@ -333,7 +335,7 @@ def test_train_and_detect_with_metric_probes(probes_model, dataset, small_args, 
     assert json.loads(capsys.readouterr().out)["detections"]
     argv = ["train", str(dataset), "--out", str(tmp_path / "x.npz"), "--image", PROBE_IMAGE]
     assert main([*argv, *small_args]) == 2
-    assert "height channel of bearing_angle+depth+height images is read by probes only" in (
+    assert "height channel of bearing_angle+depth+height images is there for probes" in (
         capsys.readouterr().err
     )
 
@@ -343,6 +345,13 @@ def test_probes_read_the_floor_of_a_real_3dtk_scan(probes_model, real_data, caps
     """The height channel of the real pitching-SICK capture comes from its own floor."""
     path = probes_model
     scan = real_data / "3dtk" / "scan000.3d"
+    polar = read_scan(scan)
+    floor = scan_floor(polar)
+    assert floor is not None
+    image, depth = detection_images(polar, "bearing_angle+depth+height", floor)
+    height = image[..., 2][np.isfinite(depth)]
+    # A third of the hall's returns lie on its floor (within 5 cm), its walls metres above.
+    assert np.mean(np.abs(height) < 0.05) > 0.25 and np.percentile(height, 90) > 2
     assert main(["detect", str(path), str(scan), "--json", "--threshold", "-5"]) == 0
     result = json.loads(capsys.readouterr().out)
     assert result["image_size"] == [226, 360] and result["detections"]

@@ -252,6 +252,14 @@ def test_bad_job_requests_are_refused(client, dataset, model, one_scan):
     body = {"detector": "m", "options": {"image_kind": "rgb"}}
     bogus = client.post("/v1/datasets/rooms/trainings", json=body)
     assert bogus.status_code == 422 and "image_kind must be one of" in bogus.json()["detail"]
+    for options, message in (
+        ({"image_kind": "bearing_angle", "probes": True}, "probes read depth or height"),
+        ({"image_kind": "bearing_angle+depth+height", "probes": False}, "there for probes"),
+    ):
+        bogus = client.post(
+            "/v1/datasets/rooms/trainings", json={"detector": "m", "options": options}
+        )
+        assert bogus.status_code == 422 and message in bogus.json()["detail"]
     empty = client.post("/v1/datasets/rooms/trainings", json={"detector": "m"})
     assert empty.status_code == 422 and empty.json()["detail"] == "dataset rooms has no items"
     scan_id, annotation = one_scan

@@ -112,6 +112,15 @@ def test_default_training_options_go_over_the_services_defaults(make_settings):
     assert make_settings(bootstrap_training=both).bootstrap_training == {**service, **both}
 
 
+def test_the_image_and_the_probes_must_go_together(make_settings):
+    with pytest.raises(ValidationError, match="probes read depth or height channels"):
+        make_settings(bootstrap_training={"image_kind": "bearing_angle", "probes": True})
+    with pytest.raises(ValidationError, match="height channel .* is there for probes"):
+        make_settings(
+            bootstrap_training={"probes": False, "image_kind": "bearing_angle+depth+height"}
+        )
+
+
 @pytest.mark.parametrize("key", ["calibrate", "probes"])
 def test_switches_must_be_booleans(make_settings, key):
     with pytest.raises(ValidationError, match=f"{key} must be true or false, got 'false'"):

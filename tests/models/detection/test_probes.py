@@ -50,9 +50,9 @@ def test_probes_read_the_channel_at_their_offset_by_hand():
     depth = np.array([[3.0, 3.5, 6.0, 0.0], [1.0, 3.0, 2.5, 3.0], [0.0, 3.2, 3.0, 3.0]])
     height = np.array([[1.2, 1.1, 1.0, -1.0], [0.6, 0.5, 0.4, 0.3], [-1.0, 0.1, 0.0, 0.05]])
     image = np.stack([np.zeros_like(depth), depth, height], -1).astype(np.float32)
-    offsets = [(0, 1), (-1, 0), (-1, 1), (-1, 2), (0, -1), (1, -1), (-1, 0), (5, 0)]
-    kinds = [DEPTH_STEP_PROBE] * 6 + [HEIGHT_PROBE] * 2
-    dictionary = _probes(kinds, [1] * 6 + [2] * 2, offsets)
+    offsets = [(0, 1), (-1, 0), (-1, 1), (-1, 2), (0, -1), (1, -1), (0, 3), (-1, 0), (5, 0)]
+    kinds = [DEPTH_STEP_PROBE] * 7 + [HEIGHT_PROBE] * 2
+    dictionary = _probes(kinds, [1] * 7 + [2] * 2, offsets)
     centre = np.array([[1, 1]])  # depth 3.0
     got = features_at(image, dictionary, centre)[0]
     expected = [
@@ -62,14 +62,17 @@ def test_probes_read_the_channel_at_their_offset_by_hand():
         DEPTH_STEP_LIMIT_M,  # (0, 3): no return reads as "farther"
         -DEPTH_STEP_LIMIT_M,  # (1, 0): 1.0 - 3.0, exactly at the limit
         DEPTH_STEP_LIMIT_M,  # (2, 0): no return
+        DEPTH_STEP_LIMIT_M,  # (1, 4) lies beyond the image: as no return
         1.1,  # the height at (0, 1)
-        0.0,  # (6, 1) lies beyond the image
+        HEIGHT_UNKNOWN_M,  # (6, 1) lies beyond the image: unknown
     ]
     np.testing.assert_allclose(got, expected, rtol=0, atol=1e-6)
-    # A centre without a return knows no step: 0 (but the height probes still read).
+    # A centre without a return knows no step: 0 (but the height probes still read,
+    # and beyond the image is beyond the image).
     hole = features_at(image, dictionary, np.array([[2, 0]]))[0]
-    np.testing.assert_array_equal(hole[:6], 0.0)
-    np.testing.assert_allclose(hole[6:], [0.6, 0.0], atol=1e-6)
+    limit = DEPTH_STEP_LIMIT_M
+    np.testing.assert_array_equal(hole[:7], [0, 0, 0, 0, limit, limit, 0])
+    np.testing.assert_allclose(hole[7:], [0.6, HEIGHT_UNKNOWN_M], atol=1e-6)
 
 
 def _metric_image(rng, shape=(40, 70)) -> np.ndarray:
@@ -144,14 +147,26 @@ def test_probes_join_fragments_and_round_trip():
 
 def test_fragments_are_cut_from_the_given_channels_only():
     rng = np.random.default_rng(2)
-    windows, classes = _windows(rng)
+    windows = []
+    for _ in range(6):
+        depth = rng.uniform(0.5, 8.0, (28, 40)).astype(np.float32)
+        ba = rng.uniform(0, np.pi, (28, 40)).astype(np.float32)
+        height = rng.uniform(-0.1, 2.5, (28, 40)).astype(np.float32)
+        windows.append(np.stack([ba, depth, height], -1))
+    classes = np.arange(6) % 2 + 1
     appearance = sample_fragments(windows, classes, 200, np.random.default_rng(3), channels=[0, 1])
     assert set((appearance.filter_index // N_FILTERS).tolist()) == {0, 1}
-    # All channels by default, drawn exactly as when every channel is named.
-    every = sample_fragments(windows, classes, 50, np.random.default_rng(4))
-    named = sample_fragments(windows, classes, 50, np.random.default_rng(4), channels=[0, 1, 2])
+    # All channels by default, drawn exactly as the code before the channels existed
+    # (commit f4fa3bc) drew them from the same generator: old seeds keep their detectors.
+    every = sample_fragments(windows, classes, 12, np.random.default_rng(4))
+    assert every.filter_index.tolist() == [13, 1, 9, 13, 0, 11, 10, 2, 6, 2, 12, 5]
+    assert every.sizes.tolist() == [17, 21, 11, 9, 11, 13, 21, 21, 11, 17, 13, 21]
+    assert every.offset.tolist() == [
+        [0, 9], [-1, 1], [4, 2], [-6, 1], [-1, 11], [6, 12],
+        [2, 1], [-1, 1], [7, -9], [0, -1], [0, -4], [-2, -5],
+    ]  # fmt: skip
+    named = sample_fragments(windows, classes, 12, np.random.default_rng(4), channels=[0, 1, 2])
     np.testing.assert_array_equal(every.patches, named.patches)
-    np.testing.assert_array_equal(every.filter_index, named.filter_index)
     with pytest.raises(ValueError, match="fragment channels \\[3\\] not in 0..2"):
         sample_fragments(windows, classes, 5, rng, channels=[3])
 
@@ -171,23 +186,53 @@ def _scene(rng, shape=(90, 130)):
     return image, np.array(boxes, dtype=np.float64), np.array(labels)
 
 
-def test_score_maps_with_probes_equal_the_decision_function():
-    rng = np.random.default_rng(5)
+def _trained_with_probes(rng, mask_radius=0, n_rounds=40):
+    """A dictionary of fragments and probes and JointBoost fitted on it, on scenes where
+    fragments, heights and depth steps all help (its rounds use all three kinds)."""
     scenes = [_scene(rng) for _ in range(4)]
     windows = [s[0][int(b[1]) : int(b[3]), int(b[0]) : int(b[2])] for s in scenes for b in s[1]]
     classes = [label for s in scenes for label in s[2]]
     fragments = sample_fragments(windows, classes, 40, rng, channels=[0, 1])
-    dictionary = FragmentDictionary.concatenated([fragments, metric_probes(3, 2, 1)])
+    probes = metric_probes(3, 2, 1)
+    dictionary = FragmentDictionary.concatenated([fragments, probes])
+    dictionary = FragmentDictionary.from_arrays(
+        {**dictionary.to_arrays(), "mask_radius": mask_radius}
+    )
     X, y = training_examples(
         [s[0] for s in scenes], [s[1] for s in scenes], [s[2] for s in scenes], dictionary, rng=rng
     )
-    model = JointBoostClassifier(n_rounds=20, n_thresholds=32).fit(X, y)
-    assert np.any(dictionary.kind[model.features_] != FRAGMENT)  # the probes are used
+    model = JointBoostClassifier(n_rounds=n_rounds, n_thresholds=32).fit(X, y)
+    return dictionary, model
+
+
+@pytest.mark.parametrize("mask_radius", [0, 1])
+def test_score_maps_with_probes_equal_the_decision_function(mask_radius):
+    # With a vote mask the fragments' votes are averaged over it and the probes are not,
+    # in both computations.
+    rng = np.random.default_rng(5)
+    dictionary, model = _trained_with_probes(rng, mask_radius)
+    # Its rounds use fragments, height and depth step probes.
+    assert set(dictionary.kind[model.features_].tolist()) == {
+        FRAGMENT,
+        HEIGHT_PROBE,
+        DEPTH_STEP_PROBE,
+    }
     image, _, _ = _scene(rng)
     maps = score_maps(image, dictionary, model)
     points = np.stack([rng.integers(0, 90, 300), rng.integers(0, 130, 300)], 1)
+    points = np.concatenate([points, [[0, 0], [89, 129], [0, 129], [89, 0]]])
     expected = model.decision_function(features_at(image, dictionary, points))
     np.testing.assert_allclose(maps[:, points[:, 0], points[:, 1]].T, expected, atol=1e-5)
+
+
+def test_an_ensemble_with_probes_scores_the_mean_of_its_members():
+    rng = np.random.default_rng(8)
+    members = [_trained_with_probes(rng, n_rounds=15) for _ in range(2)]
+    dictionary = FragmentDictionary.concatenated([d for d, _ in members])
+    model = JointBoostClassifier.averaged([m for _, m in members])
+    image, _, _ = _scene(rng)
+    expected = np.mean([score_maps(image, d, m) for d, m in members], axis=0)
+    np.testing.assert_allclose(score_maps(image, dictionary, model), expected, atol=1e-5)
 
 
 def test_probe_rounds_compare_exactly_at_any_threshold():

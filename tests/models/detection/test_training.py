@@ -14,7 +14,12 @@ from models.detection.artifact import ArtifactError, read_artifact, sidecar_path
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
 from models.detection.detector import Detector, view_group
-from models.detection.fragments import FRAGMENT, OBJECT_WINDOW, SPATIAL_FILTERS
+from models.detection.fragments import (
+    FRAGMENT,
+    OBJECT_WINDOW,
+    SPATIAL_FILTERS,
+    FragmentDictionary,
+)
 from models.detection.images import height_image
 from models.detection.training import (
     LabelledImage,
@@ -621,6 +626,12 @@ def test_probe_artifact_round_trips_as_version_6(trained_with_probes, tmp_path):
         loaded.detect(item.image, item.depth, item.floor),
         detector.detect(item.image, item.depth, item.floor),
     )
+    # A probe must read the channel its kind is for.
+    arrays = detector.dictionary.to_arrays()
+    height = arrays["kind"] == 1
+    arrays["filter_index"] = np.where(height, 1 * len(SPATIAL_FILTERS), arrays["filter_index"])
+    with pytest.raises(ValueError, match="height probe .* must read the height channel"):
+        replace(detector, dictionary=FragmentDictionary.from_arrays(arrays))
     # A reader of version 5 would correlate the probes as 1 x 1 fragments: refused.
     arrays, metadata = read_artifact(tmp_path / "model.npz")
     write_artifact(tmp_path / "old.npz", arrays, metadata, version=5)
@@ -631,7 +642,7 @@ def test_probe_artifact_round_trips_as_version_6(trained_with_probes, tmp_path):
 def test_probes_need_metric_channels_and_the_height_channel_needs_probes(dataset_dir):
     three = load_dataset(dataset_dir, names=["scan0000"], image_kind="bearing_angle+depth+height")
     ba = load_dataset(dataset_dir, names=["scan0000"])
-    with pytest.raises(ValueError, match="height channel .* is read by probes only"):
+    with pytest.raises(ValueError, match="height channel .* is there for probes"):
         fit_detector(three, CLASSES, n_fragments=10, image_kind="bearing_angle+depth+height")
     with pytest.raises(ValueError, match="probes read depth or height channels"):
         fit_detector(ba, CLASSES, n_fragments=10, probes=True)
