@@ -27,8 +27,8 @@ GIB = 1 << 30
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
 #: depth with the height above the floor, read by metric probes beside the fragments,
-#: 600 rounds at shrinkage 0.25 and scores calibrated per pyramid level: 0.45 whole-scan
-#: mAP as served against 0.33 for the paper's 150 rounds on BA and depth
+#: 600 rounds at shrinkage 0.25 and scores calibrated per pyramid level: 0.46 whole-scan
+#: mAP as served against 0.38 without the probes and 0.33 for the paper's 150 rounds
 #: (docs/DETECTION.md, "The service's default detector"); ``scandet train`` keeps the
 #: paper's BA recipe. See :func:`with_service_defaults`.
 SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
@@ -44,8 +44,8 @@ SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
 #: than 600 at 0.25 (docs/DETECTION.md, "Additions to the paper").
 SHRINKAGE_RECIPE = ("n_rounds", "learning_rate")
 
-#: The service's image when a training turns the probes off (the height channel is read
-#: by probes only): session 18's default.
+#: The service's image when a training turns the probes off (the height channel is
+#: there for the probes): session 18's default.
 IMAGE_WITHOUT_PROBES = "bearing_angle+depth"
 
 

@@ -526,7 +526,7 @@ def _depth_step(there: np.ndarray, centre: np.ndarray) -> np.ndarray:
 
 
 def _probe_plane(image: np.ndarray, dictionary: FragmentDictionary, j: int) -> np.ndarray:
-    """The channel probe ``j`` reads, float32 ``(H, W)``."""
+    """The channel probe ``j`` reads, float32 ``(H, W)`` (a view of ``image``)."""
     channel = int(dictionary.filter_index[j]) // len(SPATIAL_FILTERS)
     return image[..., channel] if image.ndim == 3 else image
 
@@ -800,18 +800,16 @@ def iter_shifted_votes(
     _check_channels(image, dictionary)
     selected = _selection(dictionary, indices)
     probe = dictionary.kind[selected] != FRAGMENT
-    probe_filters = dictionary.filter_index[selected]
-    for f in np.unique(probe_filters[probe]):
-        # One contiguous copy per channel (OpenCV reads a strided channel view wrongly).
-        plane = np.ascontiguousarray(
-            image[..., f // len(SPATIAL_FILTERS)] if image.ndim == 3 else image
-        )
-        for k in np.flatnonzero((probe_filters == f) & probe):
+    filters = dictionary.filter_index[selected]
+    for f in np.unique(filters[probe]):
+        group = np.flatnonzero((filters == f) & probe)
+        # One contiguous copy per channel: OpenCV reads a strided channel view wrongly.
+        plane = np.ascontiguousarray(_probe_plane(image, dictionary, int(selected[group[0]])))
+        for k in group:
             yield (int(k), *_probe_votes(plane, dictionary, int(selected[k])))
-    fragment_filters = dictionary.filter_index[selected]
-    for f in np.unique(fragment_filters[~probe]):
+    for f in np.unique(filters[~probe]):
         filtered = _FilteredImage(apply_filter(image, int(f)))
-        for k in np.flatnonzero((fragment_filters == f) & ~probe):
+        for k in np.flatnonzero((filters == f) & ~probe):
             yield (int(k), *_votes(filtered, dictionary, int(selected[k]), raw))
 
 

@@ -27,7 +27,7 @@ IMAGE_CHANNELS: dict[str, tuple[str, ...]] = {
 }
 IMAGE_KINDS = tuple(IMAGE_CHANNELS)
 
-#: The channels fragments (NCC) are cut from; the others are read by probes only.
+#: The channels fragments (NCC) are cut from; the others are there for the probes.
 APPEARANCE_CHANNELS = ("bearing_angle", "depth")
 
 #: Height channel value (m) where the height is unknown: no return, or no floor found.
