@@ -101,9 +101,16 @@ class Dispatcher:
         """``task(*args)`` on a worker; its result, or its exception raised here.
         :class:`TaskTimeoutError` after ``timeout_s`` seconds; the task is then cancelled,
         which drops it if it waits for a worker (one that runs finishes: Dask cannot
-        stop it)."""
+        stop it). A pool without a worker (a nanny restarting one that died) is waited
+        for first: Dask can lose a task handed to a worker that is still registering."""
+        deadline = time.monotonic() + timeout_s
+        try:
+            self.client.wait_for_workers(1, timeout=timeout_s)
+        except TimeoutError:
+            raise TaskTimeoutError(f"no worker came within {timeout_s:g} s") from None
         future = self.client.submit(task, *args, pure=False)
-        if not _finished(future).wait(timeout_s):  # not result(timeout): a task's own
+        left = max(0.0, deadline - time.monotonic())
+        if not _finished(future).wait(left):  # not result(timeout): a task's own
             future.cancel()  # TimeoutError is its error, not ours
             raise TaskTimeoutError(f"the task took longer than {timeout_s:g} s")
         return future.result()

@@ -41,6 +41,16 @@ def test_a_task_that_outruns_its_time_raises(dispatcher):
         dispatcher.run(os.system, "sleep 2", timeout_s=0.01)
 
 
+def test_a_pool_without_workers_times_out_naming_it(client):
+    from distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        with Client(cluster, set_as_default=False) as empty:
+            dispatcher = Dispatcher(empty, client.app.state.session_factory, owns_pool=False)
+            with pytest.raises(TaskTimeoutError, match="no worker came within 0.5 s"):
+                dispatcher.run(divmod, 7, 2, timeout_s=0.5)
+
+
 def test_a_task_that_kills_its_worker_fails_and_the_pool_lives_on(dispatcher):
     with pytest.raises(KilledWorker):
         dispatcher.run(os._exit, 3, timeout_s=120)
