@@ -283,7 +283,11 @@ def _train(args: argparse.Namespace) -> int:
         )
         if getattr(args, key) is not None
     }
-    settings = DetectionSettings(threshold=args.threshold, low_confidence=args.low_confidence)
+    given = {"threshold": args.threshold, "score_sigma": args.score_sigma}
+    settings = DetectionSettings(
+        low_confidence=args.low_confidence,
+        **{key: value for key, value in given.items() if value is not None},
+    )
     reclassify = None
     if args.reclassify:
         reclassify = {
@@ -758,7 +762,20 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="no height-above-floor gate (default on; docs/DETECTION.md)",
     )
-    train.add_argument("--threshold", type=_finite, default=0.0, help="detection score threshold")
+    train.add_argument(
+        "--threshold",
+        type=_finite,
+        default=None,
+        help="peak threshold on the (smoothed) voting score (default -2)",
+    )
+    train.add_argument(
+        "--score-sigma",
+        type=_finite,
+        default=None,
+        metavar="PX",
+        help="Gaussian smoothing of the score maps before peaks are taken, px at the "
+        "normalised scale (default 1.5; 0: none; docs/DETECTION.md)",
+    )
     train.add_argument(
         "--low-confidence",
         type=_band,

@@ -114,24 +114,36 @@ def _version_of(arrays) -> int:
     return 2 if "fragments/mask_radius" in arrays else 1
 
 
+#: The score maps' smoothing of a new detector (:func:`models.detection.hough.smoothed`,
+#: px at the normalised scale) and its peak threshold on the smoothed score (smoothing
+#: lowers the peaks: at threshold 0 it costs recall). Measured in docs/DETECTION.md
+#: ("Smoothed score maps").
+SCORE_SIGMA = 1.5
+PEAK_THRESHOLD = -2.0
+
+
 @dataclass
 class DetectionSettings:
     """Defaults of :meth:`Detector.detect`: peak ``threshold``, per-class ``nms_iou``,
     peak ``min_distance`` (px), the ``low_confidence`` band ``(low, high)`` (or None)
-    whose detections are flagged for the reclassifier, and ``max_detections``, how many
+    whose detections are flagged for the reclassifier, ``max_detections``, how many
     of the voting stage's best detections (by voting score, before the second stage and
-    calibration) go on (None: all). On dut3d a gated scan has 20-130 above threshold 0
+    calibration) go on (None: all), and ``score_sigma``, the Gaussian that smooths the
+    score maps before their peaks are taken (0: none; a detector saved before it
+    existed has 0). On dut3d a gated scan has 20-130 peaks above threshold 0 unsmoothed
     and up to ~700 above -5, and 700-1100 above 0 with both gates skipped; the cap only
     bounds the work at much lower thresholds."""
 
-    threshold: float = 0.0
+    threshold: float = PEAK_THRESHOLD
     nms_iou: float = 0.5
     min_distance: int = 3
     low_confidence: tuple[float, float] | None = None
     max_detections: int | None = 3000
+    score_sigma: float = SCORE_SIGMA
 
     def __post_init__(self) -> None:
         check_max_detections(self.max_detections)
+        hough.check_score_sigma(self.score_sigma)
 
 
 def check_max_detections(cap) -> None:
@@ -557,6 +569,7 @@ class Detector:
                     artifact.unprefixed(arrays, "calibration")
                 )
             detection = {
+                "score_sigma": 0.0,  # files written before it existed were not smoothed
                 **meta["detection"],
                 "low_confidence": None if band is None else tuple(band),
             }

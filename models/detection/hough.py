@@ -15,6 +15,7 @@ image pyramid and mapping the boxes back to full-image pixels with the exact
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass, field
 
 import cv2
@@ -157,6 +158,28 @@ class Detection:
         )
 
 
+def smoothed(score_map: np.ndarray, sigma: float) -> np.ndarray:
+    """``score_map`` convolved with a Gaussian of standard deviation ``sigma`` px (borders
+    replicated); unchanged for ``sigma`` 0.
+
+    Hough voting reads the density of consistent votes, and a Gaussian window is the
+    usual estimate of it (Leibe et al.'s implicit shape model finds its maxima by mean
+    shift with such a kernel): a peak then stands for a neighbourhood of high ``F(x, c)``
+    rather than for one pixel, where single noisy stumps make spikes off the object's
+    centre. The smoothed value at a peak is a weighted mean of ``F``, so it is lower than
+    the unsmoothed maximum: thresholds are on the smoothed score.
+    """
+    if sigma == 0:
+        return score_map
+    return cv2.GaussianBlur(score_map, (0, 0), float(sigma), borderType=cv2.BORDER_REPLICATE)
+
+
+def check_score_sigma(sigma) -> None:
+    """Raise ``ValueError`` unless ``sigma`` is a finite number >= 0."""
+    if isinstance(sigma, bool) or not isinstance(sigma, numbers.Real) or not 0 <= sigma < np.inf:
+        raise ValueError(f"score_sigma must be a finite number >= 0 (px), got {sigma!r}")
+
+
 def local_maxima(score_map: np.ndarray, min_distance: int, threshold: float) -> np.ndarray:
     """``(n, 2)`` (row, col) of the pixels equal to the maximum of their
     ``(2 * min_distance + 1)`` square neighbourhood (grey dilation) and ``> threshold``.
@@ -231,10 +254,12 @@ def level_candidates(
     min_distance: int,
     threshold: float,
     labels=None,
+    score_sigma: float = 0.0,
 ) -> LevelCandidates:
-    """:func:`score_maps` of the image resized by ``scale``, then per class the
-    :func:`local_maxima` above ``threshold`` and a ``box_sizes[c - 1]`` box on each,
-    mapped back to input pixels; ``labels`` (default all) restricts the classes."""
+    """:func:`score_maps` of the image resized by ``scale``, each class's map
+    :func:`smoothed` by ``score_sigma``, then per class the :func:`local_maxima` above
+    ``threshold`` and a ``box_sizes[c - 1]`` box on each, mapped back to input pixels;
+    ``labels`` (default all) restricts the classes."""
     if not float(scale) > 0:
         raise ValueError(f"pyramid scales must be positive, got {scale}")
     level, transform = pyramid_level(image, float(scale))
@@ -243,6 +268,7 @@ def level_candidates(
     maps = score_maps(level, dictionary, model, wanted)
     peaks, labels, scores, boxes = [], [], [], []
     for c in wanted - 1:
+        maps[c] = smoothed(maps[c], score_sigma)
         found = local_maxima(maps[c], min_distance, threshold)
         peaks.append(found)
         labels.append(np.full(len(found), c + 1, dtype=np.int64))
@@ -272,6 +298,7 @@ def detect(
     active=None,
     keep=None,
     max_detections: int | None = None,
+    score_sigma: float = 0.0,
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
@@ -298,8 +325,11 @@ def detect(
         ``low_confidence=True``; None flags nothing
     max_detections : at most this many detections, the best (None: all); it bounds the
         NMS's work at a low ``threshold``, where a scan has tens of thousands of peaks
+    score_sigma : each level's score maps are :func:`smoothed` by a Gaussian of this
+        standard deviation (level px, i.e. at the normalised scale) before the peaks are
+        taken; peaks are scored by the smoothed map. 0: the maps as they are
 
-    At each level :func:`level_candidates`: the score maps, per class the local maxima
+    At each level :func:`level_candidates`: the score maps (smoothed), per class the local maxima
     and a box of ``box_sizes[c]`` on each, mapped back with ``PixelTransform.to_source``.
     Returns the kept detections by decreasing score.
     """
@@ -314,6 +344,7 @@ def detect(
         )
     if min_distance < 0:
         raise ValueError(f"min_distance must be >= 0, got {min_distance}")
+    check_score_sigma(score_sigma)
     if max_detections is not None and max_detections < 1:
         raise ValueError(f"max_detections must be >= 1 or None, got {max_detections}")
     if low_confidence is not None:
@@ -336,6 +367,7 @@ def detect(
             min_distance,
             threshold,
             np.flatnonzero(active[:, i]) + 1,
+            score_sigma,
         )
         for i, scale in enumerate(scales)
         if active[:, i].any()

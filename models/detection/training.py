@@ -394,6 +394,7 @@ def hard_negatives(
                 min_distance,
                 -np.inf,
                 np.flatnonzero(detector.label_levels[:, i]) + 1,
+                detector.settings.score_sigma,
             )
             for i, s in enumerate(detector.scales)
         ]

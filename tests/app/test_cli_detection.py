@@ -11,7 +11,7 @@ import pytest
 
 from app.cli import main
 from models.detection.artifact import dataset_digest, sha256_bytes
-from models.detection.detector import Detector
+from models.detection.detector import PEAK_THRESHOLD, SCORE_SIGMA, Detector
 from models.detection.height_gate import scan_floor
 from models.detection.images import detection_images
 from models.detection.training import load_image
@@ -26,6 +26,8 @@ def test_train_writes_archive_and_sidecar(dataset, model):
     assert sidecar["npz_sha256"] == sha256_bytes(model.read_bytes())
     assert sidecar["classes"] == ["chair", "monitor", "desk", "sofa"]
     assert sidecar["n_rounds"] == 20 and sidecar["image_kind"] == "bearing_angle"
+    detection = sidecar["detection"]
+    assert detection["threshold"] == PEAK_THRESHOLD and detection["score_sigma"] == SCORE_SIGMA
     data = sidecar["training"]["dataset"]
     assert data["split"] == "train" and data["names"] == 9
     files = [dataset / f"scan{i:04d}{s}" for i in range(9) for s in (".npz", ".json")]
@@ -37,6 +39,13 @@ def test_train_writes_archive_and_sidecar(dataset, model):
     assert set(stages["classes"]) <= {"chair", "monitor", "desk", "sofa"} and stages["classes"]
     for entry in stages["classes"].values():
         assert len(entry["window"]) == 2 and 1 <= entry["n_rounds"] <= 10
+
+
+def test_train_help_states_the_detection_defaults(capsys):
+    with pytest.raises(SystemExit):
+        main(["train", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"(default {PEAK_THRESHOLD:g})" in text and f"(default {SCORE_SIGMA:g};" in text
 
 
 def test_training_again_writes_the_same_bytes(small_args, dataset, model, tmp_path, capsys):
@@ -128,7 +137,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
     assert (out / "pr.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert report["protocol"] == {
         "name": "full",
-        "threshold": 0.0,
+        "threshold": PEAK_THRESHOLD,
         "max_detections": 3000,
         "reclassify": True,
         "calibrated": False,
@@ -144,11 +153,13 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
     assert detector.gates == ("range", "height")
     item = load_image(dataset, "scan0010")
     argv = ["detect", str(model), str(dataset / "scan0010.npz"), "--json", "--no-segment"]
-    argv += ["--no-reclassify", "--threshold", "0.5"]
+    argv += ["--no-reclassify", "--threshold", "-1"]
     expected = {
-        (): detector.detect(item.image, item.depth, item.floor, reclassify=False, threshold=0.5),
-        ("height",): detector.detect(item.image, item.depth, None, reclassify=False, threshold=0.5),
-        ("height", "range"): detector.detect(item.image, reclassify=False, threshold=0.5),
+        (): detector.detect(item.image, item.depth, item.floor, reclassify=False, threshold=-1.0),
+        ("height",): detector.detect(
+            item.image, item.depth, None, reclassify=False, threshold=-1.0
+        ),
+        ("height", "range"): detector.detect(item.image, reclassify=False, threshold=-1.0),
     }
     for skipped, detections in expected.items():
         assert main([*argv, *[a for name in skipped for a in ("--skip-gate", name)]]) == 0
@@ -157,7 +168,7 @@ def test_detect_and_evaluate_can_skip_the_models_gates(dataset, model, tmp_path,
             (d["label"], d["score"]) for d in detector.detections_json(detections)
         ]
         assert result["settings"]["gates"] == [g for g in detector.gates if g not in skipped]
-        assert not result["settings"]["reclassify"] and result["settings"]["threshold"] == 0.5
+        assert not result["settings"]["reclassify"] and result["settings"]["threshold"] == -1
     # Fewer than max_detections, which would cap them all alike.
     assert len(expected[()]) < len(expected[("height",)]) < len(expected[("height", "range")])
     assert len(expected[("height", "range")]) < detector.settings.max_detections
@@ -239,6 +250,10 @@ def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
         (
             ["train", "{dataset}", "--out", "{tmp}/m.npz", "--mask-radius", "-1"],
             "mask_radius must be a whole number >= 0",
+        ),
+        (
+            ["train", "{dataset}", "--out", "{tmp}/m.npz", "--score-sigma", "-1"],
+            "score_sigma must be a finite number >= 0",
         ),
         (["detect", "{tmp}/none.npz", "{dataset}/scan0000.npz"], "cannot read detector"),
         (

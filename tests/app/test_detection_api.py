@@ -19,6 +19,7 @@ from app.main import create_app
 from app.settings import with_service_defaults
 from app.tables import JobRow
 from models.detection.artifact import npz_bytes
+from models.detection.detector import PEAK_THRESHOLD
 from workers.detectors import DetectionOptions, detect_files
 
 OCTET = {"Content-Type": "application/octet-stream"}
@@ -69,7 +70,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
 
     default = client.post(url, params={"detector": "small"}).json()
     assert default["settings"] == {
-        "threshold": 0.0,
+        "threshold": PEAK_THRESHOLD,
         "max_detections": 3000,
         "gates": ["range", "height"],
         "reclassify": True,

@@ -13,6 +13,7 @@ import pytest
 from models.detection import calibration, training
 from models.detection.calibration import IGNORED, TP, calibrate_detector, judge
 from models.detection.cropped import cropped_tests
+from models.detection.detector import DetectionSettings
 from models.detection.fragments import sample_fragments, training_examples
 from models.detection.hough import Detection
 from models.detection.training import (
@@ -193,9 +194,9 @@ def test_evaluation_does_not_count_a_difficult_object(dataset_dir, flagged):
     original = load_dataset(dataset_dir, classes=CLASSES)
     detector = fit_detector(
         original, CLASSES, n_fragments=150, n_rounds=12, n_thresholds=32, search="best_first",
-        rng=0, use_height=False,
+        rng=0, use_height=False, settings=DetectionSettings(score_sigma=0.0),
     )  # fmt: skip
-    # The scan with the flagged chair, every peak a detection.
+    # The scan with the flagged chair, every peak of the unsmoothed maps a detection.
     scan = [item for item in original if item.name == name]
     every_peak = {"threshold": -np.inf, "max_detections": None}
     plain = evaluate_on(detector, scan, **every_peak)["classes"]["chair"]

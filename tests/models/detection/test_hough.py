@@ -6,6 +6,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from models.detection.detector import DetectionSettings
 from models.detection.fragments import (
@@ -23,6 +24,7 @@ from models.detection.hough import (
     local_maxima,
     pyramid_level,
     score_maps,
+    smoothed,
 )
 from models.detection.jointboost import JointBoostClassifier
 from models.evaluation.boxes import iou, iou_matrix
@@ -324,3 +326,42 @@ def test_detect_validates_box_sizes(trained):
     _, dictionary, model = trained
     with pytest.raises(ValueError, match="box_sizes"):
         detect(np.zeros((40, 40)), dictionary, model, [(28, 28)])
+
+
+@pytest.mark.parametrize("sigma", [0.7, 1.5, 3.0])
+def test_smoothed_equals_scipys_gaussian_filter(sigma):
+    score = np.random.default_rng(9).normal(size=(40, 57)).astype(np.float32)
+    # OpenCV's kernel reaches round(4 sigma) px, scipy's int(4 sigma + 0.5): the same.
+    expected = ndimage.gaussian_filter(score.astype(np.float64), sigma, mode="nearest")
+    np.testing.assert_allclose(smoothed(score, sigma), expected, rtol=0, atol=1e-5)
+    assert smoothed(score, 0.0) is score
+
+
+def test_detect_takes_the_peaks_of_the_smoothed_maps(trained):
+    """With ``score_sigma`` the peaks and scores are those of each class's score map
+    convolved with the Gaussian (scipy's as the reference). (The toy objects here are
+    exact textures, so their score is a one-pixel spike that smoothing flattens; the
+    trained detectors of test_training find objects with the default smoothing.)"""
+    textures, dictionary, model = trained
+    rng = np.random.default_rng(3)
+    image, _, _ = _scene(rng, textures, ((1, 50, 90), (2, 12, 20)))
+    sigma = 1.5
+    maps = score_maps(image, dictionary, model)
+    found = detect(
+        image, dictionary, model, BOX_SIZES, scales=(1.0,), threshold=-np.inf,
+        nms_iou=1.0, score_sigma=sigma,
+    )  # fmt: skip
+    for label in (1, 2):
+        reference = ndimage.gaussian_filter(
+            maps[label - 1].astype(np.float64), sigma, mode="nearest"
+        )
+        mine = sorted((d for d in found if d.label == label), key=lambda d: centre_pixel(d.box))
+        peaks = local_maxima(reference.astype(np.float32), 3, -np.inf)
+        assert len(mine) > 5
+        assert [centre_pixel(d.box) for d in mine] == sorted(map(tuple, peaks.tolist()))
+        at_peaks = [reference[centre_pixel(d.box)] for d in mine]
+        np.testing.assert_allclose([d.score for d in mine], at_peaks, rtol=0, atol=1e-5)
+    with pytest.raises(ValueError, match="score_sigma"):
+        detect(image, dictionary, model, BOX_SIZES, score_sigma=-1.0)
+    with pytest.raises(ValueError, match="score_sigma"):
+        DetectionSettings(score_sigma=float("nan"))

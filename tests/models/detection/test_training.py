@@ -13,7 +13,7 @@ import pytest
 from models.detection.artifact import ArtifactError, read_artifact, sidecar_path, write_artifact
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
-from models.detection.detector import Detector, view_group
+from models.detection.detector import SCORE_SIGMA, Detector, view_group
 from models.detection.fragments import (
     FRAGMENT,
     OBJECT_WINDOW,
@@ -169,7 +169,7 @@ def _finds_objects_better_than_random_boxes(detector, test):
     rng = np.random.default_rng(SEED + 1000)
     found, control = [], []
     for item in test:
-        detections = detector.detections_json(detector.detect(item.image, threshold=0.0))
+        detections = detector.detections_json(detector.detect(item.image))
         assert all(d["label"] in CLASSES and d["view"] is None for d in detections)
         truth = truth_json(item, CLASSES)
         found.append({"detections": detections, "truth": truth})
@@ -228,6 +228,23 @@ def test_artifact_round_trips_bit_for_bit(trained, tmp_path):
     np.testing.assert_array_equal(loaded.dictionary.patches, detector.dictionary.patches)
     assert loaded.scales == detector.scales and loaded.training == detector.training
     _same_detections(loaded.detect(test[0].image), detector.detect(test[0].image))
+
+
+def test_a_detector_saved_before_score_smoothing_loads_unsmoothed(trained, tmp_path):
+    """Files written before ``score_sigma`` existed were scored on unsmoothed maps (and
+    calibrated on them): they load with 0, and detect as before."""
+    detector, test = trained
+    assert detector.settings.score_sigma == SCORE_SIGMA > 0
+    detector.save(tmp_path / "m.npz")
+    arrays, metadata = read_artifact(tmp_path / "m.npz")
+    del metadata["detection"]["score_sigma"]
+    write_artifact(tmp_path / "old.npz", arrays, metadata, version=metadata["format_version"])
+    old = Detector.load(tmp_path / "old.npz")
+    assert old.settings.score_sigma == 0.0
+    unsmoothed = replace(detector, settings=replace(detector.settings, score_sigma=0.0))
+    _same_detections(old.detect(test[0].image), unsmoothed.detect(test[0].image))
+    smoothed = [d.score for d in detector.detect(test[0].image)]
+    assert smoothed != [d.score for d in old.detect(test[0].image)]
 
 
 def test_artifact_refuses_a_changed_or_foreign_file(trained, tmp_path):

@@ -415,7 +415,8 @@ def test_a_calibrated_detector_keeps_rejected_boxes_below_its_kept_ones(two_stag
     calibrated = Detector(
         **{**vars(two_stage), "calibration": calibrate_detector(two_stage, train)}
     )
-    for item, threshold in ((test[0], 0.0), (test[1], 0.0), (test[0], -50.0)):
+    default = calibrated.settings.threshold
+    for item, threshold in ((test[0], default), (test[1], default), (test[0], -50.0)):
         final = calibrated.detect(item.image, item.depth, threshold=threshold)
         kept = calibrated.detect(item.image, item.depth, threshold=threshold, keep_rejected=True)
         n = len(final)
