@@ -15,7 +15,7 @@ simulated dut3d dataset (issue 4, "peer comparison in one run").
     used fragment is one NCC map per pyramid level).
 (b) Detector: ours (``fit_detector`` with ``TRAINING_DEFAULTS``, the settings of
     ``scandet train`` without the height gate; ``Detector.detect(image, depth)`` at
-    threshold 0, so with the
+    its own threshold and score smoothing, so with the
     range gate, which uses the scan's range image) and a HOG + linear SVM sliding-window
     detector (``bench/peers/hog_svm.py``, BA image only) trained on the same training
     images and evaluated on the same test images with ``evaluate_detections`` (IoU > 0.5,
@@ -161,12 +161,11 @@ def compare_detectors(train, test, classes, settings, seed) -> dict:
     print(f"(b) ours trained in {ours_fit_s:.1f} s, scales {ours.scales}")
 
     def with_range(item):
-        return ours.detections_json(ours.detect(item.image, item.depth, threshold=0.0))
+        return ours.detections_json(ours.detect(item.image, item.depth))
 
     def image_only(item):
-        # Every peak above 0 (about 1000 a scan without the gate), uncapped as when this
-        # row was first measured.
-        detections = ours.detect(item.image, threshold=0.0, max_detections=None)
+        # Every peak above the threshold, uncapped as when this row was first measured.
+        detections = ours.detect(item.image, max_detections=None)
         return ours.detections_json(detections)
 
     ours_report, ours_times = evaluate(with_range, test, classes)
@@ -268,11 +267,12 @@ def markdown(args, settings, classes, a, b, n_train, n_test, total_s) -> str:
         f"({ours_settings(settings)}; its own "
         f"fragment sample), {len(ours.scales)} pyramid scales "
         f"{', '.join(f'{s:g}' for s in ours.scales)}; `Detector.detect(image, depth)` at "
-        "threshold 0. With the depth the range gate applies: a peak is kept only when its "
-        "pyramid scale fits the range under its box (the spread of scale / range of the "
-        "training objects), so ours uses the scan's range image, which the HOG + SVM peer "
-        "does not; the column *ours, BA only* is the same detector called as "
-        "`detect(image)` (no range gate), on the same input as the peer. "
+        f"threshold {ours.settings.threshold:g} on score maps smoothed by a Gaussian of "
+        f"{ours.settings.score_sigma:g} px. With the depth the range gate applies: a peak "
+        "is kept only when its pyramid scale fits the range under its box (the spread of "
+        "scale / range of the training objects), so ours uses the scan's range image, "
+        "which the HOG + SVM peer does not; the column *ours, BA only* is the same detector "
+        "called as `detect(image)` (no range gate), on the same input as the peer. "
         "HOG + linear SVM (`bench/peers/hog_svm.py`): skimage HOG (9 orientations, "
         f"{peer.cell}-pixel cells, 2 x 2 blocks, L2-Hys), one window per class (height "
         f"{peer.window_height}, widths "

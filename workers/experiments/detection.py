@@ -3,8 +3,8 @@ no sharing), ``fig10`` (multiview chairs with 12, 6, 4 and 2 views) and ``fig13`
 versus depth images for chair and monitor).
 
 Each trains detectors with :data:`~models.detection.training.TRAINING_DEFAULTS` (the
-paper's 2400 fragments, 150 rounds, 400 thresholds) without the height gate (their
-documented runs came before it) on a train split and evaluates them
+paper's 2400 fragments, 150 rounds, 400 thresholds) without the height gate and with
+unsmoothed score maps (their documented runs came before both) on a train split and evaluates them
 with the paper's rule (IoU > 0.5, each truth once, boxes under 10 x 10 px ignored) on a
 test split by three protocols - whole scans at the model's threshold, and our reading of
 the paper's cropped-and-scaled test images (:mod:`models.detection.cropped`, every
@@ -30,6 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from models.detection.cropped import evaluate_cropped
+from models.detection.detector import DetectionSettings
 from models.detection.training import (
     TRAINING_DEFAULTS,
     evaluate_on,
@@ -42,6 +43,12 @@ from workers.experiments.datasets import ensure_preset
 
 FULL_TEST_IMAGES = 100
 REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_rounds": 0}
+
+
+def documented_settings() -> DetectionSettings:
+    """The detection settings of the documented runs (docs/EXPERIMENTS.md), which came
+    before session 20's smoothed score maps: the peaks of the raw maps above 0."""
+    return DetectionSettings(threshold=0.0, score_sigma=0.0)
 
 
 def _config(reduced: bool, **changes) -> dict:
@@ -138,7 +145,7 @@ def _compare(out_dir: Path, name: str, title: str, classes, runs: dict, settings
     reports, timings = {}, {}
     for run, (train, test, options) in runs.items():
         start = time.perf_counter()
-        detector = fit_detector(train, classes, rng=0, **options)
+        detector = fit_detector(train, classes, rng=0, settings=documented_settings(), **options)
         timings[run] = time.perf_counter() - start
         reports[run] = {
             "full": evaluate_on(detector.without_gates(["height"]), test),

@@ -43,7 +43,7 @@ from models.reclassify.cascade import CASCADE_DEFAULTS, class_windows, fit_casca
 from models.reclassify.features import cell_means, hog_lbp
 from workers.experiments.datasets import ensure_preset
 from workers.experiments.detection import REDUCED as REDUCED_DETECTOR
-from workers.experiments.detection import _dut3d, _write, plot_pr
+from workers.experiments.detection import _dut3d, _write, documented_settings, plot_pr
 
 SEED = 0
 SAMPLINGS = {"RUS": "rus", "SMOTE": "smote", "RUS-SMOTE": "rus_smote"}
@@ -302,10 +302,10 @@ def run_fig16(out_dir: Path, reduced: bool) -> dict:
     paper's)."""
     classes = DEFAULT_CLASSES
     train, test = _dut3d(reduced, classes)
-    # Without the height gate, as its documented run (docs/EXPERIMENTS.md) was.
+    # Without the height gate and unsmoothed, as its documented run (docs/EXPERIMENTS.md) was.
     options = {**(REDUCED_DETECTOR if reduced else TRAINING_DEFAULTS), "use_height": False}
     start = time.perf_counter()
-    detector = fit_detector(train, classes, rng=SEED, **options)
+    detector = fit_detector(train, classes, rng=SEED, settings=documented_settings(), **options)
     seconds = {"detector": round(time.perf_counter() - start, 1)}
     reports = {"sharing": evaluate_on(detector, test, reclassify=False)}
     settings, cascades, bands = {"detector": options}, {}, {}
