@@ -164,7 +164,7 @@ def compare_detectors(train, test, classes, settings, seed) -> dict:
         return ours.detections_json(ours.detect(item.image, item.depth))
 
     def image_only(item):
-        # Every peak above the threshold, uncapped as when this row was first measured.
+        # Every peak above the threshold, uncapped (the row's first run had no cap).
         detections = ours.detect(item.image, max_detections=None)
         return ours.detections_json(detections)
 

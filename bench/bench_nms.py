@@ -3,7 +3,8 @@
     .venv/bin/python bench/bench_nms.py [--repeats 5] [--no-write]
 
 A whole-scan detection runs one NMS per class over the peaks of all pyramid levels:
-20-130 above threshold 0 on a gated dut3d scan, about 1000 with the gates skipped, and
+20-130 above threshold 0 on a gated dut3d scan (unsmoothed score maps; smoothed, about 50
+above -2), about 1000 with the gates skipped, and
 tens of thousands at a very low threshold. Two synthetic candidate sets (seeded):
 
 * ``scattered``: boxes of 10-60 px anywhere in a 722 x 722 image (a 2x pyramid level),

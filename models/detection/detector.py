@@ -130,9 +130,10 @@ class DetectionSettings:
     of the voting stage's best detections (by voting score, before the second stage and
     calibration) go on (None: all), and ``score_sigma``, the Gaussian that smooths the
     score maps before their peaks are taken (0: none; a detector saved before it
-    existed has 0). On dut3d a gated scan has 20-130 peaks above threshold 0 unsmoothed
-    and up to ~700 above -5, and 700-1100 above 0 with both gates skipped; the cap only
-    bounds the work at much lower thresholds."""
+    existed has 0). On dut3d a gated scan had 20-130 peaks above threshold 0 unsmoothed
+    and up to ~700 above -5, and 700-1100 above 0 with both gates skipped; smoothed, the
+    service's default keeps about 50 above -2 (docs/DETECTION.md); the cap only bounds
+    the work at much lower thresholds."""
 
     threshold: float = PEAK_THRESHOLD
     nms_iou: float = 0.5
@@ -318,6 +319,9 @@ class Detector:
         ``Detection.label`` is the model label: see :meth:`detections_json` for class and
         view."""
         _check_scan_inputs(np.shape(image)[:2], depth, floor, to_image)
+        if "score_sigma" in overrides:
+            # The calibration and the second stage's band were fitted on its scores.
+            raise ValueError("score_sigma is fixed when a detector is trained; train another")
         options = {"scales": self.scales, "groups": self.label_classes}
         options["keep"] = self.keep(depth, floor, to_image)
         # Other scales than the trained ones: every label at every level.

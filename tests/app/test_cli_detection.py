@@ -48,6 +48,14 @@ def test_train_help_states_the_detection_defaults(capsys):
     assert f"(default {PEAK_THRESHOLD:g})" in text and f"(default {SCORE_SIGMA:g};" in text
 
 
+def test_train_records_the_given_smoothing_and_threshold(small_args, dataset, tmp_path):
+    out = tmp_path / "smooth.npz"
+    argv = ["train", str(dataset), "--out", str(out), "--quiet", "--no-reclassify", *small_args]
+    assert main([*argv, "--score-sigma", "0.5", "--threshold", "-1"]) == 0
+    settings = Detector.load(out).settings
+    assert (settings.score_sigma, settings.threshold) == (0.5, -1.0)
+
+
 def test_training_again_writes_the_same_bytes(small_args, dataset, model, tmp_path, capsys):
     """Same files, seed and settings: the same detector file, both stages included."""
     again = tmp_path / "again.npz"

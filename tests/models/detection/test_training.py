@@ -245,6 +245,9 @@ def test_a_detector_saved_before_score_smoothing_loads_unsmoothed(trained, tmp_p
     _same_detections(old.detect(test[0].image), unsmoothed.detect(test[0].image))
     smoothed = [d.score for d in detector.detect(test[0].image)]
     assert smoothed != [d.score for d in old.detect(test[0].image)]
+    # Its calibration and second stage were fitted at its sigma: not a run-time option.
+    with pytest.raises(ValueError, match="score_sigma is fixed when a detector is trained"):
+        detector.detect(test[0].image, score_sigma=0.0)
 
 
 def test_artifact_refuses_a_changed_or_foreign_file(trained, tmp_path):
