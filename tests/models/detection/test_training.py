@@ -431,7 +431,8 @@ def test_detections_come_only_from_active_levels(trained):
             assert detector.label_levels[d.label - 1, detector.scales.index(d.scale)]
 
 
-def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir):
+def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir, monkeypatch):
+    from models.detection import hough
     from models.detection.training import hard_negatives
 
     dataset = load_dataset(dataset_dir, names=[f"scan{i:04d}" for i in range(6)])
@@ -444,8 +445,16 @@ def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir):
     assert after["positives"] == before["positives"]
     assert before["negatives"] < after["negatives"] <= before["negatives"] + 20 * len(dataset)
     # One row of all fragments' features per mined peak, at most per_image per scan.
+    # Mined on the peaks the detector finds: of its smoothed score maps.
+    sigmas, level_candidates = [], hough.level_candidates
+    monkeypatch.setattr(
+        hough,
+        "level_candidates",
+        lambda *args: sigmas.append(args[-1]) or level_candidates(*args),
+    )
     rows = hard_negatives(plain, dataset[:2], per_image=10)
     assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
+    assert sigmas and set(sigmas) == {plain.settings.score_sigma} == {SCORE_SIGMA}
 
 
 def test_an_ensemble_scores_the_mean_of_its_members(dataset_dir):
