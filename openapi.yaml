@@ -2189,6 +2189,14 @@ components:
           title: Max Detections
           description: 'At most this many detections (the voting stage''s best); null:
             no cap, as in results stored before the field existed.'
+        score_sigma:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Score Sigma
+          description: 'The Gaussian (px at the normalised scale) that smoothed the
+            score maps before their peaks were taken, the detector''s (0: none); null
+            in results stored before the field existed.'
         gates:
           items:
             type: string

@@ -133,6 +133,12 @@ class DetectionRunSettings(BaseModel):
         description="At most this many detections (the voting stage's best); null: no "
         "cap, as in results stored before the field existed.",
     )
+    score_sigma: float | None = Field(
+        default=None,
+        description="The Gaussian (px at the normalised scale) that smoothed the score maps "
+        "before their peaks were taken, the detector's (0: none); null in results stored "
+        "before the field existed.",
+    )
     gates: list[str] = Field(description="The gates applied (range, height).")
     reclassify: bool = Field(description="Whether the second stage ran.")
     calibrated: bool = Field(description="Whether scores are calibrated log-odds.")

@@ -373,12 +373,14 @@ class Detector:
         **overrides,
     ) -> dict:
         """What :meth:`detect` with these arguments runs with: the peak ``threshold``
-        (float), ``max_detections``, and whether it ``reclassify``-es, its scores are
-        ``calibrated`` (:meth:`reclassifies`, :meth:`calibrates`) and it keeps the boxes
-        the second stage rejects (``keep_rejected``). Reports record it."""
+        (float), ``max_detections``, the detector's ``score_sigma`` (fixed at training),
+        and whether it ``reclassify``-es, its scores are ``calibrated``
+        (:meth:`reclassifies`, :meth:`calibrates`) and it keeps the boxes the second stage
+        rejects (``keep_rejected``). Reports record it."""
         return {
             "threshold": float(overrides.get("threshold", self.settings.threshold)),
             "max_detections": overrides.get("max_detections", self.settings.max_detections),
+            "score_sigma": float(self.settings.score_sigma),
             "reclassify": self.reclassifies(reclassify),
             "calibrated": self.calibrates(calibrated, overrides),
             "keep_rejected": self.keeps_rejected(reclassify, keep_rejected),

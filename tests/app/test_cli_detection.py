@@ -91,6 +91,7 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
         assert result["settings"] == {
             "threshold": 0.5,
             "max_detections": 3000,
+            "score_sigma": SCORE_SIGMA,
             "gates": ["range", "height"],
             "reclassify": True,
             "calibrated": False,  # trained without --calibrate
@@ -147,6 +148,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
         "name": "full",
         "threshold": PEAK_THRESHOLD,
         "max_detections": 3000,
+        "score_sigma": SCORE_SIGMA,
         "reclassify": True,
         "calibrated": False,
         "keep_rejected": False,

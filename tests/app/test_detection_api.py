@@ -19,7 +19,7 @@ from app.main import create_app
 from app.settings import with_service_defaults
 from app.tables import JobRow
 from models.detection.artifact import npz_bytes
-from models.detection.detector import PEAK_THRESHOLD
+from models.detection.detector import PEAK_THRESHOLD, SCORE_SIGMA
 from workers.detectors import DetectionOptions, detect_files
 
 OCTET = {"Content-Type": "application/octet-stream"}
@@ -72,6 +72,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
     assert default["settings"] == {
         "threshold": PEAK_THRESHOLD,
         "max_detections": 3000,
+        "score_sigma": SCORE_SIGMA,
         "gates": ["range", "height"],
         "reclassify": True,
         "calibrated": False,
