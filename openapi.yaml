@@ -2197,6 +2197,14 @@ components:
           description: 'The Gaussian (px at the normalised scale) that smoothed the
             score maps before their peaks were taken, the detector''s (0: none); null
             in results stored before the field existed.'
+        mirror_average:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Mirror Average
+          description: Whether each score map was the mean of the image's and its
+            mirror image's, the detector's; null in results stored before the field
+            existed.
         gates:
           items:
             type: string

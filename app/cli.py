@@ -283,7 +283,11 @@ def _train(args: argparse.Namespace) -> int:
         )
         if getattr(args, key) is not None
     }
-    given = {"threshold": args.threshold, "score_sigma": args.score_sigma}
+    given = {
+        "threshold": args.threshold,
+        "score_sigma": args.score_sigma,
+        "mirror_average": args.mirror_average,
+    }
     settings = DetectionSettings(
         low_confidence=args.low_confidence,
         **{key: value for key, value in given.items() if value is not None},
@@ -775,6 +779,13 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="PX",
         help="Gaussian smoothing of the score maps before peaks are taken, px at the "
         "normalised scale (default 1.5; 0: none; docs/DETECTION.md)",
+    )
+    train.add_argument(
+        "--mirror-average",
+        action="store_true",
+        default=None,
+        help="score each map as the mean of the image's and its mirror image's (twice the "
+        "detection time; detectors without views; docs/DETECTION.md)",
     )
     train.add_argument(
         "--low-confidence",

@@ -139,6 +139,11 @@ class DetectionRunSettings(BaseModel):
         "before their peaks were taken, the detector's (0: none); null in results stored "
         "before the field existed.",
     )
+    mirror_average: bool | None = Field(
+        default=None,
+        description="Whether each score map was the mean of the image's and its mirror "
+        "image's, the detector's; null in results stored before the field existed.",
+    )
     gates: list[str] = Field(description="The gates applied (range, height).")
     reclassify: bool = Field(description="Whether the second stage ran.")
     calibrated: bool = Field(description="Whether scores are calibrated log-odds.")

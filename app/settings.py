@@ -37,6 +37,7 @@ SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
     "n_rounds": 600,
     "learning_rate": 0.25,
     "calibrate": True,
+    "mirror_average": True,
 }
 
 #: Service defaults that hold only together: 150 rounds at shrinkage 0.25 seldom reach
@@ -55,7 +56,9 @@ def with_service_defaults(options: dict[str, Any]) -> dict[str, Any]:
     other (``TRAINING_DEFAULTS``), not the service's: ``{"n_rounds": 150}`` is the
     paper's 150 full rounds. The image and the probes go together as well: an
     ``image_kind`` without ``probes`` gets probes only if it has the height channel, and
-    ``{"probes": false}`` without an ``image_kind`` gets :data:`IMAGE_WITHOUT_PROBES`."""
+    ``{"probes": false}`` without an ``image_kind`` gets :data:`IMAGE_WITHOUT_PROBES`.
+    A multiview training (``n_views``) is not mirror-averaged unless it asks to be (and
+    is then refused)."""
     defaults = dict(SERVICE_TRAINING_DEFAULTS)
     if any(key in options for key in SHRINKAGE_RECIPE):
         defaults.update({key: TRAINING_DEFAULTS[key] for key in SHRINKAGE_RECIPE})
@@ -64,6 +67,8 @@ def with_service_defaults(options: dict[str, Any]) -> dict[str, Any]:
         defaults["probes"] = isinstance(kind, str) and "height" in IMAGE_CHANNELS.get(kind, ())
     if options.get("probes") is False and "image_kind" not in options:
         defaults["image_kind"] = IMAGE_WITHOUT_PROBES
+    if options.get("n_views") is not None:
+        defaults["mirror_average"] = False  # a view's mirror is another view
     return {**defaults, **options}
 
 

@@ -15,9 +15,10 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
   both pyramids (its fragments come from either channel: more filtered images per level);
 * the service's ``default`` detector, trained as its bootstrap trains it (the preset
   with difficult objects flagged, ``app.settings.with_service_defaults``: BA, depth and
-  height with metric probes, 600 rounds at shrinkage 0.25, calibrated, both stages;
-  ``--quick``: the small configuration's sizes), ``Detector.detect`` as the service
-  calls it, on images of its kind.
+  height with metric probes, 600 rounds at shrinkage 0.25, calibrated, mirror-averaged
+  score maps, both stages; ``--quick``: the small configuration's sizes),
+  ``Detector.detect`` as the service calls it, on images of its kind, and the same
+  detector without the mirror averaging.
 
 Writes section "detection" of docs/PERFORMANCE.md.
 """
@@ -33,6 +34,7 @@ import argparse  # noqa: E402
 import sys  # noqa: E402
 import tempfile  # noqa: E402
 import time  # noqa: E402
+from dataclasses import replace  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 import cv2  # noqa: E402
@@ -54,8 +56,8 @@ from models.detection.training import (  # noqa: E402
     read_split,
 )
 from models.scan.formats.npz import read_npz  # noqa: E402
-from workers.detectors import train_detector  # noqa: E402
 from workers.experiments.datasets import ensure_preset  # noqa: E402
+from workers.tasks import train_and_store  # noqa: E402
 
 TARGET_MS = 300.0
 REFERENCE_SCALES = (1.0, 0.8, 0.64)
@@ -120,11 +122,10 @@ def service_default(folder: Path, options: dict) -> tuple[Detector, float]:
     """The service's ``default`` detector trained with ``options`` on ``folder``'s train
     split as its bootstrap trains it (both stages), and the seconds the training took."""
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "default.npz"
         start = time.perf_counter()
-        train_detector(folder, out, seed=0, reclassify={}, **options)
+        summary = train_and_store(folder, tmp, 0, options, progress=None)
         seconds = time.perf_counter() - start
-        return Detector.load(out), seconds
+        return Detector.load(summary["model"]), seconds
 
 
 def main() -> int:
@@ -170,6 +171,11 @@ def main() -> int:
     default_ms = _median_ms(
         lambda item: default.detect(item.image, item.depth, item.floor), default_test
     )
+    # What the mirror averaging costs: the same detector scoring one map per level.
+    single = replace(default, settings=replace(default.settings, mirror_average=False))
+    single_ms = _median_ms(
+        lambda item: single.detect(item.image, item.depth, item.floor), default_test
+    )
     service = ", ".join(f"{k}={v}" for k, v in options.items())
     levels = ", ".join(f"{s:g}" for s in detector.scales)
     markdown = "\n".join(
@@ -198,6 +204,8 @@ def main() -> int:
             f"fragments and {default.dictionary.n_probes} probes, "
             f"{len(default.scales)} levels; `detect` only: the service also makes the "
             f"images, fits the floor and segments the boxes) | {default_ms:.0f} |",
+            f"| the same detector without mirror averaging (one score map per level) | "
+            f"{single_ms:.0f} |",
             f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",
             f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
             f"fragments, full resolution) | {ours_maps_ms:.0f} |",

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from models.atomic_write import write_bytes_atomic
 from models.detection.artifact import ArtifactError, sha256_bytes, sidecar_path
-from models.detection.detector import Detector
+from models.detection.detector import DetectionSettings, Detector, check_mirror_views
 from models.detection.images import IMAGE_KINDS
 from models.detection.training import TRAINING_DEFAULTS, check_probe_options
 from models.progress import Progress
@@ -45,7 +45,14 @@ BOOTSTRAP_PRESET = "dut3d"
 #: Keys of a training's ``options`` besides :data:`TRAINING_DEFAULTS`'s: arguments of
 #: :func:`~workers.detectors.train_detector`; ``reclassify`` is an object of
 #: :data:`CASCADE_DEFAULTS` keys, or null for the voting stage only.
-TRAINING_ARGUMENTS = ("reclassify", "calibrate", "classes", "n_views", "image_kind")
+TRAINING_ARGUMENTS = (
+    "reclassify",
+    "calibrate",
+    "classes",
+    "n_views",
+    "image_kind",
+    "mirror_average",
+)
 
 #: Prefix of the files a training or an upload writes in the detector folder before
 #: they get their content address; what a crash leaves is removed at start-up.
@@ -58,8 +65,9 @@ class StoredFileError(RuntimeError):
 
 def check_training_options(options: dict) -> None:
     """Raise ``ValueError`` naming the keys of ``options`` that training does not take,
-    a ``calibrate`` or ``probes`` that is not a boolean, an ``image_kind`` it does not
-    know, or an ``image_kind`` and ``probes`` that do not go together."""
+    a ``calibrate``, ``probes`` or ``mirror_average`` that is not a boolean, an
+    ``image_kind`` it does not know, an ``image_kind`` and ``probes`` that do not go
+    together, or ``mirror_average`` with ``n_views``."""
     unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
     reclassify = options.get("reclassify") or {}
     if not isinstance(reclassify, dict):
@@ -67,7 +75,7 @@ def check_training_options(options: dict) -> None:
     unknown |= {f"reclassify.{key}" for key in set(reclassify) - set(CASCADE_DEFAULTS)}
     if unknown:
         raise ValueError(f"unknown training options {sorted(unknown)}")
-    for key in ("calibrate", "probes"):
+    for key in ("calibrate", "probes", "mirror_average"):
         if not isinstance(options.get(key, False), bool):
             raise ValueError(f"training option {key} must be true or false, got {options[key]!r}")
     if options.get("image_kind", IMAGE_KINDS[0]) not in IMAGE_KINDS:
@@ -77,6 +85,8 @@ def check_training_options(options: dict) -> None:
         )
     kind, probes = options.get("image_kind", IMAGE_KINDS[0]), options.get("probes", False)
     check_probe_options(kind, probes)
+    mirror = DetectionSettings(mirror_average=options.get("mirror_average", False))
+    check_mirror_views(mirror, options.get("n_views"))
 
 
 def _read_verified(path: str, sha256: str) -> bytes:
@@ -166,15 +176,28 @@ def recognize_frame_task(
     return {"recognizer": recognizer_name, **recognizer.recognize(frame, threshold)}
 
 
-def _train_and_store(
+def train_and_store(
     dataset: Path, detector_dir: str, seed: int, options: dict, progress: Progress | None
 ) -> dict:
+    """Train a detector on ``dataset`` (its train split) as the service does, with the
+    service's training ``options`` (:func:`check_training_options`: ``reclassify``,
+    default ``{}``, and ``mirror_average`` become the second stage's options and a
+    detection setting; the rest go to :func:`~workers.detectors.train_detector`), and
+    store it in ``detector_dir`` under its content address. Returns the training
+    summary, whose ``model`` is the stored .npz path."""
     options = dict(options)
     reclassify = options.pop("reclassify", {})
+    settings = DetectionSettings(mirror_average=options.pop("mirror_average", False))
     scratch = scratch_path(Path(detector_dir))
     try:
         summary = train_detector(
-            dataset, scratch, seed=seed, reclassify=reclassify, progress=progress, **options
+            dataset,
+            scratch,
+            seed=seed,
+            settings=settings,
+            reclassify=reclassify,
+            progress=progress,
+            **options,
         )
         summary["model"] = str(store_detector_files(scratch, Path(detector_dir)))
     finally:
@@ -208,7 +231,7 @@ def train_default_detector(
         progress=progress,
         difficult=difficult,
     )
-    return _train_and_store(dataset, detector_dir, seed, options, progress)
+    return train_and_store(dataset, detector_dir, seed, options, progress)
 
 
 def write_dataset_folder(folder: str, items: Sequence[dict], n_views: int) -> Path:
@@ -258,7 +281,7 @@ def train_on_items(
     defaults) overrides :data:`~models.reclassify.cascade.CASCADE_DEFAULTS`, null trains
     the voting stage only. Returns the summary of :func:`train_default_detector`."""
     dataset = write_dataset_folder(folder, items, n_views)
-    return _train_and_store(dataset, detector_dir, seed, options, task_progress())
+    return train_and_store(dataset, detector_dir, seed, options, task_progress())
 
 
 def evaluate_on_items(

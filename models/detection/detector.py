@@ -128,12 +128,14 @@ class DetectionSettings:
     peak ``min_distance`` (px), the ``low_confidence`` band ``(low, high)`` (or None)
     whose detections are flagged for the reclassifier, ``max_detections``, how many
     of the voting stage's best detections (by voting score, before the second stage and
-    calibration) go on (None: all), and ``score_sigma``, the Gaussian that smooths the
+    calibration) go on (None: all), ``score_sigma``, the Gaussian that smooths the
     score maps before their peaks are taken (0: none; a detector saved before it
-    existed has 0). On dut3d a gated scan had 20-130 peaks above threshold 0 unsmoothed
-    and up to ~700 above -5, and 700-1100 above 0 with both gates skipped; smoothed, the
-    service's default keeps about 50 above -2 (docs/DETECTION.md); the cap only bounds
-    the work at much lower thresholds."""
+    existed has 0), and ``mirror_average``, whether each map is the mean of the image's
+    and its mirror's (:func:`models.detection.hough.mirror_averaged`; twice the work;
+    False in files saved before it existed). On dut3d a gated scan had 20-130 peaks
+    above threshold 0 unsmoothed and up to ~700 above -5, and 700-1100 above 0 with both
+    gates skipped; smoothed, the service's default keeps about 50 above -2
+    (docs/DETECTION.md); the cap only bounds the work at much lower thresholds."""
 
     threshold: float = PEAK_THRESHOLD
     nms_iou: float = 0.5
@@ -141,10 +143,24 @@ class DetectionSettings:
     low_confidence: tuple[float, float] | None = None
     max_detections: int | None = 3000
     score_sigma: float = SCORE_SIGMA
+    mirror_average: bool = False
 
     def __post_init__(self) -> None:
         check_max_detections(self.max_detections)
         hough.check_score_sigma(self.score_sigma)
+        if not isinstance(self.mirror_average, bool | np.bool_):
+            raise ValueError(f"mirror_average must be true or false, got {self.mirror_average!r}")
+        self.mirror_average = bool(self.mirror_average)
+
+
+def check_mirror_views(settings: DetectionSettings, n_views: int | None) -> None:
+    """Raise ``ValueError`` if ``settings`` mirror-average a multiview detector's maps:
+    a view's mirror image is another view."""
+    if settings.mirror_average and n_views is not None:
+        raise ValueError(
+            f"mirror_average needs a detector without views (got {n_views}): a view's "
+            "mirror image is another view"
+        )
 
 
 def check_max_detections(cap) -> None:
@@ -233,6 +249,7 @@ class Detector:
             raise ValueError(f"label_levels must be ({n_labels}, {len(self.scales)})")
         if not (len(self.label_views) == len(self.box_sizes) == n_labels):
             raise ValueError("label_classes, label_views and box_sizes differ in length")
+        check_mirror_views(self.settings, self.n_views)
         if self.range_gates is not None:
             self.range_gates = np.asarray(self.range_gates, dtype=np.float64).reshape(n_labels, 2)
         if self.height_gates is not None:
@@ -319,9 +336,10 @@ class Detector:
         ``Detection.label`` is the model label: see :meth:`detections_json` for class and
         view."""
         _check_scan_inputs(np.shape(image)[:2], depth, floor, to_image)
-        if "score_sigma" in overrides:
-            # The calibration and the second stage's band were fitted on its scores.
-            raise ValueError("score_sigma is fixed when a detector is trained; train another")
+        for fixed in ("score_sigma", "mirror_average"):
+            if fixed in overrides:
+                # The calibration and the second stage's band were fitted on its scores.
+                raise ValueError(f"{fixed} is fixed when a detector is trained; train another")
         options = {"scales": self.scales, "groups": self.label_classes}
         options["keep"] = self.keep(depth, floor, to_image)
         # Other scales than the trained ones: every label at every level.
@@ -373,14 +391,15 @@ class Detector:
         **overrides,
     ) -> dict:
         """What :meth:`detect` with these arguments runs with: the peak ``threshold``
-        (float), ``max_detections``, the detector's ``score_sigma`` (fixed at training),
-        and whether it ``reclassify``-es, its scores are ``calibrated``
-        (:meth:`reclassifies`, :meth:`calibrates`) and it keeps the boxes the second stage
-        rejects (``keep_rejected``). Reports record it."""
+        (float), ``max_detections``, the detector's ``score_sigma`` and
+        ``mirror_average`` (fixed at training), and whether it ``reclassify``-es, its
+        scores are ``calibrated`` (:meth:`reclassifies`, :meth:`calibrates`) and it keeps
+        the boxes the second stage rejects (``keep_rejected``). Reports record it."""
         return {
             "threshold": float(overrides.get("threshold", self.settings.threshold)),
             "max_detections": overrides.get("max_detections", self.settings.max_detections),
             "score_sigma": float(self.settings.score_sigma),
+            "mirror_average": self.settings.mirror_average,
             "reclassify": self.reclassifies(reclassify),
             "calibrated": self.calibrates(calibrated, overrides),
             "keep_rejected": self.keeps_rejected(reclassify, keep_rejected),
@@ -575,7 +594,9 @@ class Detector:
                     artifact.unprefixed(arrays, "calibration")
                 )
             detection = {
-                "score_sigma": 0.0,  # files written before it existed were not smoothed
+                # Files written before these existed were neither smoothed nor mirrored.
+                "score_sigma": 0.0,
+                "mirror_average": False,
                 **meta["detection"],
                 "low_confidence": None if band is None else tuple(band),
             }

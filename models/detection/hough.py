@@ -174,6 +174,27 @@ def smoothed(score_map: np.ndarray, sigma: float) -> np.ndarray:
     return cv2.GaussianBlur(score_map, (0, 0), float(sigma), borderType=cv2.BORDER_REPLICATE)
 
 
+def mirror_averaged(
+    image: np.ndarray,
+    dictionary: FragmentDictionary,
+    model: JointBoostClassifier,
+    labels=None,
+) -> np.ndarray:
+    """float32 ``(C, H, W)``: the mean of :func:`score_maps` of ``image`` and of its
+    horizontal mirror, mirrored back, so ``F(x, c)`` asks every fragment and probe
+    both for the object and for its mirror image. A scene's mirror is as likely a scene
+    (a chair seen from its left as from its right), so the second map is a second,
+    differently wrong opinion on the same image: test-time augmentation, a two-member
+    ensemble of the model and its mirror at twice the correlations. The result is
+    mirror-symmetric: the map of the mirrored image is this map mirrored. Only for
+    labels without views (a view's mirror is another view)."""
+    maps = score_maps(image, dictionary, model, labels)
+    mirrored = score_maps(np.ascontiguousarray(image[:, ::-1]), dictionary, model, labels)
+    maps += mirrored[:, :, ::-1]
+    maps *= np.float32(0.5)
+    return maps
+
+
 def check_score_sigma(sigma) -> None:
     """Raise ``ValueError`` unless ``sigma`` is a finite number >= 0."""
     if isinstance(sigma, bool) or not isinstance(sigma, numbers.Real) or not 0 <= sigma < np.inf:
@@ -255,17 +276,19 @@ def level_candidates(
     threshold: float,
     labels=None,
     score_sigma: float = 0.0,
+    mirror_average: bool = False,
 ) -> LevelCandidates:
-    """:func:`score_maps` of the image resized by ``scale``, each class's map
-    :func:`smoothed` by ``score_sigma``, then per class the :func:`local_maxima` above
-    ``threshold`` and a ``box_sizes[c - 1]`` box on each, mapped back to input pixels;
-    ``labels`` (default all) restricts the classes."""
+    """:func:`score_maps` (or with ``mirror_average`` :func:`mirror_averaged`) of the
+    image resized by ``scale``, each class's map :func:`smoothed` by ``score_sigma``,
+    then per class the :func:`local_maxima` above ``threshold`` and a ``box_sizes[c -
+    1]`` box on each, mapped back to input pixels; ``labels`` (default all) restricts
+    the classes."""
     if not float(scale) > 0:
         raise ValueError(f"pyramid scales must be positive, got {scale}")
     level, transform = pyramid_level(image, float(scale))
     n_classes = int(model.n_classes_)
     wanted = np.arange(1, n_classes + 1) if labels is None else np.asarray(labels).reshape(-1)
-    maps = score_maps(level, dictionary, model, wanted)
+    maps = (mirror_averaged if mirror_average else score_maps)(level, dictionary, model, wanted)
     peaks, labels, scores, boxes = [], [], [], []
     for c in wanted - 1:
         maps[c] = smoothed(maps[c], score_sigma)
@@ -299,6 +322,7 @@ def detect(
     keep=None,
     max_detections: int | None = None,
     score_sigma: float = 0.0,
+    mirror_average: bool = False,
 ) -> list[Detection]:
     """Multiscale generalized Hough detection.
 
@@ -328,6 +352,8 @@ def detect(
     score_sigma : each level's score maps are :func:`smoothed` by a Gaussian of this
         standard deviation (level px, i.e. at the normalised scale) before the peaks are
         taken; peaks are scored by the smoothed map. 0: the maps as they are
+    mirror_average : score each level by :func:`mirror_averaged` (the mean of the maps
+        of the level and of its mirror; twice the work), for labels without views
 
     At each level :func:`level_candidates`: the score maps (smoothed), per class the local maxima
     and a box of ``box_sizes[c]`` on each, mapped back with ``PixelTransform.to_source``.
@@ -368,6 +394,7 @@ def detect(
             threshold,
             np.flatnonzero(active[:, i]) + 1,
             score_sigma,
+            bool(mirror_average),
         )
         for i, scale in enumerate(scales)
         if active[:, i].any()

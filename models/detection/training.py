@@ -28,6 +28,7 @@ from models.detection.detector import (
     DEFAULT_SOURCE_VIEWS,
     DetectionSettings,
     Detector,
+    check_mirror_views,
     view_group,
 )
 from models.detection.fragments import (
@@ -395,6 +396,7 @@ def hard_negatives(
                 -np.inf,
                 np.flatnonzero(detector.label_levels[:, i]) + 1,
                 detector.settings.score_sigma,
+                detector.settings.mirror_average,
             )
             for i, s in enumerate(detector.scales)
         ]
@@ -581,6 +583,7 @@ def fit_detector(
         # Mined negatives are features of one dictionary; the members have their own.
         raise ValueError("bootstrap_rounds needs n_members = 1")
     check_probe_options(image_kind, probes)
+    check_mirror_views(settings or DetectionSettings(), n_views)
     names = channel_names(image_kind)
     classes = tuple(classes)
     config = {

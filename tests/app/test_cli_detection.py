@@ -28,6 +28,7 @@ def test_train_writes_archive_and_sidecar(dataset, model):
     assert sidecar["n_rounds"] == 20 and sidecar["image_kind"] == "bearing_angle"
     detection = sidecar["detection"]
     assert detection["threshold"] == PEAK_THRESHOLD and detection["score_sigma"] == SCORE_SIGMA
+    assert detection["mirror_average"] is False
     data = sidecar["training"]["dataset"]
     assert data["split"] == "train" and data["names"] == 9
     files = [dataset / f"scan{i:04d}{s}" for i in range(9) for s in (".npz", ".json")]
@@ -51,9 +52,9 @@ def test_train_help_states_the_detection_defaults(capsys):
 def test_train_records_the_given_smoothing_and_threshold(small_args, dataset, tmp_path):
     out = tmp_path / "smooth.npz"
     argv = ["train", str(dataset), "--out", str(out), "--quiet", "--no-reclassify", *small_args]
-    assert main([*argv, "--score-sigma", "0.5", "--threshold", "-1"]) == 0
+    assert main([*argv, "--score-sigma", "0.5", "--threshold", "-1", "--mirror-average"]) == 0
     settings = Detector.load(out).settings
-    assert (settings.score_sigma, settings.threshold) == (0.5, -1.0)
+    assert (settings.score_sigma, settings.threshold, settings.mirror_average) == (0.5, -1.0, True)
 
 
 def test_training_again_writes_the_same_bytes(small_args, dataset, model, tmp_path, capsys):
@@ -92,6 +93,7 @@ def test_detect_prints_one_json_result_per_scan(dataset, model, capsys):
             "threshold": 0.5,
             "max_detections": 3000,
             "score_sigma": SCORE_SIGMA,
+            "mirror_average": False,
             "gates": ["range", "height"],
             "reclassify": True,
             "calibrated": False,  # trained without --calibrate
@@ -149,6 +151,7 @@ def test_evaluate_writes_report_and_plot(dataset, model, tmp_path, capsys):
         "threshold": PEAK_THRESHOLD,
         "max_detections": 3000,
         "score_sigma": SCORE_SIGMA,
+        "mirror_average": False,
         "reclassify": True,
         "calibrated": False,
         "keep_rejected": False,
@@ -264,6 +267,10 @@ def test_changed_model_is_refused(model, dataset, tmp_path, capsys):
         (
             ["train", "{dataset}", "--out", "{tmp}/m.npz", "--score-sigma", "-1"],
             "score_sigma must be a finite number >= 0",
+        ),
+        (
+            ["train", "{dataset}", "--out", "{tmp}/m.npz", "--mirror-average", "--views", "2"],
+            "mirror_average needs a detector without views",
         ),
         (["detect", "{tmp}/none.npz", "{dataset}/scan0000.npz"], "cannot read detector"),
         (

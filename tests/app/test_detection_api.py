@@ -73,6 +73,7 @@ def test_request_options_change_the_run_and_are_recorded(client, model, dataset)
         "threshold": PEAK_THRESHOLD,
         "max_detections": 3000,
         "score_sigma": SCORE_SIGMA,
+        "mirror_average": False,
         "gates": ["range", "height"],
         "reclassify": True,
         "calibrated": False,

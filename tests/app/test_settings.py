@@ -86,6 +86,7 @@ def test_default_training_options_go_over_the_services_defaults(make_settings):
         "n_rounds": 600,
         "learning_rate": 0.25,
         "calibrate": True,
+        "mirror_average": True,
     }
     assert make_settings().bootstrap_training == service
     # The image and the probes go together: probes only with a height channel unless
@@ -112,6 +113,15 @@ def test_default_training_options_go_over_the_services_defaults(make_settings):
     assert make_settings(bootstrap_training=both).bootstrap_training == {**service, **both}
 
 
+def test_multiview_trainings_are_not_mirror_averaged(make_settings):
+    """A view's mirror is another view: a multiview training leaves the service's
+    mirror averaging off, and asking for both is refused at once."""
+    views = make_settings(bootstrap_training={"n_views": 4}).bootstrap_training
+    assert views["mirror_average"] is False and views["n_views"] == 4
+    with pytest.raises(ValidationError, match="mirror_average needs a detector without views"):
+        make_settings(bootstrap_training={"n_views": 4, "mirror_average": True})
+
+
 def test_the_image_and_the_probes_must_go_together(make_settings):
     with pytest.raises(ValidationError, match="probes read depth or height channels"):
         make_settings(bootstrap_training={"image_kind": "bearing_angle", "probes": True})
@@ -121,7 +131,7 @@ def test_the_image_and_the_probes_must_go_together(make_settings):
         )
 
 
-@pytest.mark.parametrize("key", ["calibrate", "probes"])
+@pytest.mark.parametrize("key", ["calibrate", "probes", "mirror_average"])
 def test_switches_must_be_booleans(make_settings, key):
     with pytest.raises(ValidationError, match=f"{key} must be true or false, got 'false'"):
         make_settings(bootstrap_training={key: "false"})

@@ -22,6 +22,7 @@ from models.detection.hough import (
     boxes_at,
     detect,
     local_maxima,
+    mirror_averaged,
     pyramid_level,
     score_maps,
     smoothed,
@@ -365,3 +366,44 @@ def test_detect_takes_the_peaks_of_the_smoothed_maps(trained):
         detect(image, dictionary, model, BOX_SIZES, score_sigma=-1.0)
     with pytest.raises(ValueError, match="score_sigma"):
         DetectionSettings(score_sigma=float("nan"))
+
+
+def test_mirror_averaged_maps_are_the_mean_with_the_mirrors_map_and_symmetric(trained):
+    """``mirror_averaged`` is ``(F(I) + mirror(F(mirror(I)))) / 2``, so the map of the
+    mirrored image is the mirror of the map; the plain map is not (the toy model was
+    trained on unmirrored textures)."""
+    textures, dictionary, model = trained
+    image, _, _ = _scene(np.random.default_rng(4), textures, ((1, 50, 90), (2, 12, 20)))
+    mirror = np.ascontiguousarray(image[:, ::-1])
+    plain, of_mirror = score_maps(image, dictionary, model), score_maps(mirror, dictionary, model)
+    averaged = mirror_averaged(image, dictionary, model)
+    np.testing.assert_allclose(averaged, (plain + of_mirror[:, :, ::-1]) / 2, rtol=0, atol=1e-6)
+    np.testing.assert_allclose(
+        mirror_averaged(mirror, dictionary, model), averaged[:, :, ::-1], rtol=0, atol=1e-5
+    )
+    assert np.abs(of_mirror - plain[:, :, ::-1]).max() > 1.0
+
+
+def test_detect_with_mirror_average_is_mirror_equivariant(trained):
+    """On the mirrored image a mirror-averaged detector finds the mirrored boxes with the
+    same scores, at every level (150 px and 75 px wide levels: the area resize of a
+    mirrored image is the mirrored resize). (The toy's random textures are not mirror
+    symmetric as furniture is; test_training's detector finds objects with it.)"""
+    textures, dictionary, model = trained
+    image, _, _ = _scene(np.random.default_rng(5), textures, ((1, 50, 90), (2, 12, 20)))
+    width = image.shape[1]
+    options = dict(scales=(1.0, 0.5), threshold=-3.0, mirror_average=True)
+    found = detect(image, dictionary, model, BOX_SIZES, **options)
+    mirrored = detect(np.ascontiguousarray(image[:, ::-1]), dictionary, model, BOX_SIZES, **options)
+
+    def by_box(detections, mirror):
+        out = {}
+        for d in detections:
+            x0, y0, x1, y1 = d.box
+            box = (width - x1, y0, width - x0, y1) if mirror else (x0, y0, x1, y1)
+            out[(d.label, d.scale, *np.round(box, 6))] = d.score
+        return out
+
+    expected, got = by_box(found, mirror=True), by_box(mirrored, mirror=False)
+    assert len(expected) > 2 and got.keys() == expected.keys()
+    np.testing.assert_allclose([got[k] for k in expected], list(expected.values()), atol=1e-4)

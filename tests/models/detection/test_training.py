@@ -13,7 +13,7 @@ import pytest
 from models.detection.artifact import ArtifactError, read_artifact, sidecar_path, write_artifact
 from models.detection.calibration import calibrate_detector
 from models.detection.cropped import evaluate_cropped
-from models.detection.detector import SCORE_SIGMA, Detector, view_group
+from models.detection.detector import SCORE_SIGMA, DetectionSettings, Detector, view_group
 from models.detection.fragments import (
     FRAGMENT,
     OBJECT_WINDOW,
@@ -237,10 +237,10 @@ def test_a_detector_saved_before_score_smoothing_loads_unsmoothed(trained, tmp_p
     assert detector.settings.score_sigma == SCORE_SIGMA > 0
     detector.save(tmp_path / "m.npz")
     arrays, metadata = read_artifact(tmp_path / "m.npz")
-    del metadata["detection"]["score_sigma"]
+    del metadata["detection"]["score_sigma"], metadata["detection"]["mirror_average"]
     write_artifact(tmp_path / "old.npz", arrays, metadata, version=metadata["format_version"])
     old = Detector.load(tmp_path / "old.npz")
-    assert old.settings.score_sigma == 0.0
+    assert old.settings.score_sigma == 0.0 and old.settings.mirror_average is False
     unsmoothed = replace(detector, settings=replace(detector.settings, score_sigma=0.0))
     _same_detections(old.detect(test[0].image), unsmoothed.detect(test[0].image))
     smoothed = [d.score for d in detector.detect(test[0].image)]
@@ -391,6 +391,34 @@ def test_multiview_needs_views(dataset_dir):
         fit_detector([item], ("chair",), n_views=4)
 
 
+def test_a_mirror_averaged_detector_finds_objects_and_keeps_the_setting(dataset_dir, tmp_path):
+    """Trained with ``mirror_average`` (its hard negatives and second stage would see
+    the same maps), a detector finds the held-out objects, saves and loads the setting,
+    and refuses it as a run-time override."""
+    detector, test = _trained_on(dataset_dir, settings=DetectionSettings(mirror_average=True))
+    _finds_objects_better_than_random_boxes(detector, test)
+    detector.save(tmp_path / "m.npz")
+    assert Detector.load(tmp_path / "m.npz").settings.mirror_average is True
+    assert detector.run_settings()["mirror_average"] is True
+    plain = replace(detector, settings=replace(detector.settings, mirror_average=False))
+    assert [d.score for d in plain.detect(test[0].image)] != [
+        d.score for d in detector.detect(test[0].image)
+    ]
+    with pytest.raises(ValueError, match="mirror_average is fixed when a detector is trained"):
+        detector.detect(test[0].image, mirror_average=False)
+    with pytest.raises(ValueError, match="mirror_average must be true or false"):
+        DetectionSettings(mirror_average="yes")
+
+
+def test_mirror_averaging_refuses_views(dataset_dir):
+    """A view's mirror is another view: refused before any training work."""
+    dataset = load_dataset(dataset_dir, names=["scan0000"], classes=("chair",))
+    with pytest.raises(ValueError, match="mirror_average needs a detector without views"):
+        fit_detector(
+            dataset, ("chair",), n_views=4, settings=DetectionSettings(mirror_average=True)
+        )
+
+
 def _boxes_with_factors(factors):
     """Boxes 56 wide whose fit factor (28 / h when h >= 14) is each of ``factors``."""
     return np.array([[0.0, 0.0, 28.0, 28.0 / f] for f in factors])
@@ -450,11 +478,12 @@ def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir, monkeypat
     monkeypatch.setattr(
         hough,
         "level_candidates",
-        lambda *args: sigmas.append(args[-1]) or level_candidates(*args),
+        lambda *args: sigmas.append(args[8:]) or level_candidates(*args),
     )
     rows = hard_negatives(plain, dataset[:2], per_image=10)
     assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
-    assert sigmas and set(sigmas) == {plain.settings.score_sigma} == {SCORE_SIGMA}
+    # (score_sigma, mirror_average): the detector's.
+    assert sigmas and set(sigmas) == {(SCORE_SIGMA, False)}
 
 
 def test_an_ensemble_scores_the_mean_of_its_members(dataset_dir):
