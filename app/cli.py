@@ -785,7 +785,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         default=None,
         help="score each map as the mean of the image's and its mirror image's (twice the "
-        "detection time; detectors without views; docs/DETECTION.md)",
+        "voting stage's work; detectors without views; docs/DETECTION.md)",
     )
     train.add_argument(
         "--low-confidence",

@@ -27,8 +27,9 @@ GIB = 1 << 30
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
 #: depth with the height above the floor, read by metric probes beside the fragments,
-#: 600 rounds at shrinkage 0.25 and scores calibrated per pyramid level: 0.46 whole-scan
-#: mAP as served against 0.38 without the probes and 0.33 for the paper's 150 rounds
+#: 600 rounds at shrinkage 0.25, scores calibrated per pyramid level and score maps
+#: averaged with the mirrored image's: 0.50 whole-scan mAP as served against 0.48
+#: without the mirror, 0.38 without the probes and 0.33 for the paper's 150 rounds
 #: (docs/DETECTION.md, "The service's default detector"); ``scandet train`` keeps the
 #: paper's BA recipe. See :func:`with_service_defaults`.
 SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
@@ -67,7 +68,7 @@ def with_service_defaults(options: dict[str, Any]) -> dict[str, Any]:
         defaults["probes"] = isinstance(kind, str) and "height" in IMAGE_CHANNELS.get(kind, ())
     if options.get("probes") is False and "image_kind" not in options:
         defaults["image_kind"] = IMAGE_WITHOUT_PROBES
-    if options.get("n_views") is not None:
+    if options.get("n_views") not in (None, 1):
         defaults["mirror_average"] = False  # a view's mirror is another view
     return {**defaults, **options}
 
@@ -156,8 +157,9 @@ class Settings(BaseSettings):
         default_factory=dict,
         description="Training options of the default detector (JSON object), over "
         "SERVICE_TRAINING_DEFAULTS and the paper's defaults (with_service_defaults), e.g. "
-        '{"n_rounds": 150, "calibrate": false} (the paper\'s rounds), {"reclassify": '
-        '{"n_rounds": 300}} or {"image_kind": "bearing_angle"}.',
+        '{"n_rounds": 150, "calibrate": false} (the paper\'s rounds), {"mirror_average": '
+        'false} (half the work of the voting stage), {"reclassify": {"n_rounds": 300}} or '
+        '{"image_kind": "bearing_angle"}.',
     )
 
     @field_validator("data_dir", "blob_dir", "detector_dir", mode="before")

@@ -17,8 +17,8 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
   with difficult objects flagged, ``app.settings.with_service_defaults``: BA, depth and
   height with metric probes, 600 rounds at shrinkage 0.25, calibrated, mirror-averaged
   score maps, both stages; ``--quick``: the small configuration's sizes),
-  ``Detector.detect`` as the service calls it, on images of its kind, and the same
-  detector without the mirror averaging.
+  ``Detector.detect`` as the service calls it, on images of its kind, and its voting
+  stage with and without the mirror averaging.
 
 Writes section "detection" of docs/PERFORMANCE.md.
 """
@@ -171,11 +171,18 @@ def main() -> int:
     default_ms = _median_ms(
         lambda item: default.detect(item.image, item.depth, item.floor), default_test
     )
-    # What the mirror averaging costs: the same detector scoring one map per level.
+    # What the mirror averaging costs: the voting stage alone (the second stage and the
+    # calibration were fitted on the averaged scores), with one or two maps per level.
     single = replace(default, settings=replace(default.settings, mirror_average=False))
-    single_ms = _median_ms(
-        lambda item: single.detect(item.image, item.depth, item.floor), default_test
-    )
+    voting_ms = {
+        name: _median_ms(
+            lambda item, d=d: d.detect(
+                item.image, item.depth, item.floor, reclassify=False, calibrated=False
+            ),
+            default_test,
+        )
+        for name, d in (("mirrored", default), ("single", single))
+    }
     service = ", ".join(f"{k}={v}" for k, v in options.items())
     levels = ", ".join(f"{s:g}" for s in detector.scales)
     markdown = "\n".join(
@@ -204,8 +211,10 @@ def main() -> int:
             f"fragments and {default.dictionary.n_probes} probes, "
             f"{len(default.scales)} levels; `detect` only: the service also makes the "
             f"images, fits the floor and segments the boxes) | {default_ms:.0f} |",
-            f"| the same detector without mirror averaging (one score map per level) | "
-            f"{single_ms:.0f} |",
+            f"| its voting stage alone (no second stage, no calibration) | "
+            f"{voting_ms['mirrored']:.0f} |",
+            f"| the same voting stage without mirror averaging (one score map per level) | "
+            f"{voting_ms['single']:.0f} |",
             f"| `scan_floor` (the height gate's floor plane, once per scan) | {floor_ms:.0f} |",
             f"| fragment maps only, ours (`feature_maps`, {len(detector.dictionary)} "
             f"fragments, full resolution) | {ours_maps_ms:.0f} |",

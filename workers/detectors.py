@@ -26,6 +26,7 @@ from models.detection.detector import (
     DetectionSettings,
     Detector,
     check_max_detections,
+    check_mirror_views,
 )
 from models.detection.height_gate import scan_floor
 from models.detection.images import channel_names, detection_images
@@ -96,7 +97,9 @@ def train_detector(
         raise ValueError(f"--out {out}: a detector file must end in .npz")
     split, names = split_names(dataset, split, "train")
     config = {**TRAINING_DEFAULTS, **options}
-    check_probe_options(image_kind, config["probes"])  # before minutes of loading
+    # Before minutes of loading:
+    check_probe_options(image_kind, config["probes"])
+    check_mirror_views(settings is not None and settings.mirror_average, n_views)
     start = time.perf_counter()
     images = load_dataset(dataset, names, classes, image_kind, progress)
     if not images:
@@ -241,7 +244,8 @@ def detect_scan(
     """One detection result (DESIGN.md) for ``scan``: ``image_size`` [width, height],
     ``detections``, ``detector`` (``name``), ``settings`` (what ran: ``threshold``, the
     ``gates`` applied (:meth:`Detector.applied_gates`: not the height gate where no
-    floor was found), ``max_detections``, ``reclassify``, ``calibrated`` and
+    floor was found), ``max_detections``, the detector's ``score_sigma`` and
+    ``mirror_average``, ``reclassify``, ``calibrated`` and
     ``keep_rejected``, true only where the detector has that stage and ``options`` kept
     it) and ``timings_ms`` (``image``, ``detect``,
     ``segment``). With ``segment`` every detection also gets its object's points

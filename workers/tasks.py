@@ -44,7 +44,8 @@ BOOTSTRAP_PRESET = "dut3d"
 
 #: Keys of a training's ``options`` besides :data:`TRAINING_DEFAULTS`'s: arguments of
 #: :func:`~workers.detectors.train_detector`; ``reclassify`` is an object of
-#: :data:`CASCADE_DEFAULTS` keys, or null for the voting stage only.
+#: :data:`CASCADE_DEFAULTS` keys, or null for the voting stage only; ``mirror_average``
+#: is the detection setting (``DetectionSettings``) the detector is trained with.
 TRAINING_ARGUMENTS = (
     "reclassify",
     "calibrate",
@@ -85,8 +86,7 @@ def check_training_options(options: dict) -> None:
         )
     kind, probes = options.get("image_kind", IMAGE_KINDS[0]), options.get("probes", False)
     check_probe_options(kind, probes)
-    mirror = DetectionSettings(mirror_average=options.get("mirror_average", False))
-    check_mirror_views(mirror, options.get("n_views"))
+    check_mirror_views(options.get("mirror_average", False), options.get("n_views"))
 
 
 def _read_verified(path: str, sha256: str) -> bytes:

@@ -153,10 +153,10 @@ class DetectionSettings:
         self.mirror_average = bool(self.mirror_average)
 
 
-def check_mirror_views(settings: DetectionSettings, n_views: int | None) -> None:
-    """Raise ``ValueError`` if ``settings`` mirror-average a multiview detector's maps:
-    a view's mirror image is another view."""
-    if settings.mirror_average and n_views is not None:
+def check_mirror_views(mirror_average: bool, n_views: int | None) -> None:
+    """Raise ``ValueError`` for ``mirror_average`` with views (``n_views`` > 1): a view's
+    mirror image is another view."""
+    if mirror_average and n_views not in (None, 1):
         raise ValueError(
             f"mirror_average needs a detector without views (got {n_views}): a view's "
             "mirror image is another view"
@@ -249,7 +249,7 @@ class Detector:
             raise ValueError(f"label_levels must be ({n_labels}, {len(self.scales)})")
         if not (len(self.label_views) == len(self.box_sizes) == n_labels):
             raise ValueError("label_classes, label_views and box_sizes differ in length")
-        check_mirror_views(self.settings, self.n_views)
+        check_mirror_views(self.settings.mirror_average, self.n_views)
         if self.range_gates is not None:
             self.range_gates = np.asarray(self.range_gates, dtype=np.float64).reshape(n_labels, 2)
         if self.height_gates is not None:
@@ -619,5 +619,7 @@ class Detector:
                 cascade=cascade,
                 calibration=calibration,
             )
-        except (KeyError, TypeError, ValueError) as error:
+        except (KeyError, TypeError) as error:
             raise artifact.ArtifactError(f"{Path(path)}: incomplete detector ({error!r})") from None
+        except ValueError as error:
+            raise artifact.ArtifactError(f"{Path(path)}: invalid detector: {error}") from None

@@ -441,8 +441,9 @@ def evaluate_on(
     the paper's rule (``evaluate_detections``; truth views grouped like the detector's);
     ``progress`` (:data:`models.progress.Progress`) hears of each image. Returns the
     report, with ``protocol`` (name "full" and :meth:`Detector.run_settings`: the peak
-    threshold in voting units, ``max_detections``, whether the second stage ran, the
-    scores were ``calibrated`` and rejected boxes kept), ``detections_per_image``
+    threshold in voting units, ``max_detections``, the detector's ``score_sigma`` and
+    ``mirror_average``, whether the second stage ran, the scores were ``calibrated`` and
+    rejected boxes kept), ``detections_per_image``
     and ``detect_ms_median`` added."""
     evaluated, seconds = [], []
     for item in tracked(images, progress, "detecting"):
@@ -583,7 +584,7 @@ def fit_detector(
         # Mined negatives are features of one dictionary; the members have their own.
         raise ValueError("bootstrap_rounds needs n_members = 1")
     check_probe_options(image_kind, probes)
-    check_mirror_views(settings or DetectionSettings(), n_views)
+    check_mirror_views(settings is not None and settings.mirror_average, n_views)
     names = channel_names(image_kind)
     classes = tuple(classes)
     config = {

@@ -226,10 +226,23 @@ def _rewritten(model, drop: str) -> bytes:
     return buffer.getvalue()
 
 
+def _with_detection(model, **changes) -> bytes:
+    """The detector archive with its detection settings changed."""
+    with np.load(model) as archive:
+        arrays = {name: archive[name] for name in archive.files}
+    metadata = json.loads(str(arrays.pop("metadata")))
+    metadata["detection"].update(changes)
+    return npz_bytes({**arrays, "metadata": np.array(json.dumps(metadata, sort_keys=True))})
+
+
 @pytest.mark.parametrize(
     ("make_body", "message"),
     [
         (lambda model, scan: b"not a zip at all", "the upload is not a detector archive (.npz)"),
+        (
+            lambda model, scan: _with_detection(model, mirror_average="yes"),
+            "the upload: invalid detector: mirror_average must be true or false, got 'yes'",
+        ),
         (lambda model, scan: scan, "the upload: not a detector archive (no metadata)"),
         (
             lambda model, scan: _rewritten(model, "label_levels.npy"),
@@ -366,6 +379,7 @@ def test_first_start_trains_the_default_detector(
     assert detector["metadata"]["n_rounds"] == small_training["n_rounds"]
     assert detector["metadata"]["image_kind"] == "bearing_angle+depth+height"
     assert detector["metadata"]["n_probes"] > 0
+    assert detector["metadata"]["detection"]["mirror_average"] is True
     assert detector["npz_sha256"] == job["result"]["npz_sha256"]
     response = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET
@@ -374,6 +388,7 @@ def test_first_start_trains_the_default_detector(
     # The service's defaults: calibrated, both stages; and it finds something.
     result = response.json()
     assert result["settings"]["calibrated"] is True and result["settings"]["reclassify"] is True
+    assert result["settings"]["mirror_average"] is True
     assert result["detections"], "the default detector found nothing on a training-like scan"
     # Trained on a dataset of its own whose objects less than half in view are flagged.
     folder = client.app.state.settings.data_dir / "datasets" / "dut3d-seed0-n12-difficult0.5"

@@ -118,6 +118,8 @@ def test_multiview_trainings_are_not_mirror_averaged(make_settings):
     mirror averaging off, and asking for both is refused at once."""
     views = make_settings(bootstrap_training={"n_views": 4}).bootstrap_training
     assert views["mirror_average"] is False and views["n_views"] == 4
+    # One group holds every view: its mirror is itself.
+    assert make_settings(bootstrap_training={"n_views": 1}).bootstrap_training["mirror_average"]
     with pytest.raises(ValidationError, match="mirror_average needs a detector without views"):
         make_settings(bootstrap_training={"n_views": 4, "mirror_average": True})
 

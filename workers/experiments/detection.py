@@ -47,8 +47,9 @@ REDUCED = {"n_fragments": 300, "n_rounds": 30, "n_thresholds": 64, "bootstrap_ro
 
 def documented_settings() -> DetectionSettings:
     """The detection settings of the documented runs (docs/EXPERIMENTS.md), which came
-    before session 20's smoothed score maps: the peaks of the raw maps above 0."""
-    return DetectionSettings(threshold=0.0, score_sigma=0.0)
+    before session 20's smoothed score maps and session 21's mirror averaging: the peaks
+    of the raw maps above 0."""
+    return DetectionSettings(threshold=0.0, score_sigma=0.0, mirror_average=False)
 
 
 def _config(reduced: bool, **changes) -> dict:

@@ -411,7 +411,7 @@ def test_a_mirror_averaged_detector_finds_objects_and_keeps_the_setting(dataset_
 
 
 def test_mirror_averaging_refuses_views(dataset_dir):
-    """A view's mirror is another view: refused before any training work."""
+    """A view's mirror is another view: refused."""
     dataset = load_dataset(dataset_dir, names=["scan0000"], classes=("chair",))
     with pytest.raises(ValueError, match="mirror_average needs a detector without views"):
         fit_detector(
@@ -480,10 +480,11 @@ def test_bootstrapping_adds_the_false_peaks_as_background(dataset_dir, monkeypat
         "level_candidates",
         lambda *args: sigmas.append(args[8:]) or level_candidates(*args),
     )
-    rows = hard_negatives(plain, dataset[:2], per_image=10)
+    mirrored = replace(plain, settings=replace(plain.settings, mirror_average=True))
+    rows = hard_negatives(mirrored, dataset[:2], per_image=10)
     assert rows.shape[1] == len(plain.dictionary) and 0 < len(rows) <= 20
     # (score_sigma, mirror_average): the detector's.
-    assert sigmas and set(sigmas) == {(SCORE_SIGMA, False)}
+    assert sigmas and set(sigmas) == {(SCORE_SIGMA, True)}
 
 
 def test_an_ensemble_scores_the_mean_of_its_members(dataset_dir):
