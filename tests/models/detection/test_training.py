@@ -392,9 +392,9 @@ def test_multiview_needs_views(dataset_dir):
 
 
 def test_a_mirror_averaged_detector_finds_objects_and_keeps_the_setting(dataset_dir, tmp_path):
-    """Trained with ``mirror_average`` (its hard negatives and second stage would see
-    the same maps), a detector finds the held-out objects, saves and loads the setting,
-    and refuses it as a run-time override."""
+    """Trained with ``mirror_average``, a detector finds the held-out objects, scores
+    otherwise than without it, saves and loads the setting, and refuses it as a
+    run-time override."""
     detector, test = _trained_on(dataset_dir, settings=DetectionSettings(mirror_average=True))
     _finds_objects_better_than_random_boxes(detector, test)
     detector.save(tmp_path / "m.npz")
