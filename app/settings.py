@@ -17,6 +17,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from sqlalchemy.engine import URL, make_url
 from sqlalchemy.exc import ArgumentError
 
+from models.detection.detector import mirrors_cleanly
 from models.detection.images import IMAGE_CHANNELS
 from models.detection.training import TRAINING_DEFAULTS
 from workers.tasks import check_training_options
@@ -68,8 +69,8 @@ def with_service_defaults(options: dict[str, Any]) -> dict[str, Any]:
         defaults["probes"] = isinstance(kind, str) and "height" in IMAGE_CHANNELS.get(kind, ())
     if options.get("probes") is False and "image_kind" not in options:
         defaults["image_kind"] = IMAGE_WITHOUT_PROBES
-    if options.get("n_views") not in (None, 1):
-        defaults["mirror_average"] = False  # a view's mirror is another view
+    if not mirrors_cleanly(options.get("n_views")):
+        defaults["mirror_average"] = False
     return {**defaults, **options}
 
 

@@ -153,10 +153,17 @@ class DetectionSettings:
         self.mirror_average = bool(self.mirror_average)
 
 
+def mirrors_cleanly(n_views: int | None) -> bool:
+    """Whether a detector of ``n_views`` view groups can average its maps with the
+    mirrored image's: without views, or with one group of every view (a view's mirror
+    image is another view)."""
+    return n_views in (None, 1)
+
+
 def check_mirror_views(mirror_average: bool, n_views: int | None) -> None:
-    """Raise ``ValueError`` for ``mirror_average`` with views (``n_views`` > 1): a view's
-    mirror image is another view."""
-    if mirror_average and n_views not in (None, 1):
+    """Raise ``ValueError`` for ``mirror_average`` where :func:`mirrors_cleanly` says
+    no."""
+    if mirror_average and not mirrors_cleanly(n_views):
         raise ValueError(
             f"mirror_average needs a detector without views (got {n_views}): a view's "
             "mirror image is another view"
