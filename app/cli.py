@@ -313,6 +313,7 @@ def _train(args: argparse.Namespace) -> int:
             settings=settings,
             reclassify=reclassify,
             calibrate=args.calibrate,
+            mirror_scans=args.mirror_scans,
             progress=progress,
             **options,
         )
@@ -786,6 +787,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="score each map as the mean of the image's and its mirror image's (twice the "
         "voting stage's work; detectors without views; docs/DETECTION.md)",
+    )
+    train.add_argument(
+        "--mirror-scans",
+        action="store_true",
+        help="train every stage on each scan and its mirror image as well (twice the "
+        "examples and the training time; docs/DETECTION.md)",
     )
     train.add_argument(
         "--low-confidence",

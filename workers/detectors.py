@@ -38,6 +38,7 @@ from models.detection.training import (
     fit_detector,
     load_dataset,
     read_split,
+    with_mirror_images,
 )
 from models.evaluation.plots import plot_pr_curves
 from models.progress import Progress
@@ -81,6 +82,7 @@ def train_detector(
     settings: DetectionSettings | None = None,
     reclassify: dict | None = None,
     calibrate: bool = False,
+    mirror_scans: bool = False,
     progress: Progress | None = None,
     **options,
 ) -> dict:
@@ -89,7 +91,9 @@ def train_detector(
     :data:`~models.reclassify.cascade.CASCADE_DEFAULTS` for the reclassifiers trained on
     the same scans (:func:`~models.reclassify.cascade.fit_cascade`). ``calibrate`` fits
     the per-level score calibration on them as well
-    (:func:`~models.detection.calibration.calibrate_detector`). ``progress``
+    (:func:`~models.detection.calibration.calibrate_detector`). ``mirror_scans`` trains
+    every stage on each scan and its mirror image
+    (:func:`~models.detection.training.with_mirror_images`). ``progress``
     (:data:`models.progress.Progress`) hears of every stage. Returns a summary (also in
     the sidecar)."""
     dataset, out = Path(dataset), Path(out)
@@ -104,12 +108,16 @@ def train_detector(
     images = load_dataset(dataset, names, classes, image_kind, progress)
     if not images:
         raise ValueError(f"{dataset}: no NAME.json + NAME.npz pairs in split {split!r}")
+    used = [item.name for item in images]
+    source_views = annotated_views(dataset)
+    if mirror_scans:
+        images = with_mirror_images(images, source_views)
     detector = fit_detector(
         images,
         classes,
         rng=seed,
         n_views=n_views,
-        source_views=annotated_views(dataset),
+        source_views=source_views,
         image_kind=image_kind,
         settings=settings,
         progress=progress,
@@ -125,10 +133,10 @@ def train_detector(
         )
     if calibrate:
         detector.calibration = calibrate_detector(detector, images, voted)
-    used = [item.name for item in images]
     detector.training.update(
         {
             "seed": seed,
+            "mirror_scans": mirror_scans,
             "dataset": {
                 "path": str(dataset.resolve()),
                 "split": split,

@@ -53,7 +53,11 @@ TRAINING_ARGUMENTS = (
     "n_views",
     "image_kind",
     "mirror_average",
+    "mirror_scans",
 )
+
+#: Training options that must be booleans.
+BOOLEAN_OPTIONS = ("calibrate", "probes", "mirror_average", "mirror_scans")
 
 #: Prefix of the files a training or an upload writes in the detector folder before
 #: they get their content address; what a crash leaves is removed at start-up.
@@ -66,7 +70,7 @@ class StoredFileError(RuntimeError):
 
 def check_training_options(options: dict) -> None:
     """Raise ``ValueError`` naming the keys of ``options`` that training does not take,
-    a ``calibrate``, ``probes`` or ``mirror_average`` that is not a boolean, an
+    one of :data:`BOOLEAN_OPTIONS` that is not a boolean, an
     ``image_kind`` it does not know, an ``image_kind`` and ``probes`` that do not go
     together, or ``mirror_average`` with ``n_views``."""
     unknown = set(options) - set(TRAINING_DEFAULTS) - set(TRAINING_ARGUMENTS)
@@ -76,7 +80,7 @@ def check_training_options(options: dict) -> None:
     unknown |= {f"reclassify.{key}" for key in set(reclassify) - set(CASCADE_DEFAULTS)}
     if unknown:
         raise ValueError(f"unknown training options {sorted(unknown)}")
-    for key in ("calibrate", "probes", "mirror_average"):
+    for key in BOOLEAN_OPTIONS:
         if not isinstance(options.get(key, False), bool):
             raise ValueError(f"training option {key} must be true or false, got {options[key]!r}")
     if options.get("image_kind", IMAGE_KINDS[0]) not in IMAGE_KINDS:

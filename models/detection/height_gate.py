@@ -79,6 +79,14 @@ class Floor:
         ranges = np.asarray(ranges, dtype=np.float64)
         return ranges * self.per_metre[rows, cols] + self.at_zero[cols]
 
+    def mirrored(self) -> Floor:
+        """The floor of the mirror-image scan (``x -> -x`` in the scan frame: image
+        columns reversed, :meth:`models.detection.training.LabelledImage.mirrored`): the
+        same plane mirrored, exactly, where fitting the mirrored returns again would give
+        a slightly different one (RANSAC's sample)."""
+        normal = self.normal * np.array([-1.0, 1.0, 1.0])
+        return Floor(self.per_metre[:, ::-1], self.at_zero[::-1], normal, self.offset)
+
 
 def scan_floor(scan: PolarScan) -> Floor | None:
     """The scan's :class:`Floor`: the plane ``z = a x + b y + z0`` that scikit-learn's

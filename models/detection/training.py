@@ -142,6 +142,29 @@ class LabelledImage:
             difficult=self.difficult[keep],
         )
 
+    def mirrored(self, source_views: int) -> LabelledImage:
+        """This scan of the mirror-image scene, as if the platform had turned the other way
+        (``x -> -x`` in the scan frame, Eq. 1 with ``phi -> -phi`` and ``epsilon ->
+        -epsilon``): every image column reversed (the BA, depth and height images of the
+        mirrored scan are these images mirrored: BA runs along columns), each box
+        ``[x0, x1] -> [W - x1, W - x0]``, the floor :meth:`Floor.mirrored`, and each
+        annotated view ``K -> -K mod source_views`` (views count round from the one facing
+        the sensor, docs/FORMATS.md; a mirror turns the object the other way). Named
+        ``NAME:mirrored``."""
+        width = self.image.shape[1]
+        boxes = self.boxes.copy()
+        boxes[:, [0, 2]] = width - self.boxes[:, [2, 0]]
+        floor_of = self.floor_of
+        return replace(
+            self,
+            name=f"{self.name}:mirrored",
+            image=np.ascontiguousarray(self.image[:, ::-1]),
+            boxes=boxes,
+            views=np.where(self.views < 0, -1, np.negative(self.views) % source_views),
+            depth=None if self.depth is None else np.ascontiguousarray(self.depth[:, ::-1]),
+            floor_of=None if floor_of is None else _MirroredFloor(floor_of),
+        )
+
     @property
     def floor(self) -> Floor | None:
         """The scan's floor (:func:`models.detection.height_gate.scan_floor`, None when
@@ -223,6 +246,25 @@ class _FloorOfFile:
         if not hasattr(self, "floor"):
             self.floor = scan_floor(read_npz(self.path))
         return self.floor
+
+
+@dataclass(eq=False)
+class _MirroredFloor:
+    """The mirror image of the floor ``floor_of`` gives (None stays None)."""
+
+    floor_of: Callable[[], Floor | None]
+
+    def __call__(self) -> Floor | None:
+        floor = self.floor_of()
+        return None if floor is None else floor.mirrored()
+
+
+def with_mirror_images(images: LabelledDataset, source_views: int) -> LabelledDataset:
+    """``images`` followed by their :meth:`LabelledImage.mirrored` copies: a training set
+    twice as large from the same annotations (``scandet train --mirror-scans``). The
+    ``skipped`` report is the originals'."""
+    mirrored = [item.mirrored(source_views) for item in images]
+    return LabelledDataset([*images, *mirrored], images.skipped, images.classes)
 
 
 def load_dataset(

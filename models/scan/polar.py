@@ -213,6 +213,24 @@ class PolarScan:
         rows = image if self.theta_descending else image[::-1]
         return np.swapaxes(rows, 0, 1)
 
+    def mirrored(self) -> PolarScan:
+        """The scan of the mirror-image scene (``x -> -x``, Eq. 1), as if the platform had
+        turned the other way: ``phi -> -phi`` and ``epsilon -> -epsilon``, the platform
+        angles (and so the image columns) in reverse order. Every image made from it is
+        the image of this scan with its columns reversed (what
+        :meth:`models.detection.training.LabelledImage.mirrored` relies on)."""
+        reflectance = None if self.reflectance is None else self.reflectance[::-1]
+        return PolarScan(
+            np.where(self.valid, self.range, np.nan)[::-1],
+            self.theta,
+            -self.phi[::-1],
+            reflectance,
+            c=self.c,
+            epsilon=-self.epsilon,
+            min_range=self.min_range,
+            max_range=self.max_range,
+        )
+
     def metadata(self) -> dict:
         """JSON-ready summary: shape, angle ranges (degrees), offsets, valid fraction."""
 

@@ -57,6 +57,26 @@ def test_train_records_the_given_smoothing_and_threshold(small_args, dataset, tm
     assert (settings.score_sigma, settings.threshold, settings.mirror_average) == (0.5, -1.0, True)
 
 
+def test_train_on_the_mirror_images_too(small_args, dataset, tmp_path, capsys):
+    """``--mirror-scans``: every scan and its mirror image, twice the positives of the
+    same annotations; the sidecar records it and the dataset it names is the files'."""
+    out = tmp_path / "mirrored.npz"
+    argv = ["train", str(dataset), "--out", str(out), "--no-reclassify", *small_args]
+    assert main([*argv, "--mirror-scans", "--calibrate", "--json"]) == 0
+    training = json.loads(capsys.readouterr().out)["training"]
+    assert training["mirror_scans"] is True and training["images"] == 18
+    assert training["dataset"]["names"] == 9
+    plain = tmp_path / "plain.npz"
+    assert main([*argv, "--out", str(plain), "--json"]) == 0
+    unmirrored = json.loads(capsys.readouterr().out)["training"]
+    assert unmirrored["mirror_scans"] is False and unmirrored["images"] == 9
+    positives = unmirrored["examples"]["positives"]
+    assert training["examples"]["positives"] == 2 * positives
+    assert training["dataset"]["sha256"] == unmirrored["dataset"]["sha256"]
+    # The calibration saw the voting detections of the mirrored scans as well.
+    assert Detector.load(out).calibration is not None
+
+
 def test_training_again_writes_the_same_bytes(small_args, dataset, model, tmp_path, capsys):
     """Same files, seed and settings: the same detector file, both stages included."""
     again = tmp_path / "again.npz"

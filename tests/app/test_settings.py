@@ -133,7 +133,7 @@ def test_the_image_and_the_probes_must_go_together(make_settings):
         )
 
 
-@pytest.mark.parametrize("key", ["calibrate", "probes", "mirror_average"])
+@pytest.mark.parametrize("key", ["calibrate", "probes", "mirror_average", "mirror_scans"])
 def test_switches_must_be_booleans(make_settings, key):
     with pytest.raises(ValidationError, match=f"{key} must be true or false, got 'false'"):
         make_settings(bootstrap_training={key: "false"})

@@ -63,15 +63,11 @@ def test_floor_of_a_room_scan_is_its_closed_form():
     )
 
 
-@pytest.mark.parametrize(("c", "epsilon"), [(0.0, 0.0), (0.12, np.deg2rad(4.0))])
-def test_a_tilted_floor_is_a_plane(c, epsilon):
-    """A scanner pitched by 3 degrees, with and without an optical-centre offset: heights
-    along every beam come out of its floor plane, where a level floor would be off by
-    21 cm at 4 m."""
+def tilted_floor_scan(normal, c: float, epsilon: float) -> PolarScan:
+    """A scan of a floor with upward unit ``normal`` (scanner frame) 0.8 m below the
+    sensor, 6 m returns where beams miss it."""
     theta = np.deg2rad(np.arange(-60.0, 10.5, 0.5))
     phi = np.deg2rad(np.arange(-60.0, 60.0, 1.0))
-    tilt = np.deg2rad(3.0)
-    normal = np.array([0.0, np.sin(tilt), np.cos(tilt)])  # floor normal, scanner frame
     # Eq. (1): p = rho u + c w; the floor is normal @ p + h = 0.
     cos_t = np.cos(theta)[None, :]
     u = np.stack(
@@ -87,7 +83,17 @@ def test_a_tilted_floor_is_a_plane(c, epsilon):
     with np.errstate(divide="ignore", invalid="ignore"):
         to_floor = -(SENSOR_HEIGHT_M + c * (w @ normal)) / down
     rho = np.where((down < -0.05) & (to_floor > 0), to_floor, 6.0)
-    scan = PolarScan(np.minimum(rho, 6.0).astype(np.float32), theta, phi, c=c, epsilon=epsilon)
+    return PolarScan(np.minimum(rho, 6.0).astype(np.float32), theta, phi, c=c, epsilon=epsilon)
+
+
+@pytest.mark.parametrize(("c", "epsilon"), [(0.0, 0.0), (0.12, np.deg2rad(4.0))])
+def test_a_tilted_floor_is_a_plane(c, epsilon):
+    """A scanner pitched by 3 degrees, with and without an optical-centre offset: heights
+    along every beam come out of its floor plane, where a level floor would be off by
+    21 cm at 4 m."""
+    tilt = np.deg2rad(3.0)
+    normal = np.array([0.0, np.sin(tilt), np.cos(tilt)])
+    scan = tilted_floor_scan(normal, c, epsilon)
     floor = scan_floor(scan)
     np.testing.assert_allclose(floor.normal, normal, atol=1e-3)
     assert floor.offset == pytest.approx(SENSOR_HEIGHT_M, abs=5e-3)
@@ -95,6 +101,24 @@ def test_a_tilted_floor_is_a_plane(c, epsilon):
     rows, cols = np.indices(points.shape[:2])
     heights = floor.heights(rows, cols, scan.to_image(scan.range))
     np.testing.assert_allclose(heights, points @ normal + SENSOR_HEIGHT_M, atol=0.01)
+
+
+def test_the_mirrored_floor_is_the_floor_of_the_mirrored_scan():
+    """A scanner rolled by 4 and pitched by 2 degrees, with both offsets: the floor fitted
+    to the mirror-image scan (``PolarScan.mirrored``) is ``Floor.mirrored`` of the scan's:
+    the normal's x negated, the same heights along the mirrored beams."""
+    roll, pitch = np.deg2rad(4.0), np.deg2rad(2.0)
+    normal = np.array([np.sin(roll), np.sin(pitch), 1.0])
+    scan = tilted_floor_scan(normal / np.linalg.norm(normal), 0.12, np.deg2rad(4.0))
+    floor, of_mirror = scan_floor(scan).mirrored(), scan_floor(scan.mirrored())
+    np.testing.assert_allclose(floor.normal, of_mirror.normal, atol=1e-3)
+    assert floor.normal[0] < -0.05 and floor.offset == pytest.approx(of_mirror.offset, abs=2e-3)
+    mirror = scan.mirrored()
+    rows, cols = np.indices(mirror.image_shape)
+    ranges = mirror.to_image(mirror.range)
+    np.testing.assert_allclose(
+        floor.heights(rows, cols, ranges), of_mirror.heights(rows, cols, ranges), atol=5e-3
+    )
 
 
 def test_the_floor_is_the_largest_surface_below_not_the_nearest():

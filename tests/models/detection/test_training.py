@@ -27,12 +27,15 @@ from models.detection.training import (
     fit_detector,
     fit_factors,
     load_dataset,
+    load_image,
     pyramid_scales,
     truth_json,
 )
 from models.evaluation.detection_metrics import evaluate_detections
 from models.reclassify.cascade import fit_cascade
 from models.reclassify.features import feature_size
+from models.scan.formats.npz import read_npz, write_npz
+from models.sim.ground_truth import view_index
 from models.sim.presets import generate
 
 #: Override to check the end-to-end test's reliability on other datasets.
@@ -95,6 +98,55 @@ def _copy_scan(dataset_dir, folder, edit):
     edit(document)
     (folder / "scan0000.json").write_text(json.dumps(document))
     return document
+
+
+def test_a_mirrored_image_is_the_mirrored_scan_loaded(dataset_dir, tmp_path):
+    """``LabelledImage.mirrored`` flips what is loaded; the reference is the mirror-image
+    scan (``PolarScan.mirrored``) written with the mirrored annotation and loaded: the
+    same BA, depth and height images, boxes, labels and views, and the floor it fits
+    within a few mm (RANSAC's sample differs)."""
+    scan = read_npz(dataset_dir / "scan0000.npz")
+    write_npz(scan.mirrored(), tmp_path / "scan0000.npz")
+    document = json.loads((dataset_dir / "scan0000.json").read_text())
+    width = document["imageWidth"]
+    for shape in document["shapes"]:
+        shape["points"] = [[width - x, y] for x, y in shape["points"]]
+        view = int(shape["description"].removeprefix("view="))
+        shape["description"] = f"view={-view % 12}"
+    (tmp_path / "scan0000.json").write_text(json.dumps(document))
+    kind = "bearing_angle+depth+height"
+    mirrored = load_image(dataset_dir, "scan0000", CLASSES, kind).mirrored(12)
+    loaded = load_image(tmp_path, "scan0000", CLASSES, kind)
+    assert mirrored.name == "scan0000:mirrored" and len(loaded.labels) > 0
+    np.testing.assert_array_equal(mirrored.image[..., :2], loaded.image[..., :2])
+    np.testing.assert_allclose(mirrored.image[..., 2], loaded.image[..., 2], atol=0.01)
+    np.testing.assert_array_equal(mirrored.depth, loaded.depth)
+    for key in ("boxes", "labels", "views", "difficult"):
+        np.testing.assert_array_equal(getattr(mirrored, key), getattr(loaded, key), key)
+    rows, cols = np.nonzero(np.isfinite(loaded.depth))
+    heights = [
+        f.heights(rows, cols, loaded.depth[rows, cols]) for f in (mirrored.floor, loaded.floor)
+    ]
+    np.testing.assert_allclose(*heights, atol=0.01)
+
+
+def test_mirroring_turns_a_view_the_other_way(rng):
+    """The simulator's view of an object (counter-clockwise from facing the sensor) in
+    the mirror-image scene (``x -> -x``: a heading ``a`` becomes ``pi - a``) is ``-K mod
+    V`` of its view ``K``: what ``LabelledImage.mirrored`` gives the annotated views."""
+    for _ in range(200):
+        yaw, obj, sensor = rng.uniform(-np.pi, np.pi), rng.uniform(-5, 5, 2), rng.uniform(-5, 5, 2)
+        view = view_index(yaw, obj, sensor, 12)
+        flip = np.array([-1.0, 1.0])
+        mirrored = view_index(np.pi - yaw, obj * flip, sensor * flip, 12)
+        relative = np.degrees(yaw - np.arctan2(*(sensor - obj)[::-1])) % 30
+        if abs(relative - 15) > 1e-6:  # not on a sector edge
+            assert mirrored == -view % 12
+    item = LabelledImage(
+        "a", np.zeros((4, 10), np.float32), np.array([[1.0, 0, 4, 2]]), np.array([1]), np.array([3])
+    )
+    assert item.mirrored(12).views.tolist() == [9] and item.mirrored(4).views.tolist() == [1]
+    assert item.mirrored(12).boxes.tolist() == [[6.0, 0.0, 9.0, 2.0]]
 
 
 def test_load_dataset_reports_skipped_labels(dataset_dir, tmp_path):

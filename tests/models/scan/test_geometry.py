@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from models.scan.geometry import organized_points, polar_to_cartesian, valid_points
+from models.scan.images import render_scan_images
 from models.scan.polar import PolarScan
 
 
@@ -55,3 +56,26 @@ def test_organized_grid_is_in_image_layout_with_nan_holes():
     cloud = valid_points(scan)
     assert cloud.shape == (4, 3)
     assert np.isfinite(cloud).all()
+
+
+@pytest.mark.parametrize("descending", [False, True])
+def test_a_mirrored_scan_is_the_mirror_image_scene(rng, descending):
+    """``PolarScan.mirrored``: every return at ``(-x, y, z)`` of its original, in the
+    mirrored image column; the BA and depth images (holes and their filling included)
+    and the reflectance are the originals' with the columns reversed."""
+    rho = rng.uniform(0.5, 8.0, size=(60, 30)).astype(np.float32)
+    rho[rng.random(rho.shape) < 0.1] = np.nan  # holes
+    theta = np.deg2rad(np.linspace(-30.0, 20.0, 30))
+    theta = theta[::-1] if descending else theta
+    phi = np.deg2rad(np.linspace(-50.0, 40.0, 60))
+    scan = PolarScan(rho, theta, phi, rng.uniform(0, 1, rho.shape), c=0.02, epsilon=0.07)
+    mirror = scan.mirrored()
+    assert mirror.epsilon == -scan.epsilon and mirror.c == scan.c
+    flipped = organized_points(scan, dtype=np.float64)[:, ::-1] * np.array([-1.0, 1.0, 1.0])
+    np.testing.assert_allclose(organized_points(mirror, dtype=np.float64), flipped, atol=1e-9)
+    images, mirrored = render_scan_images(scan), render_scan_images(mirror)
+    np.testing.assert_array_equal(mirrored.bearing_angle, images.bearing_angle[:, ::-1])
+    np.testing.assert_array_equal(mirrored.depth.metres, images.depth.metres[:, ::-1])
+    reflectance = scan.to_image(scan.reflectance)[:, ::-1]
+    np.testing.assert_array_equal(mirror.to_image(mirror.reflectance), reflectance)
+    assert mirror.mirrored().phi.tolist() == scan.phi.tolist()
