@@ -328,7 +328,8 @@ def _train(args: argparse.Namespace) -> int:
             f"{f', {args.views} views' if args.views else ''}), {summary['n_rounds']} rounds "
             f"{ensemble}on {summary['n_fragments']} fragments"
             f"{f' and {n} probes' if (n := summary.get('n_probes')) else ''}, "
-            f"{training['dataset']['names']} scans ({training['dataset']['split']}), "
+            f"{training['dataset']['names']} scans ({training['dataset']['split']})"
+            f"{' and their mirror images' if training['mirror_scans'] else ''}, "
             f"{summary['seconds']} s"
         )
         if summary["reclassification"] is not None:

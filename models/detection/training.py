@@ -154,7 +154,6 @@ class LabelledImage:
         width = self.image.shape[1]
         boxes = self.boxes.copy()
         boxes[:, [0, 2]] = width - self.boxes[:, [2, 0]]
-        floor_of = self.floor_of
         return replace(
             self,
             name=f"{self.name}:mirrored",
@@ -162,7 +161,7 @@ class LabelledImage:
             boxes=boxes,
             views=np.where(self.views < 0, -1, np.negative(self.views) % source_views),
             depth=None if self.depth is None else np.ascontiguousarray(self.depth[:, ::-1]),
-            floor_of=None if floor_of is None else _MirroredFloor(floor_of),
+            floor_of=None if self.floor_of is None else _MirroredFloor(self.floor_of),
         )
 
     @property
