@@ -123,16 +123,26 @@ def train_detector(
         progress=progress,
         **config,
     )
+    # With mirror averaging a mirrored copy's voting detections are its original's,
+    # mirrored: the calibration is fitted on the originals, not on each detection twice.
+    # (The second stage's HOG and LBP features of a mirrored box are new examples.)
+    calibrated_on = images
+    if mirror_scans and detector.settings.mirror_average:
+        calibrated_on = images[: len(used)]
     # One voting pass over the training scans serves both the second stage and calibration.
     voted = None
     if reclassify is not None or calibrate:
-        voted = detector.voting_detections(images, progress)
+        voted = detector.voting_detections(
+            images if reclassify is not None else calibrated_on, progress
+        )
     if reclassify is not None:
         detector.cascade = fit_cascade(
             detector, images, rng=seed, voted=voted, progress=progress, **reclassify
         )
     if calibrate:
-        detector.calibration = calibrate_detector(detector, images, voted)
+        detector.calibration = calibrate_detector(
+            detector, calibrated_on, voted[: len(calibrated_on)]
+        )
     detector.training.update(
         {
             "seed": seed,

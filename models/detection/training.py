@@ -159,7 +159,7 @@ class LabelledImage:
             name=f"{self.name}:mirrored",
             image=np.ascontiguousarray(self.image[:, ::-1]),
             boxes=boxes,
-            views=np.where(self.views < 0, -1, np.negative(self.views) % source_views),
+            views=np.where(self.views < 0, -1, -self.views % source_views),
             depth=None if self.depth is None else np.ascontiguousarray(self.depth[:, ::-1]),
             floor_of=None if self.floor_of is None else _MirroredFloor(self.floor_of),
         )

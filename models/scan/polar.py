@@ -217,8 +217,9 @@ class PolarScan:
         """The scan of the mirror-image scene (``x -> -x``, Eq. 1), as if the platform had
         turned the other way: ``phi -> -phi`` and ``epsilon -> -epsilon``, the platform
         angles (and so the image columns) in reverse order. Every image made from it is
-        the image of this scan with its columns reversed (what
-        :meth:`models.detection.training.LabelledImage.mirrored` relies on)."""
+        the image of this scan with its columns reversed: the reference the tests hold
+        :meth:`models.detection.training.LabelledImage.mirrored` to, which flips the
+        images instead of making them again."""
         reflectance = None if self.reflectance is None else self.reflectance[::-1]
         return PolarScan(
             np.where(self.valid, self.range, np.nan)[::-1],

@@ -9,6 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+import workers.detectors
 from app.cli import main
 from models.detection.artifact import dataset_digest, sha256_bytes
 from models.detection.detector import PEAK_THRESHOLD, SCORE_SIGMA, Detector
@@ -57,24 +58,30 @@ def test_train_records_the_given_smoothing_and_threshold(small_args, dataset, tm
     assert (settings.score_sigma, settings.threshold, settings.mirror_average) == (0.5, -1.0, True)
 
 
-def test_train_on_the_mirror_images_too(small_args, dataset, tmp_path, capsys):
+def test_train_on_the_mirror_images_too(small_args, dataset, model, tmp_path, monkeypatch):
     """``--mirror-scans``: every scan and its mirror image, twice the positives of the
-    same annotations; the sidecar records it and the dataset it names is the files'."""
+    same annotations, and the second stage fitted on all of them; mirror-averaged, the
+    calibration on the originals alone (a copy's voting detections are its original's,
+    mirrored). The sidecar records it and the dataset it names is the files'."""
+    calibrated_on = []
+    calibrate = workers.detectors.calibrate_detector
+
+    def recording(detector, images, voted):
+        calibrated_on.append([item.name for item in images])
+        return calibrate(detector, images, voted)
+
+    monkeypatch.setattr(workers.detectors, "calibrate_detector", recording)
     out = tmp_path / "mirrored.npz"
-    argv = ["train", str(dataset), "--out", str(out), "--no-reclassify", *small_args]
-    assert main([*argv, "--mirror-scans", "--calibrate", "--json"]) == 0
-    training = json.loads(capsys.readouterr().out)["training"]
-    assert training["mirror_scans"] is True and training["images"] == 18
-    assert training["dataset"]["names"] == 9
-    plain = tmp_path / "plain.npz"
-    assert main([*argv, "--out", str(plain), "--json"]) == 0
-    unmirrored = json.loads(capsys.readouterr().out)["training"]
-    assert unmirrored["mirror_scans"] is False and unmirrored["images"] == 9
-    positives = unmirrored["examples"]["positives"]
-    assert training["examples"]["positives"] == 2 * positives
-    assert training["dataset"]["sha256"] == unmirrored["dataset"]["sha256"]
-    # The calibration saw the voting detections of the mirrored scans as well.
-    assert Detector.load(out).calibration is not None
+    argv = ["train", str(dataset), "--out", str(out), "--quiet", *small_args]
+    assert main([*argv, "--mirror-scans", "--mirror-average", "--calibrate"]) == 0
+    sidecar = json.loads(out.with_suffix(".json").read_text())
+    training, plain = sidecar["training"], Detector.load(model).training
+    assert training["mirror_scans"] is True and plain["mirror_scans"] is False
+    assert (training["images"], training["dataset"]["names"]) == (18, 9)
+    assert training["dataset"]["sha256"] == plain["dataset"]["sha256"]
+    assert training["examples"]["positives"] == 2 * plain["examples"]["positives"]
+    assert sidecar["reclassification"]["config"]["images"] == 18
+    assert calibrated_on == [[f"scan{i:04d}" for i in range(9)]]
 
 
 def test_training_again_writes_the_same_bytes(small_args, dataset, model, tmp_path, capsys):

@@ -4,6 +4,7 @@ import pytest
 from pydantic import ValidationError
 
 from app.settings import GIB, MIB, Settings, get_settings
+from workers.tasks import BOOLEAN_OPTIONS
 
 
 def test_defaults_are_absolute_and_derived_from_data_dir(monkeypatch, tmp_path):
@@ -133,7 +134,7 @@ def test_the_image_and_the_probes_must_go_together(make_settings):
         )
 
 
-@pytest.mark.parametrize("key", ["calibrate", "probes", "mirror_average", "mirror_scans"])
+@pytest.mark.parametrize("key", BOOLEAN_OPTIONS)
 def test_switches_must_be_booleans(make_settings, key):
     with pytest.raises(ValidationError, match=f"{key} must be true or false, got 'false'"):
         make_settings(bootstrap_training={key: "false"})

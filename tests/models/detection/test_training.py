@@ -106,18 +106,24 @@ def test_a_mirrored_image_is_the_mirrored_scan_loaded(dataset_dir, tmp_path):
     same BA, depth and height images, boxes, labels and views, and the floor it fits
     within a few mm (RANSAC's sample differs)."""
     scan = read_npz(dataset_dir / "scan0000.npz")
-    write_npz(scan.mirrored(), tmp_path / "scan0000.npz")
     document = json.loads((dataset_dir / "scan0000.json").read_text())
+    document["shapes"][0]["flags"] = {"difficult": True}
+    original, mirror = tmp_path / "original", tmp_path / "mirror"
+    original.mkdir(), mirror.mkdir()
+    write_npz(scan, original / "scan0000.npz")
+    (original / "scan0000.json").write_text(json.dumps(document))
+    write_npz(scan.mirrored(), mirror / "scan0000.npz")
     width = document["imageWidth"]
     for shape in document["shapes"]:
         shape["points"] = [[width - x, y] for x, y in shape["points"]]
         view = int(shape["description"].removeprefix("view="))
         shape["description"] = f"view={-view % 12}"
-    (tmp_path / "scan0000.json").write_text(json.dumps(document))
+    (mirror / "scan0000.json").write_text(json.dumps(document))
     kind = "bearing_angle+depth+height"
-    mirrored = load_image(dataset_dir, "scan0000", CLASSES, kind).mirrored(12)
-    loaded = load_image(tmp_path, "scan0000", CLASSES, kind)
-    assert mirrored.name == "scan0000:mirrored" and len(loaded.labels) > 0
+    mirrored = load_image(original, "scan0000", CLASSES, kind).mirrored(12)
+    loaded = load_image(mirror, "scan0000", CLASSES, kind)
+    assert mirrored.name == "scan0000:mirrored" and len(loaded.labels) > 1
+    assert loaded.difficult.tolist() == [True] + [False] * (len(loaded.labels) - 1)
     np.testing.assert_array_equal(mirrored.image[..., :2], loaded.image[..., :2])
     np.testing.assert_allclose(mirrored.image[..., 2], loaded.image[..., 2], atol=0.01)
     np.testing.assert_array_equal(mirrored.depth, loaded.depth)
