@@ -28,11 +28,12 @@ GIB = 1 << 30
 #: What the service trains its detectors with (the ``default`` one and those of
 #: ``POST /v1/datasets/{name}/trainings``) unless their options say otherwise: BA and
 #: depth with the height above the floor, read by metric probes beside the fragments,
-#: 600 rounds at shrinkage 0.25, scores calibrated per pyramid level and score maps
-#: averaged with the mirrored image's: 0.50 whole-scan mAP as served against 0.48
-#: without the mirror, 0.38 without the probes and 0.33 for the paper's 150 rounds
-#: (docs/DETECTION.md, "The service's default detector"); ``scandet train`` keeps the
-#: paper's BA recipe. See :func:`with_service_defaults`.
+#: 600 rounds at shrinkage 0.25, scores calibrated per pyramid level, score maps
+#: averaged with the mirrored image's and every stage trained on the mirror images of the
+#: scans as well: 0.52-0.54 whole-scan mAP as served against 0.50 without the mirrored
+#: scans, 0.48 without the mirror, 0.38 without the probes and 0.33 for the paper's 150
+#: rounds (docs/DETECTION.md, "The service's default detector"); ``scandet train`` keeps
+#: the paper's BA recipe. See :func:`with_service_defaults`.
 SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
     "image_kind": "bearing_angle+depth+height",
     "probes": True,
@@ -40,6 +41,7 @@ SERVICE_TRAINING_DEFAULTS: dict[str, Any] = {
     "learning_rate": 0.25,
     "calibrate": True,
     "mirror_average": True,
+    "mirror_scans": True,
 }
 
 #: Service defaults that hold only together: 150 rounds at shrinkage 0.25 seldom reach
@@ -159,8 +161,8 @@ class Settings(BaseSettings):
         description="Training options of the default detector (JSON object), over "
         "SERVICE_TRAINING_DEFAULTS and the paper's defaults (with_service_defaults), e.g. "
         '{"n_rounds": 150, "calibrate": false} (the paper\'s rounds), {"mirror_average": '
-        'false} (half the work of the voting stage), {"reclassify": {"n_rounds": 300}} or '
-        '{"image_kind": "bearing_angle"}.',
+        'false} (half the work of the voting stage), {"mirror_scans": false} (half the fit), '
+        '{"reclassify": {"n_rounds": 300}} or {"image_kind": "bearing_angle"}.',
     )
 
     @field_validator("data_dir", "blob_dir", "detector_dir", mode="before")

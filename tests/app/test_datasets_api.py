@@ -154,13 +154,14 @@ def test_training_on_a_dataset_equals_the_command_line(
 ):
     fill_dataset(client, dataset)
     # scandet train's recipe (model); the service's own defaults are BA, depth and
-    # height with probes, shrinkage, calibration and mirror averaging
+    # height with probes, shrinkage, calibration, mirror averaging and mirrored scans
     # (SERVICE_TRAINING_DEFAULTS).
     paper = {
         "image_kind": "bearing_angle",
         "learning_rate": 1.0,
         "calibrate": False,
         "mirror_average": False,
+        "mirror_scans": False,
     }
     body = {"detector": "mine", "options": {**small_training, **paper}}
     response = client.post("/v1/datasets/rooms/trainings", json=body)

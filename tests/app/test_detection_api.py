@@ -380,6 +380,7 @@ def test_first_start_trains_the_default_detector(
     assert detector["metadata"]["image_kind"] == "bearing_angle+depth+height"
     assert detector["metadata"]["n_probes"] > 0
     assert detector["metadata"]["detection"]["mirror_average"] is True
+    assert detector["metadata"]["training"]["mirror_scans"] is True
     assert detector["npz_sha256"] == job["result"]["npz_sha256"]
     response = client.post(
         "/v1/detect", content=(dataset / "scan0011.npz").read_bytes(), headers=OCTET

@@ -88,6 +88,7 @@ def test_default_training_options_go_over_the_services_defaults(make_settings):
         "learning_rate": 0.25,
         "calibrate": True,
         "mirror_average": True,
+        "mirror_scans": True,
     }
     assert make_settings().bootstrap_training == service
     # The image and the probes go together: probes only with a height channel unless
