@@ -16,7 +16,8 @@ Trains once (``models.detection.training.TRAINING_DEFAULTS``, or a small configu
 * the service's ``default`` detector, trained as its bootstrap trains it (the preset
   with difficult objects flagged, ``app.settings.with_service_defaults``: BA, depth and
   height with metric probes, 600 rounds at shrinkage 0.25, calibrated, mirror-averaged
-  score maps, both stages; ``--quick``: the small configuration's sizes),
+  score maps, both stages, trained on the mirror images of the scans as well;
+  ``--quick``: the small configuration's sizes),
   ``Detector.detect`` as the service calls it, on images of its kind, and its voting
   stage with and without the mirror averaging.
 
