@@ -793,7 +793,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--mirror-scans",
         action="store_true",
         help="train every stage on each scan and its mirror image as well (twice the "
-        "examples and the training time; docs/DETECTION.md)",
+        "examples and the training time; the service's default; docs/DETECTION.md)",
     )
     train.add_argument(
         "--low-confidence",
