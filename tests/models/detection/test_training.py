@@ -105,14 +105,12 @@ def test_a_mirrored_image_is_the_mirrored_scan_loaded(dataset_dir, tmp_path):
     scan (``PolarScan.mirrored``) written with the mirrored annotation and loaded: the
     same BA, depth and height images, boxes, labels and views, and the floor it fits
     within a few mm (RANSAC's sample differs)."""
-    scan = read_npz(dataset_dir / "scan0000.npz")
-    document = json.loads((dataset_dir / "scan0000.json").read_text())
-    document["shapes"][0]["flags"] = {"difficult": True}
     original, mirror = tmp_path / "original", tmp_path / "mirror"
     original.mkdir(), mirror.mkdir()
-    write_npz(scan, original / "scan0000.npz")
-    (original / "scan0000.json").write_text(json.dumps(document))
-    write_npz(scan.mirrored(), mirror / "scan0000.npz")
+    document = _copy_scan(
+        dataset_dir, original, lambda d: d["shapes"][0].update(flags={"difficult": True})
+    )
+    write_npz(read_npz(dataset_dir / "scan0000.npz").mirrored(), mirror / "scan0000.npz")
     width = document["imageWidth"]
     for shape in document["shapes"]:
         shape["points"] = [[width - x, y] for x, y in shape["points"]]
